@@ -1,0 +1,269 @@
+//! Exact geometric predicates for the CVT workspace.
+//!
+//! Every predicate returns the **exact** sign of its determinant for any admissible `f64` input
+//! (see [`check_coord`]). Each is a cascade, as in geogram:
+//!
+//! 1. a floating-point filter (Shewchuk's stage-A error bound, evaluated inline),
+//! 2. adaptive exact arithmetic (the [`robust`] crate, Shewchuk's expansions),
+//! 3. for the `*_sos` variants, *Simulation of Simplicity*: a symbolic perturbation driven by the
+//!    points' global indices, so that a predicate used for a combinatorial decision never
+//!    answers [`Sign::Zero`] (see `docs/decisions/0001-predicates.md`).
+//!
+//! # Orientation conventions (differ from Shewchuk's / `robust`'s raw sign!)
+//! - [`orient2d`]`(a, b, c)` is **positive** when `a, b, c` turn counter-clockwise
+//!   (`c` left of the directed line `a -> b`); `= sign det[b - a, c - a]`.
+//! - [`orient3d`]`(a, b, c, d)` is **positive** when `det[b - a, c - a, d - a] > 0`, i.e. `d` lies
+//!   on the side of plane `abc` that the normal `(b - a) x (c - a)` points to (right-handed).
+//!   The tetrahedron `(0,0,0), (1,0,0), (0,1,0), (0,0,1)` is positive. `robust::orient3d` has the
+//!   opposite sign.
+//! - [`incircle`]`(a, b, c, d)` is **positive** when `d` lies strictly inside the circle through
+//!   `a, b, c` and `orient2d(a, b, c)` is positive (the sign flips with the orientation).
+//! - [`insphere`]`(a, b, c, d, e)` is **positive** when `e` lies strictly inside the sphere through
+//!   `a, b, c, d` and `orient3d(a, b, c, d)` is positive (the sign flips with the orientation).
+//!   `robust::insphere` has the opposite sign.
+//!
+//! Predicates are kept apart from constructions (CGAL's rule): this crate decides, it never builds
+//! a point.
+#![deny(missing_docs)]
+
+use glam::{DVec2, DVec3};
+use robust::{Coord, Coord3D};
+
+mod sos;
+pub use sos::{incircle_sos, insphere_sos, orient2d_sos, orient3d_sos};
+
+/// The sign of a predicate's determinant.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(i8)]
+pub enum Sign {
+    /// Strictly negative.
+    Negative = -1,
+    /// Exactly zero (only the non-SoS predicates, or fully degenerate SoS input, answer this).
+    Zero = 0,
+    /// Strictly positive.
+    Positive = 1,
+}
+
+impl Sign {
+    /// The sign of an `f64` (`NaN` maps to `Zero`; callers validate input first).
+    #[inline(always)]
+    pub fn of(x: f64) -> Sign {
+        if x > 0.0 {
+            Sign::Positive
+        } else if x < 0.0 {
+            Sign::Negative
+        } else {
+            Sign::Zero
+        }
+    }
+    /// The opposite sign.
+    #[inline(always)]
+    #[must_use]
+    pub fn neg(self) -> Sign {
+        match self {
+            Sign::Negative => Sign::Positive,
+            Sign::Zero => Sign::Zero,
+            Sign::Positive => Sign::Negative,
+        }
+    }
+    /// `-1`, `0` or `1`.
+    #[inline(always)]
+    pub fn as_i32(self) -> i32 {
+        self as i8 as i32
+    }
+    /// `true` for [`Sign::Positive`].
+    #[inline(always)]
+    pub fn is_positive(self) -> bool {
+        self == Sign::Positive
+    }
+    /// `true` for [`Sign::Negative`].
+    #[inline(always)]
+    pub fn is_negative(self) -> bool {
+        self == Sign::Negative
+    }
+    /// `true` for [`Sign::Zero`].
+    #[inline(always)]
+    pub fn is_zero(self) -> bool {
+        self == Sign::Zero
+    }
+}
+
+/// Largest admissible coordinate magnitude: `2^120` (about `1.33e36`).
+///
+/// The insphere determinant is a degree-5 polynomial in coordinate differences; with magnitudes
+/// below `2^120` no product or expansion component of Shewchuk's arithmetic (including Dekker's
+/// splitting by `2^27 + 1`) can overflow.
+pub const MAX_ALLOWED_VALUE: f64 = 1.329_227_995_784_915_9e36; // 2^120
+/// Smallest admissible non-zero coordinate magnitude: `2^-120` (about `7.52e-37`).
+///
+/// Every non-zero difference of admissible coordinates is a multiple of `2^(-120-52)`, so every
+/// component of the degree-5 insphere expansion is a multiple of `2^-860`, far above the
+/// subnormal range where Shewchuk's two-product would stop being exact. Zero is admissible.
+pub const MIN_ALLOWED_VALUE: f64 = 7.523_163_845_262_64e-37; // 2^-120
+
+/// Why a coordinate is not admissible for the exact predicates.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub enum InputError {
+    /// The coordinate is NaN.
+    NaN,
+    /// The coordinate is `+inf` or `-inf`.
+    Infinite(f64),
+    /// `|x| > MAX_ALLOWED_VALUE`.
+    TooLarge(f64),
+    /// `0 < |x| < MIN_ALLOWED_VALUE`.
+    TooSmall(f64),
+}
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            InputError::NaN => write!(f, "coordinate is NaN"),
+            InputError::Infinite(x) => write!(f, "coordinate is infinite ({x})"),
+            InputError::TooLarge(x) => write!(
+                f,
+                "coordinate {x:e} exceeds the exact-predicate range (|x| <= {MAX_ALLOWED_VALUE:e})"
+            ),
+            InputError::TooSmall(x) => write!(
+                f,
+                "coordinate {x:e} is non-zero but below the exact-predicate range (|x| >= {MIN_ALLOWED_VALUE:e})"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// Checks that one coordinate is admissible: finite, and zero or of magnitude in
+/// [`MIN_ALLOWED_VALUE`, `MAX_ALLOWED_VALUE`].
+#[inline]
+pub fn check_coord(x: f64) -> Result<(), InputError> {
+    if x.is_nan() {
+        return Err(InputError::NaN);
+    }
+    if x.is_infinite() {
+        return Err(InputError::Infinite(x));
+    }
+    let a = x.abs();
+    if a > MAX_ALLOWED_VALUE {
+        return Err(InputError::TooLarge(x));
+    }
+    if a != 0.0 && a < MIN_ALLOWED_VALUE {
+        return Err(InputError::TooSmall(x));
+    }
+    Ok(())
+}
+
+/// Checks the three coordinates of a 3D point; the error carries the axis (0, 1, 2).
+pub fn check_point3(p: DVec3) -> Result<(), (usize, InputError)> {
+    for (axis, x) in p.to_array().into_iter().enumerate() {
+        check_coord(x).map_err(|e| (axis, e))?;
+    }
+    Ok(())
+}
+
+/// Checks the two coordinates of a 2D point; the error carries the axis (0, 1).
+pub fn check_point2(p: DVec2) -> Result<(), (usize, InputError)> {
+    for (axis, x) in p.to_array().into_iter().enumerate() {
+        check_coord(x).map_err(|e| (axis, e))?;
+    }
+    Ok(())
+}
+
+#[inline(always)]
+fn c2(p: DVec2) -> Coord<f64> {
+    Coord { x: p.x, y: p.y }
+}
+#[inline(always)]
+fn c3(p: DVec3) -> Coord3D<f64> {
+    Coord3D {
+        x: p.x,
+        y: p.y,
+        z: p.z,
+    }
+}
+
+/// Exact sign of `det[b - a, c - a]`: positive when `a, b, c` are counter-clockwise.
+#[inline]
+pub fn orient2d(a: DVec2, b: DVec2, c: DVec2) -> Sign {
+    // robust::orient2d is positive for counter-clockwise: same convention.
+    Sign::of(robust::orient2d(c2(a), c2(b), c2(c)))
+}
+
+/// Exact sign of `det[b - a, c - a, d - a]` (positive for the right-handed unit tetrahedron).
+#[inline]
+pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Sign {
+    // robust::orient3d(a,b,c,d) = det[a-d, b-d, c-d] = -det[b-a, c-a, d-a].
+    Sign::of(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).neg()
+}
+
+/// Exact incircle sign: positive when `d` is strictly inside the circle `abc` and `abc` is
+/// counter-clockwise.
+#[inline]
+pub fn incircle(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> Sign {
+    Sign::of(robust::incircle(c2(a), c2(b), c2(c), c2(d)))
+}
+
+/// Exact insphere sign: positive when `e` is strictly inside the sphere `abcd` and
+/// [`orient3d`]`(a, b, c, d)` is positive.
+#[inline]
+pub fn insphere(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Sign {
+    // robust::insphere is positive for e inside when robust::orient3d(a,b,c,d) > 0, which is our
+    // negative orientation: the two conventions differ by a sign.
+    Sign::of(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(e))).neg()
+}
+
+/// Raw value of the floating-point [`orient3d`] determinant (no guarantee on its sign). Useful for
+/// constructions and heuristics, never for decisions.
+#[inline]
+pub fn orient3d_approx(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
+    (b - a).dot((c - a).cross(d - a))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64, z: f64) -> DVec3 {
+        DVec3::new(x, y, z)
+    }
+
+    #[test]
+    fn conventions() {
+        let (o, x, y, z) = (v(0., 0., 0.), v(1., 0., 0.), v(0., 1., 0.), v(0., 0., 1.));
+        assert_eq!(orient3d(o, x, y, z), Sign::Positive);
+        assert_eq!(orient3d(o, y, x, z), Sign::Negative);
+        assert_eq!(orient3d(o, x, y, v(3., 4., 0.)), Sign::Zero);
+        // centre of the circumsphere is inside, a far point is outside
+        assert_eq!(insphere(o, x, y, z, v(0.5, 0.5, 0.5)), Sign::Positive);
+        assert_eq!(insphere(o, x, y, z, v(5., 5., 5.)), Sign::Negative);
+        assert_eq!(insphere(o, x, y, z, v(1., 1., 0.)), Sign::Zero);
+        assert_eq!(insphere(o, y, x, z, v(0.5, 0.5, 0.5)), Sign::Negative);
+        let (a, b, c) = (DVec2::ZERO, DVec2::X, DVec2::Y);
+        assert_eq!(orient2d(a, b, c), Sign::Positive);
+        assert_eq!(orient2d(a, c, b), Sign::Negative);
+        assert_eq!(incircle(a, b, c, DVec2::new(0.4, 0.4)), Sign::Positive);
+        assert_eq!(incircle(a, b, c, DVec2::new(1.0, 1.0)), Sign::Zero);
+        assert_eq!(incircle(a, b, c, DVec2::new(2.0, 1.0)), Sign::Negative);
+    }
+
+    #[test]
+    fn input_errors() {
+        assert_eq!(check_coord(f64::NAN), Err(InputError::NaN));
+        assert!(matches!(
+            check_coord(f64::INFINITY),
+            Err(InputError::Infinite(_))
+        ));
+        assert!(matches!(check_coord(1e37), Err(InputError::TooLarge(_))));
+        assert!(matches!(check_coord(-1e-37), Err(InputError::TooSmall(_))));
+        assert_eq!(check_coord(0.0), Ok(()));
+        assert_eq!(check_coord(-0.0), Ok(()));
+        assert_eq!(check_coord(MAX_ALLOWED_VALUE), Ok(()));
+        assert_eq!(check_coord(MIN_ALLOWED_VALUE), Ok(()));
+        assert_eq!(MAX_ALLOWED_VALUE, 2f64.powi(120));
+        assert_eq!(MIN_ALLOWED_VALUE, 2f64.powi(-120));
+        assert_eq!(
+            check_point3(v(0.0, f64::NAN, 1.0)),
+            Err((1, InputError::NaN))
+        );
+    }
+}
