@@ -1,1 +1,100 @@
-fn main() {}
+//! Workspace automation: `cargo xtask bench delaunay` (ours against CGAL, side by side) and
+//! `cargo xtask reproduce <chapter>` (the thesis experiments, to come).
+
+mod bench;
+mod measure;
+mod points;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Workspace automation for vcvt.
+#[derive(Debug, Parser)]
+#[command(name = "cargo xtask", bin_name = "cargo xtask")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum Cmd {
+    /// Benchmarks against the peer programs, on the same machine and the same inputs.
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
+    /// Reproduce the experiments of one thesis chapter (none exists yet).
+    Reproduce {
+        /// ch3, ch4, ch5 or ch6
+        chapter: String,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum BenchWhat {
+    /// 3D Delaunay: `vcvt delaunay` against CGAL's Delaunay_triangulation_3 (seq and TBB).
+    Delaunay(bench::DelaunayArgs),
+}
+
+/// Chapters whose experiments are planned (they arrive with later issues).
+const PLANNED_CHAPTERS: [&str; 4] = ["ch3", "ch4", "ch5", "ch6"];
+
+fn reproduce(chapter: &str) -> ExitCode {
+    if PLANNED_CHAPTERS.contains(&chapter) {
+        eprintln!("cargo xtask reproduce {chapter}: no experiment for {chapter} exists yet.");
+    } else {
+        eprintln!("cargo xtask reproduce {chapter}: unknown chapter.");
+    }
+    eprintln!(
+        "No chapter experiment is implemented yet; planned: {} (they come with later issues).",
+        PLANNED_CHAPTERS.join(", ")
+    );
+    eprintln!("Nothing was run and no output was written.");
+    ExitCode::from(2)
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.cmd {
+        Cmd::Bench {
+            what: BenchWhat::Delaunay(args),
+        } => match bench::delaunay(&args) {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        },
+        Cmd::Reproduce { chapter } => reproduce(&chapter),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn cli_is_well_formed() {
+        Cli::command().debug_assert();
+        let c =
+            Cli::try_parse_from(["xtask", "bench", "delaunay", "--quick", "--runs", "1"]).unwrap();
+        match c.cmd {
+            Cmd::Bench {
+                what: BenchWhat::Delaunay(a),
+            } => {
+                assert!(a.quick);
+                assert_eq!(a.runs, 1);
+                assert_eq!(a.out, std::path::PathBuf::from("bench-out"));
+            }
+            other => panic!("parsed {other:?}"),
+        }
+    }
+
+    #[test]
+    fn reproduce_says_nothing_exists_yet() {
+        assert_eq!(reproduce("ch4"), ExitCode::from(2));
+        assert_eq!(reproduce("ch9"), ExitCode::from(2));
+    }
+}

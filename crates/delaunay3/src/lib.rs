@@ -1,1 +1,815 @@
-pub fn placeholder() {}
+//! Fast, exact, incremental 3D Delaunay triangulation.
+//!
+//! * Bowyer-Watson insertion with an infinite vertex, exact predicates and Simulation of
+//!   Simplicity from [`geom_predicates`]: co-spherical and coplanar input (lattices, grids) is
+//!   triangulated exactly, as the Delaunay triangulation of symbolically perturbed points.
+//! * Insertion order by BRIO with Hilbert-sorted rounds ([`sort`]); point location by a
+//!   visibility walk from the last created tetrahedron.
+//! * Compact storage: `[u32; 4]` vertices and `[u32; 4]` neighbours (with the back face encoded)
+//!   per tetrahedron, one flag byte, 32 + 1 bytes a tetrahedron.
+//! * Parallel insertion (rayon): each BRIO round is cut into spatially coherent pieces of its
+//!   Hilbert order, inserted concurrently under per-tetrahedron locks; points whose cavity meets
+//!   another thread's are inserted afterwards, sequentially (geogram's PDEL scheme, simplified).
+//!
+//! Thesis section 2.3.1 (Delaunay triangulation) and 2.4.1 (Voronoi duality).
+//!
+//! ```
+//! use delaunay3::{Triangulation, BuildOptions};
+//! use glam::DVec3;
+//! let pts = vec![
+//!     DVec3::new(0.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0),
+//!     DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.0, 0.0, 1.0), DVec3::new(1.0, 1.0, 1.0),
+//! ];
+//! let t = Triangulation::build(pts, &BuildOptions::default()).unwrap();
+//! assert_eq!(t.num_finite_tets(), 2);
+//! t.validate().unwrap();
+//! ```
+#![deny(missing_docs)]
+
+mod insert;
+pub mod sort;
+mod validate;
+mod voronoi;
+
+pub use insert::INF;
+pub use validate::ValidationError;
+pub use voronoi::{circumcenter, VoronoiCell, VoronoiFace};
+
+use geom_predicates::{orient2d, orient3d, InputError, Sign};
+use glam::{DVec2, DVec3};
+use insert::{enc, tet_of, Abort, Inserted, Store, Worker};
+use rayon::prelude::*;
+use sort::Brio;
+use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
+
+/// Build options.
+#[derive(Clone, Debug, Default)]
+pub struct BuildOptions {
+    /// Threads for the construction: 0 = rayon's current pool (all cores by default), 1 =
+    /// sequential.
+    pub threads: usize,
+    /// Seed of the insertion order's shuffle (the triangulation itself does not depend on it,
+    /// since the perturbation is by index; only the construction time does).
+    pub seed: u64,
+}
+
+/// Why a triangulation could not be built.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BuildError {
+    /// Point `index` has an inadmissible coordinate on `axis` (0 = x, 1 = y, 2 = z).
+    InvalidCoordinate {
+        /// Index of the point in the input.
+        index: usize,
+        /// Axis of the bad coordinate.
+        axis: usize,
+        /// What is wrong with it.
+        error: InputError,
+    },
+    /// Fewer than 4 distinct points.
+    TooFewDistinct {
+        /// Number of distinct points.
+        distinct: usize,
+    },
+    /// All points lie on one line.
+    AllCollinear,
+    /// All points lie in one plane: there is no 3D triangulation.
+    AllCoplanar,
+    /// More points than the u32 handles allow (about 150 million tetrahedra bound the input).
+    TooManyPoints {
+        /// Number of input points.
+        n: usize,
+    },
+}
+
+impl std::fmt::Display for BuildError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BuildError::InvalidCoordinate { index, axis, error } => write!(
+                f,
+                "point {index}: {} coordinate: {error}",
+                ["x", "y", "z"][*axis]
+            ),
+            BuildError::TooFewDistinct { distinct } => write!(
+                f,
+                "a 3D triangulation needs at least 4 distinct points, got {distinct}"
+            ),
+            BuildError::AllCollinear => write!(f, "all points are collinear"),
+            BuildError::AllCoplanar => write!(f, "all points are coplanar"),
+            BuildError::TooManyPoints { n } => {
+                write!(f, "{n} points exceed the supported maximum of {MAX_POINTS}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for BuildError {}
+
+/// Largest supported number of input points (tetrahedron handles are 30-bit in the neighbour
+/// encoding: about 7 tetrahedra a point fit).
+pub const MAX_POINTS: usize = 150_000_000;
+
+/// An input point that coincides exactly with an earlier inserted one.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Duplicate {
+    /// Index of the duplicate point (not a vertex of the triangulation).
+    pub index: u32,
+    /// Index of the vertex it coincides with.
+    pub of: u32,
+}
+
+/// Compressed vertex adjacency (Delaunay graph): the neighbours of `v` are
+/// `neighbors[offsets[v]..offsets[v+1]]`, sorted; duplicates have none.
+#[derive(Clone, Debug, Default)]
+pub struct Adjacency {
+    /// `n + 1` offsets.
+    pub offsets: Vec<u32>,
+    /// Concatenated sorted neighbour lists.
+    pub neighbors: Vec<u32>,
+}
+
+impl Adjacency {
+    /// The Delaunay neighbours of vertex `v`.
+    pub fn of(&self, v: u32) -> &[u32] {
+        &self.neighbors[self.offsets[v as usize] as usize..self.offsets[v as usize + 1] as usize]
+    }
+}
+
+/// A 3D Delaunay triangulation of a point set (with an infinite vertex closing it into a
+/// triangulation of the 3-sphere).
+pub struct Triangulation {
+    points: Vec<DVec3>,
+    tv: Vec<[u32; 4]>,
+    tn: Vec<[u32; 4]>,
+    flags: Vec<AtomicU8>,
+    vtet: Vec<u32>,
+    dups: Vec<Duplicate>,
+    brio: Brio,
+    n_finite: usize,
+    opts: BuildOptions,
+    /// Points inserted by the parallel phase / deferred to the sequential one (last build).
+    stats: BuildStats,
+}
+
+/// Counters of the last construction.
+#[derive(Clone, Debug, Default)]
+pub struct BuildStats {
+    /// Points inserted by parallel workers.
+    pub parallel_inserted: usize,
+    /// Points a parallel worker gave up (cavity met another worker's) and that were inserted
+    /// sequentially afterwards.
+    pub deferred: usize,
+    /// Times the storage had to grow beyond its initial estimate.
+    pub regrowths: usize,
+}
+
+/// What a parallel worker hands back: deferred points, duplicates, unused slots, insertions.
+type WorkerResult = (Vec<u32>, Vec<Duplicate>, Vec<u32>, usize);
+
+/// Expected tetrahedra for `n` points: uniform random points give about 6.7 n.
+fn estimate_tets(n: usize) -> usize {
+    n * 69 / 10 + 1024
+}
+
+impl Triangulation {
+    /// Triangulates `points` (taken by value: the triangulation keeps them, no copy).
+    pub fn build(points: Vec<DVec3>, opts: &BuildOptions) -> Result<Self, BuildError> {
+        let mut t = Triangulation {
+            points,
+            tv: Vec::new(),
+            tn: Vec::new(),
+            flags: Vec::new(),
+            vtet: Vec::new(),
+            dups: Vec::new(),
+            brio: Brio::default(),
+            n_finite: 0,
+            opts: opts.clone(),
+            stats: BuildStats::default(),
+        };
+        t.triangulate()?;
+        Ok(t)
+    }
+
+    /// Triangulates a copy of `points`.
+    pub fn from_slice(points: &[DVec3], opts: &BuildOptions) -> Result<Self, BuildError> {
+        Self::build(points.to_vec(), opts)
+    }
+
+    /// Re-triangulates after the points moved (a CVT iteration): reuses every allocation and,
+    /// when the number of points is unchanged, the previous insertion order (the points moved a
+    /// little, so it is still spatially coherent).
+    pub fn rebuild(&mut self, points: &[DVec3]) -> Result<(), BuildError> {
+        if points.len() != self.points.len() {
+            self.brio = Brio::default();
+        }
+        self.points.clear();
+        self.points.extend_from_slice(points);
+        self.triangulate()
+    }
+
+    fn check_input(&self) -> Result<(), BuildError> {
+        let n = self.points.len();
+        if n > MAX_POINTS {
+            return Err(BuildError::TooManyPoints { n });
+        }
+        let bad = self
+            .points
+            .par_iter()
+            .enumerate()
+            .filter_map(|(i, &p)| geom_predicates::check_point3(p).err().map(|e| (i, e)))
+            .min_by_key(|(i, _)| *i);
+        if let Some((index, (axis, error))) = bad {
+            return Err(BuildError::InvalidCoordinate { index, axis, error });
+        }
+        Ok(())
+    }
+
+    fn threads(&self) -> usize {
+        match self.opts.threads {
+            0 => rayon::current_num_threads(),
+            t => t,
+        }
+    }
+
+    fn triangulate(&mut self) -> Result<(), BuildError> {
+        self.check_input()?;
+        let threads = self.threads();
+        let n = self.points.len();
+        if self.brio.order.len() != n {
+            self.brio = sort::brio_order(&self.points, self.opts.seed, threads > 1);
+        }
+        self.dups.clear();
+        self.stats = BuildStats::default();
+        self.vtet.clear();
+        self.n_finite = 0;
+        let first = self.initial_simplex()?;
+        // Internally, vertex i is the i-th point of the insertion order: the points are permuted
+        // in place into that order, so that tetrahedra created close in time reference points
+        // close in memory. Everything is mapped back to input indices by `finish`.
+        permute_gather(&mut self.points, &self.brio.order);
+        // storage
+        let cap = estimate_tets(n);
+        self.tv.clear();
+        self.tv.resize(cap, [0; 4]);
+        self.tn.clear();
+        self.tn.resize(cap, [0; 4]);
+        self.flags.clear();
+        self.flags.resize_with(cap, || AtomicU8::new(0));
+        self.init_tets(first);
+        let next = AtomicUsize::new(5);
+        let mut seq = Worker::new(self.store(), &next, false, 0, 0);
+        let rounds = self.brio.rounds.clone();
+        let mut pos = 4;
+        let par_min = 4096 * threads;
+        for w in rounds.windows(2) {
+            let (s, e) = (w[0].max(pos), w[1]);
+            if s >= e {
+                continue;
+            }
+            if threads > 1 && e - s >= par_min {
+                self.parallel_round(s as u32..e as u32, &mut seq, &next, threads);
+            } else {
+                for pi in s as u32..e as u32 {
+                    self.insert_seq(&mut seq, &next, pi);
+                }
+            }
+            pos = e;
+        }
+        let free = std::mem::take(&mut seq.free);
+        drop(seq);
+        let used = next.load(Ordering::Relaxed).min(self.tv.len());
+        self.finish(used, free);
+        Ok(())
+    }
+
+    fn store(&mut self) -> Store {
+        Store {
+            tv: self.tv.as_mut_ptr(),
+            tn: self.tn.as_mut_ptr(),
+            flags: self.flags.as_ptr(),
+            pts: self.points.as_ptr(),
+            orig: self.brio.order.as_ptr(),
+            cap: self.tv.len(),
+        }
+    }
+
+    fn grow(&mut self) {
+        let cap = self.tv.len() + self.tv.len() / 8 + 4096;
+        self.tv.resize(cap, [0; 4]);
+        self.tn.resize(cap, [0; 4]);
+        self.flags.resize_with(cap, || AtomicU8::new(0));
+        self.stats.regrowths += 1;
+    }
+
+    fn insert_seq(&mut self, w: &mut Worker<'_>, next: &AtomicUsize, pi: u32) {
+        let p = self.points[pi as usize];
+        loop {
+            match w.insert(pi, p) {
+                Ok(Inserted::Vertex) => return,
+                Ok(Inserted::Duplicate(of)) => {
+                    self.dups.push(Duplicate { index: pi, of });
+                    return;
+                }
+                Err(Abort::Full) => {
+                    debug_assert!(next.load(Ordering::Relaxed) >= self.tv.len());
+                    self.grow();
+                    w.rebind(self.store());
+                }
+                Err(Abort::Locked) => unreachable!("no locks in sequential mode"),
+            }
+        }
+    }
+
+    fn parallel_round(
+        &mut self,
+        range: std::ops::Range<u32>,
+        seq: &mut Worker<'_>,
+        next: &AtomicUsize,
+        threads: usize,
+    ) {
+        let all: Vec<u32> = range.collect();
+        let pts = &all[..];
+        // make sure the round cannot run out of slots in the common case
+        let need = next.load(Ordering::Relaxed) + pts.len() * 68 / 10 + 1024 * threads;
+        while self.tv.len() < need {
+            self.grow();
+        }
+        let cap_round = self.tv.len();
+        seq.rebind(self.store());
+        let store = self.store();
+        let chunk = pts.len().div_ceil(threads);
+        let pieces: Vec<&[u32]> = pts.chunks(chunk).collect();
+        // a start tetrahedron near each piece
+        let hints: Vec<u32> = pieces
+            .iter()
+            .map(|c| {
+                let h = seq.locate(self.points[c[0] as usize]).unwrap_or(seq.hint);
+                seq.hint = h;
+                h
+            })
+            .collect();
+        let results: Vec<WorkerResult> = pieces
+            .par_iter()
+            .zip(hints.par_iter())
+            .enumerate()
+            .map(|(k, (piece, &hint))| {
+                let mut w = Worker::new(store, next, true, k as u8 + 1, hint);
+                let mut deferred = Vec::new();
+                let mut dups = Vec::new();
+                let mut done = 0;
+                let mut full = false;
+                for &pi in piece.iter() {
+                    if full {
+                        deferred.push(pi);
+                        continue;
+                    }
+                    // SAFETY: points are read-only during the construction.
+                    let p = unsafe { *store.pts.add(pi as usize) };
+                    match w.insert(pi, p) {
+                        Ok(Inserted::Vertex) => done += 1,
+                        Ok(Inserted::Duplicate(of)) => dups.push(Duplicate { index: pi, of }),
+                        Err(Abort::Locked) => deferred.push(pi),
+                        Err(Abort::Full) => {
+                            full = true;
+                            deferred.push(pi);
+                        }
+                    }
+                }
+                (deferred, dups, std::mem::take(&mut w.free), done)
+            })
+            .collect();
+        // every slot below the capacity is now used or in a worker's free list
+        if next.load(Ordering::Relaxed) > cap_round {
+            next.store(cap_round, Ordering::Relaxed);
+        }
+        // hand the workers' unused slots to the sequential worker (unlocked)
+        for (_, dups, free, done) in &results {
+            self.dups.extend_from_slice(dups);
+            self.stats.parallel_inserted += done;
+            for &t in free {
+                self.flags[t as usize].store(0, Ordering::Relaxed);
+                seq.free.push(t);
+            }
+        }
+        for (deferred, ..) in &results {
+            self.stats.deferred += deferred.len();
+            for &pi in deferred {
+                self.insert_seq(seq, next, pi);
+            }
+        }
+    }
+
+    /// Finds four affinely independent points early in the insertion order and moves them to
+    /// the front. Returns them, positively oriented.
+    fn initial_simplex(&mut self) -> Result<[u32; 4], BuildError> {
+        let pts = &self.points;
+        let order = &mut self.brio.order;
+        let n = order.len();
+        if n == 0 {
+            return Err(BuildError::TooFewDistinct { distinct: 0 });
+        }
+        let a = pts[order[0] as usize];
+        let ib = (1..n).find(|&i| pts[order[i] as usize] != a);
+        let Some(ib) = ib else {
+            return Err(BuildError::TooFewDistinct { distinct: 1 });
+        };
+        let b = pts[order[ib] as usize];
+        let collinear = |c: DVec3| {
+            let xy = |p: DVec3| DVec2::new(p.x, p.y);
+            let yz = |p: DVec3| DVec2::new(p.y, p.z);
+            let zx = |p: DVec3| DVec2::new(p.z, p.x);
+            orient2d(xy(a), xy(b), xy(c)).is_zero()
+                && orient2d(yz(a), yz(b), yz(c)).is_zero()
+                && orient2d(zx(a), zx(b), zx(c)).is_zero()
+        };
+        let ic = (ib + 1..n).find(|&i| !collinear(pts[order[i] as usize]));
+        let Some(ic) = ic else {
+            let distinct = count_distinct(pts);
+            return Err(if distinct < 4 {
+                BuildError::TooFewDistinct { distinct }
+            } else {
+                BuildError::AllCollinear
+            });
+        };
+        let c = pts[order[ic] as usize];
+        let id = (ic + 1..n).find(|&i| !orient3d(a, b, c, pts[order[i] as usize]).is_zero());
+        let Some(id) = id else {
+            let distinct = count_distinct(pts);
+            return Err(if distinct < 4 {
+                BuildError::TooFewDistinct { distinct }
+            } else {
+                BuildError::AllCoplanar
+            });
+        };
+        // move the four to the front, keeping the rest in order
+        let chosen = [order[0], order[ib], order[ic], order[id]];
+        let mut w = 1;
+        for r in 1..n {
+            if r == ib || r == ic || r == id {
+                continue;
+            }
+            order[w] = order[r];
+            w += 1;
+        }
+        order.copy_within(1..n - 3, 4);
+        order[..4].copy_from_slice(&chosen);
+        // internal ids of the four are 0..4 once the points are permuted
+        let mut s = [0, 1, 2, 3];
+        if orient3d(a, b, c, pts[chosen[3] as usize]) == Sign::Negative {
+            s.swap(2, 3);
+        }
+        Ok(s)
+    }
+
+    fn init_tets(&mut self, s: [u32; 4]) {
+        self.tv[0] = s;
+        for f in 0..4 {
+            let mut v = s;
+            v[f] = INF;
+            v.swap((f + 1) % 4, (f + 2) % 4);
+            self.tv[1 + f] = v;
+            self.tn[0][f] = enc(1 + f as u32, f);
+            self.tn[1 + f][f] = enc(0, f);
+        }
+        // infinite tets: link faces that share three vertices
+        for a in 1..5usize {
+            for b in 1..5usize {
+                if a == b {
+                    continue;
+                }
+                for fa in 0..4 {
+                    if self.tv[a][fa] == INF {
+                        continue;
+                    }
+                    let face: Vec<u32> =
+                        (0..4).filter(|&k| k != fa).map(|k| self.tv[a][k]).collect();
+                    if let Some(fb) = (0..4).find(|&fb| {
+                        (0..4)
+                            .filter(|&k| k != fb)
+                            .all(|k| face.contains(&self.tv[b][k]))
+                    }) {
+                        self.tn[a][fa] = enc(b as u32, fb);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Compacts the storage (moves the last tetrahedra into the holes left by unused slots),
+    /// counts finite tetrahedra and computes one incident tetrahedron per vertex.
+    fn finish(&mut self, used: usize, mut free: Vec<u32>) {
+        free.sort_unstable();
+        free.dedup();
+        let holes: Vec<u32> = free.into_iter().filter(|&t| (t as usize) < used).collect();
+        let mut end = used;
+        let (mut lo, mut hi) = (0, holes.len());
+        while lo < hi {
+            // drop the holes at the end of the used range
+            while hi > lo && holes[hi - 1] as usize == end - 1 {
+                hi -= 1;
+                end -= 1;
+            }
+            if lo >= hi {
+                break;
+            }
+            // end - 1 is live: move it into the lowest hole
+            let (src, dst) = (end - 1, holes[lo] as usize);
+            lo += 1;
+            self.tv[dst] = self.tv[src];
+            self.tn[dst] = self.tn[src];
+            for f in 0..4 {
+                let e = self.tn[dst][f];
+                self.tn[tet_of(e) as usize][insert::face_of(e)] = enc(dst as u32, f);
+            }
+            end -= 1;
+        }
+        self.tv.truncate(end);
+        self.tn.truncate(end);
+        self.flags.truncate(end);
+        self.tv.shrink_to_fit();
+        self.tn.shrink_to_fit();
+        self.flags.shrink_to_fit();
+        // back to input indices
+        let order = &self.brio.order;
+        self.tv.par_iter_mut().for_each(|v| {
+            for x in v.iter_mut() {
+                if *x != INF {
+                    *x = order[*x as usize];
+                }
+            }
+        });
+        permute_scatter(&mut self.points, order);
+        for d in self.dups.iter_mut() {
+            d.index = order[d.index as usize];
+            d.of = order[d.of as usize];
+        }
+        self.n_finite = self.tv.par_iter().filter(|v| !v.contains(&INF)).count();
+        let mut vtet = std::mem::take(&mut self.vtet);
+        vtet.clear();
+        vtet.resize(self.points.len(), insert::NO_TET);
+        for (t, v) in self.tv.iter().enumerate() {
+            for &x in v {
+                if x != INF {
+                    vtet[x as usize] = t as u32;
+                }
+            }
+        }
+        self.vtet = vtet;
+        self.dups.sort_unstable();
+    }
+
+    // ------------------------------------------------------------------ queries
+
+    /// The input points (vertex `i` is point `i`).
+    pub fn points(&self) -> &[DVec3] {
+        &self.points
+    }
+    /// Number of input points.
+    pub fn num_points(&self) -> usize {
+        self.points.len()
+    }
+    /// Number of distinct points (= vertices).
+    pub fn num_distinct(&self) -> usize {
+        self.points.len() - self.dups.len()
+    }
+    /// Input points that coincide with an inserted one, sorted by index.
+    pub fn duplicates(&self) -> &[Duplicate] {
+        &self.dups
+    }
+    /// Is point `v` a vertex (not a duplicate)?
+    pub fn is_vertex(&self, v: u32) -> bool {
+        self.vtet[v as usize] != insert::NO_TET
+    }
+    /// Counters of the last construction.
+    pub fn stats(&self) -> &BuildStats {
+        &self.stats
+    }
+    /// Number of tetrahedra, infinite ones included.
+    pub fn num_tets(&self) -> usize {
+        self.tv.len()
+    }
+    /// Number of finite tetrahedra.
+    pub fn num_finite_tets(&self) -> usize {
+        self.n_finite
+    }
+    /// Vertices of tetrahedron `t` (may contain [`INF`]); positively oriented.
+    #[inline]
+    pub fn tet(&self, t: u32) -> [u32; 4] {
+        self.tv[t as usize]
+    }
+    /// Does tetrahedron `t` have the infinite vertex?
+    #[inline]
+    pub fn is_infinite(&self, t: u32) -> bool {
+        self.tv[t as usize].contains(&INF)
+    }
+    /// The tetrahedron across face `f` (opposite vertex `f`) of `t`.
+    #[inline]
+    pub fn neighbor(&self, t: u32, f: usize) -> u32 {
+        tet_of(self.tn[t as usize][f])
+    }
+    /// The face of `neighbor(t, f)` that is shared with `t`.
+    #[inline]
+    pub fn neighbor_face(&self, t: u32, f: usize) -> usize {
+        insert::face_of(self.tn[t as usize][f])
+    }
+    /// The finite tetrahedra.
+    pub fn finite_tets(&self) -> impl Iterator<Item = [u32; 4]> + '_ {
+        self.tv.iter().copied().filter(|v| !v.contains(&INF))
+    }
+    /// One tetrahedron incident to vertex `v` (`None` for a duplicate).
+    pub fn vertex_tet(&self, v: u32) -> Option<u32> {
+        let t = self.vtet[v as usize];
+        (t != insert::NO_TET).then_some(t)
+    }
+
+    /// Appends the tetrahedra incident to `v` (infinite ones included) to `out`.
+    pub fn incident_tets(&self, v: u32, out: &mut Vec<u32>) {
+        let start = out.len();
+        let Some(t0) = self.vertex_tet(v) else {
+            return;
+        };
+        out.push(t0);
+        let mut i = start;
+        while i < out.len() {
+            let t = out[i];
+            i += 1;
+            let tv = self.tv[t as usize];
+            for f in 0..4 {
+                if tv[f] == v {
+                    continue;
+                }
+                let m = self.neighbor(t, f);
+                if !out[start..].contains(&m) {
+                    out.push(m);
+                }
+            }
+        }
+    }
+
+    /// Appends the Delaunay neighbours of `v` (finite vertices, unsorted) to `out`; returns
+    /// `true` when `v` is on the convex hull (adjacent to the infinite vertex).
+    pub fn vertex_neighbors(&self, v: u32, out: &mut Vec<u32>) -> bool {
+        let mut tets = Vec::with_capacity(32);
+        self.incident_tets(v, &mut tets);
+        let start = out.len();
+        let mut hull = false;
+        for &t in &tets {
+            for &x in &self.tv[t as usize] {
+                if x == INF {
+                    hull = true;
+                } else if x != v && !out[start..].contains(&x) {
+                    out.push(x);
+                }
+            }
+        }
+        hull
+    }
+
+    /// Is `v` a vertex of the convex hull?
+    pub fn is_hull_vertex(&self, v: u32) -> bool {
+        let mut tets = Vec::with_capacity(32);
+        self.incident_tets(v, &mut tets);
+        tets.iter().any(|&t| self.is_infinite(t))
+    }
+
+    /// The Delaunay graph as compressed adjacency lists (computed in parallel).
+    pub fn adjacency(&self) -> Adjacency {
+        let lists: Vec<Vec<u32>> = (0..self.points.len() as u32)
+            .into_par_iter()
+            .map_init(
+                || Vec::with_capacity(32),
+                |tets, v| {
+                    tets.clear();
+                    let mut out = Vec::new();
+                    if self.vertex_tet(v).is_some() {
+                        self.incident_tets(v, tets);
+                        for &t in tets.iter() {
+                            for &x in &self.tv[t as usize] {
+                                if x != INF && x != v {
+                                    out.push(x);
+                                }
+                            }
+                        }
+                        out.sort_unstable();
+                        out.dedup();
+                    }
+                    out
+                },
+            )
+            .collect();
+        let mut offsets = Vec::with_capacity(lists.len() + 1);
+        offsets.push(0u32);
+        let mut neighbors = Vec::with_capacity(lists.iter().map(Vec::len).sum());
+        for l in lists {
+            neighbors.extend_from_slice(&l);
+            offsets.push(neighbors.len() as u32);
+        }
+        Adjacency { offsets, neighbors }
+    }
+
+    /// Every finite Delaunay edge once, as `[a, b]` with `a < b`, sorted.
+    pub fn edges(&self) -> Vec<[u32; 2]> {
+        let adj = self.adjacency();
+        let mut out = Vec::with_capacity(adj.neighbors.len() / 2);
+        for v in 0..self.points.len() as u32 {
+            for &w in adj.of(v) {
+                if v < w {
+                    out.push([v, w]);
+                }
+            }
+        }
+        out
+    }
+
+    /// Exhaustive validity check (exact): see [`ValidationError`].
+    pub fn validate(&self) -> Result<(), ValidationError> {
+        validate::validate(self)
+    }
+
+    /// Raw neighbour array (encoded `tet << 2 | face`), for the validation module.
+    pub(crate) fn raw_neighbors(&self) -> &[[u32; 4]] {
+        &self.tn
+    }
+}
+
+/// In place: `a[i] <- a[order[i]]` (cycle following; `order` is a permutation).
+fn permute_gather<T: Copy>(a: &mut [T], order: &[u32]) {
+    let n = a.len();
+    let mut done = vec![0u64; n.div_ceil(64)];
+    for i in 0..n {
+        if done[i / 64] >> (i % 64) & 1 != 0 {
+            continue;
+        }
+        let tmp = a[i];
+        let mut j = i;
+        loop {
+            done[j / 64] |= 1 << (j % 64);
+            let k = order[j] as usize;
+            if k == i {
+                a[j] = tmp;
+                break;
+            }
+            a[j] = a[k];
+            j = k;
+        }
+    }
+}
+
+/// In place: `a[order[i]] <- a[i]` (the inverse of [`permute_gather`]).
+fn permute_scatter<T: Copy>(a: &mut [T], order: &[u32]) {
+    let n = a.len();
+    let mut done = vec![0u64; n.div_ceil(64)];
+    for i in 0..n {
+        if done[i / 64] >> (i % 64) & 1 != 0 {
+            continue;
+        }
+        // the cycle i -> order[i] -> order[order[i]] ...
+        let mut carry = a[i];
+        let mut j = order[i] as usize;
+        done[i / 64] |= 1 << (i % 64);
+        while j != i {
+            std::mem::swap(&mut a[j], &mut carry);
+            done[j / 64] |= 1 << (j % 64);
+            j = order[j] as usize;
+        }
+        a[i] = carry;
+    }
+}
+
+fn count_distinct(pts: &[DVec3]) -> usize {
+    let mut v: Vec<[u64; 3]> = pts
+        .iter()
+        .map(|p| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()])
+        .map(|[x, y, z]| {
+            // +0.0 and -0.0 are the same point
+            let f = |b: u64| if b == 1u64 << 63 { 0 } else { b };
+            [f(x), f(y), f(z)]
+        })
+        .collect();
+    v.sort_unstable();
+    v.dedup();
+    v.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permutations_roundtrip() {
+        let mut r = sort::Rng::new(5);
+        let n = 1000;
+        let mut order: Vec<u32> = (0..n as u32).collect();
+        for i in (1..n).rev() {
+            let j = r.below(i + 1);
+            order.swap(i, j);
+        }
+        let orig: Vec<u64> = (0..n as u64).map(|i| i * 7 + 1).collect();
+        let mut a = orig.clone();
+        permute_gather(&mut a, &order);
+        for i in 0..n {
+            assert_eq!(a[i], orig[order[i] as usize]);
+        }
+        permute_scatter(&mut a, &order);
+        assert_eq!(a, orig);
+    }
+}

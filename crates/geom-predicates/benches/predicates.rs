@@ -1,3 +1,4 @@
+#![allow(missing_docs)]
 //! Criterion benchmarks of the predicate cascade: the filtered path and the exact path.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use geom_predicates::{insphere, insphere_sos, orient3d};

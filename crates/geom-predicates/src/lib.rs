@@ -59,7 +59,7 @@ impl Sign {
     /// The opposite sign.
     #[inline(always)]
     #[must_use]
-    pub fn neg(self) -> Sign {
+    pub fn reversed(self) -> Sign {
         match self {
             Sign::Negative => Sign::Positive,
             Sign::Zero => Sign::Zero,
@@ -88,12 +88,20 @@ impl Sign {
     }
 }
 
+impl std::ops::Neg for Sign {
+    type Output = Sign;
+    #[inline(always)]
+    fn neg(self) -> Sign {
+        self.reversed()
+    }
+}
+
 /// Largest admissible coordinate magnitude: `2^120` (about `1.33e36`).
 ///
 /// The insphere determinant is a degree-5 polynomial in coordinate differences; with magnitudes
 /// below `2^120` no product or expansion component of Shewchuk's arithmetic (including Dekker's
 /// splitting by `2^27 + 1`) can overflow.
-pub const MAX_ALLOWED_VALUE: f64 = 1.329_227_995_784_915_9e36; // 2^120
+pub const MAX_ALLOWED_VALUE: f64 = 1.329_227_995_784_916e36; // 2^120
 /// Smallest admissible non-zero coordinate magnitude: `2^-120` (about `7.52e-37`).
 ///
 /// Every non-zero difference of admissible coordinates is a multiple of `2^(-120-52)`, so every
@@ -193,7 +201,7 @@ pub fn orient2d(a: DVec2, b: DVec2, c: DVec2) -> Sign {
 #[inline]
 pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Sign {
     // robust::orient3d(a,b,c,d) = det[a-d, b-d, c-d] = -det[b-a, c-a, d-a].
-    Sign::of(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).neg()
+    Sign::of(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).reversed()
 }
 
 /// Exact incircle sign: positive when `d` is strictly inside the circle `abc` and `abc` is
@@ -209,7 +217,7 @@ pub fn incircle(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> Sign {
 pub fn insphere(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Sign {
     // robust::insphere is positive for e inside when robust::orient3d(a,b,c,d) > 0, which is our
     // negative orientation: the two conventions differ by a sign.
-    Sign::of(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(e))).neg()
+    Sign::of(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(e))).reversed()
 }
 
 /// Raw value of the floating-point [`orient3d`] determinant (no guarantee on its sign). Useful for

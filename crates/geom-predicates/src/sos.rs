@@ -53,7 +53,7 @@ fn insphere_sos_perturbed(p: [DVec3; 5], idx: [u32; 5]) -> Sign {
         let o = orient3d(q[0], q[1], q[2], q[3]);
         if !o.is_zero() {
             // d(det_ours)/d(delta_i) has sign -(-1)^i * orient3d(others), see module docs.
-            return if i % 2 == 0 { o.neg() } else { o };
+            return if i % 2 == 0 { o.reversed() } else { o };
         }
     }
     Sign::Zero
@@ -88,7 +88,7 @@ fn incircle_sos_perturbed(p: [DVec2; 4], idx: [u32; 4]) -> Sign {
         let o = orient2d(q[0], q[1], q[2]);
         if !o.is_zero() {
             // d(det_ours)/d(delta_i) has sign (-1)^i * orient2d(others).
-            return if i % 2 == 0 { o } else { o.neg() };
+            return if i % 2 == 0 { o } else { o.reversed() };
         }
     }
     Sign::Zero
@@ -104,7 +104,7 @@ pub fn orient3d_sos(p: [DVec3; 4], idx: [u32; 4]) -> Sign {
     }
     let rows: Vec<Vec<f64>> = p.iter().map(|q| q.to_array().to_vec()).collect();
     // orient3d_ours = -det[[p_i, 1]]: (-1)^d with d = 3.
-    em_perturbed(&rows, &idx).neg()
+    em_perturbed(&rows, &idx).reversed()
 }
 
 /// [`orient2d`] with symbolic perturbation of the coordinates (Edelsbrunner-Mücke): never
@@ -184,7 +184,7 @@ fn em_perturbed(rows: &[Vec<f64>], idx: &[u32]) -> Sign {
             .collect();
         let m = lifted_minor_sign(&q);
         if !m.is_zero() {
-            return if parity % 2 == 0 { m } else { m.neg() };
+            return if parity % 2 == 0 { m } else { m.reversed() };
         }
     }
     unreachable!("a full matching leaves the constant minor 1")
@@ -207,7 +207,7 @@ fn lifted_minor_sign(q: &[Vec<f64>]) -> Sign {
             DVec3::new(q[2][0], q[2][1], q[2][2]),
             DVec3::new(q[3][0], q[3][1], q[3][2]),
         )
-        .neg(),
+        .reversed(),
         _ => unreachable!(),
     }
 }
@@ -252,12 +252,12 @@ mod tests {
         let s = orient3d_sos([a, b, c, d], [0, 1, 2, 3]);
         assert_ne!(s, Sign::Zero);
         // swapping two points flips the sign (the perturbation follows the indices)
-        assert_eq!(orient3d_sos([b, a, c, d], [1, 0, 2, 3]), s.neg());
+        assert_eq!(orient3d_sos([b, a, c, d], [1, 0, 2, 3]), s.reversed());
         // all equal points
         assert_ne!(orient3d_sos([a, a, a, a], [3, 1, 2, 0]), Sign::Zero);
         let p = DVec2::new(1.0, 1.0);
         let s2 = orient2d_sos([p, p, p], [0, 1, 2]);
         assert_ne!(s2, Sign::Zero);
-        assert_eq!(orient2d_sos([p, p, p], [1, 0, 2]), s2.neg());
+        assert_eq!(orient2d_sos([p, p, p], [1, 0, 2]), s2.reversed());
     }
 }

@@ -1,0 +1,247 @@
+//! Exhaustive, exact validity check of a triangulation.
+
+use crate::insert::{enc, face_of, tet_of, INF};
+use crate::Triangulation;
+use geom_predicates::{insphere_sos, orient3d, Sign};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// A violated invariant (the first found, by tetrahedron index).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ValidationError {
+    /// A tetrahedron repeats a vertex or references a point that does not exist.
+    BadVertices {
+        /// The tetrahedron.
+        tet: u32,
+    },
+    /// `neighbor(neighbor(t, f))` is not `t`, or the two do not share the face.
+    NotMutual {
+        /// The tetrahedron.
+        tet: u32,
+        /// Its face.
+        face: usize,
+    },
+    /// A finite tetrahedron is not positively oriented (exact `orient3d`).
+    NotPositive {
+        /// The tetrahedron.
+        tet: u32,
+    },
+    /// An infinite tetrahedron's facet faces inwards.
+    BadHullOrientation {
+        /// The infinite tetrahedron.
+        tet: u32,
+    },
+    /// The vertex opposite a face lies in the (perturbed) circumsphere of the tetrahedron.
+    NotDelaunay {
+        /// The tetrahedron.
+        tet: u32,
+        /// The face across which the check failed.
+        face: usize,
+        /// The offending vertex.
+        vertex: u32,
+    },
+    /// The hull is not convex across an edge (with the same perturbation).
+    NotConvex {
+        /// The infinite tetrahedron.
+        tet: u32,
+        /// Its face.
+        face: usize,
+    },
+    /// A point that is not a recorded duplicate is not a vertex, or a duplicate is wrong.
+    MissingVertex {
+        /// The point.
+        point: u32,
+    },
+    /// `vertex_tet(v)` does not contain `v`.
+    BadVertexTet {
+        /// The vertex.
+        vertex: u32,
+    },
+    /// V - E + F - T != 0 for the triangulation of the 3-sphere (infinite vertex included).
+    Euler {
+        /// Vertices (with the infinite one).
+        v: usize,
+        /// Edges.
+        e: usize,
+        /// Faces.
+        f: usize,
+        /// Tetrahedra.
+        t: usize,
+    },
+}
+
+impl std::fmt::Display for ValidationError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "invalid triangulation: {self:?}")
+    }
+}
+
+impl std::error::Error for ValidationError {}
+
+fn face_verts(v: [u32; 4], f: usize) -> [u32; 3] {
+    let mut out = [0; 3];
+    let mut k = 0;
+    for i in 0..4 {
+        if i != f {
+            out[k] = v[i];
+            k += 1;
+        }
+    }
+    out.sort_unstable();
+    out
+}
+
+pub(crate) fn validate(t: &Triangulation) -> Result<(), ValidationError> {
+    let pts = t.points();
+    let n = pts.len();
+    let tn = t.raw_neighbors();
+    let nt = t.num_tets();
+    let p = |v: u32| pts[v as usize];
+    let check_tet = |ti: usize| -> Result<(), ValidationError> {
+        let tet = ti as u32;
+        let v = t.tet(tet);
+        for i in 0..4 {
+            if v[i] != INF && v[i] as usize >= n {
+                return Err(ValidationError::BadVertices { tet });
+            }
+            for j in i + 1..4 {
+                if v[i] == v[j] {
+                    return Err(ValidationError::BadVertices { tet });
+                }
+            }
+        }
+        for f in 0..4 {
+            let e = tn[ti][f];
+            let (m, g) = (tet_of(e), face_of(e));
+            if m as usize >= nt || tn[m as usize][g] != enc(tet, f) {
+                return Err(ValidationError::NotMutual { tet, face: f });
+            }
+            if face_verts(v, f) != face_verts(t.tet(m), g) {
+                return Err(ValidationError::NotMutual { tet, face: f });
+            }
+        }
+        match v.iter().position(|&x| x == INF) {
+            None => {
+                if orient3d(p(v[0]), p(v[1]), p(v[2]), p(v[3])) != Sign::Positive {
+                    return Err(ValidationError::NotPositive { tet });
+                }
+                for f in 0..4 {
+                    let m = t.neighbor(tet, f);
+                    let w = t.tet(m)[t.neighbor_face(tet, f)];
+                    if w == INF {
+                        continue;
+                    }
+                    let s = insphere_sos(
+                        [p(v[0]), p(v[1]), p(v[2]), p(v[3]), p(w)],
+                        [v[0], v[1], v[2], v[3], w],
+                    );
+                    if s != Sign::Negative {
+                        return Err(ValidationError::NotDelaunay {
+                            tet,
+                            face: f,
+                            vertex: w,
+                        });
+                    }
+                }
+            }
+            Some(k) => {
+                let sub = |q: DVec3| {
+                    let mut c = [DVec3::ZERO; 4];
+                    for i in 0..4 {
+                        c[i] = if i == k { q } else { p(v[i]) };
+                    }
+                    orient3d(c[0], c[1], c[2], c[3])
+                };
+                // the finite tetrahedron behind the facet: its apex is inside
+                let m = t.neighbor(tet, k);
+                let apex = t.tet(m)[t.neighbor_face(tet, k)];
+                if apex == INF || sub(p(apex)) != Sign::Negative {
+                    return Err(ValidationError::BadHullOrientation { tet });
+                }
+                // local convexity with the same perturbation as the insertion
+                for f in 0..4 {
+                    if f == k {
+                        continue;
+                    }
+                    let j = t.neighbor(tet, f);
+                    let w = t.tet(j)[t.neighbor_face(tet, f)];
+                    if w == INF {
+                        return Err(ValidationError::NotConvex { tet, face: f });
+                    }
+                    let bad = match sub(p(w)) {
+                        Sign::Positive => true,
+                        Sign::Negative => false,
+                        Sign::Zero => {
+                            let mv = t.tet(m);
+                            insphere_sos(
+                                [p(mv[0]), p(mv[1]), p(mv[2]), p(mv[3]), p(w)],
+                                [mv[0], mv[1], mv[2], mv[3], w],
+                            ) == Sign::Positive
+                        }
+                    };
+                    if bad {
+                        return Err(ValidationError::NotConvex { tet, face: f });
+                    }
+                }
+            }
+        }
+        Ok(())
+    };
+    let first_err = (0..nt)
+        .into_par_iter()
+        .filter_map(|ti| check_tet(ti).err().map(|e| (ti, e)))
+        .min_by_key(|(ti, _)| *ti);
+    if let Some((_, e)) = first_err {
+        return Err(e);
+    }
+    // vertices
+    let mut is_dup = vec![false; n];
+    for d in t.duplicates() {
+        if p(d.index) != p(d.of) || !t.is_vertex(d.of) {
+            return Err(ValidationError::MissingVertex { point: d.index });
+        }
+        is_dup[d.index as usize] = true;
+    }
+    for v in 0..n as u32 {
+        match t.vertex_tet(v) {
+            None if !is_dup[v as usize] => return Err(ValidationError::MissingVertex { point: v }),
+            Some(_) if is_dup[v as usize] => {
+                return Err(ValidationError::MissingVertex { point: v })
+            }
+            Some(tt) if !t.tet(tt).contains(&v) => {
+                return Err(ValidationError::BadVertexTet { vertex: v })
+            }
+            _ => {}
+        }
+    }
+    // Euler characteristic of the 3-sphere: V - E + F - T = 0
+    let mut edges: Vec<u64> = (0..nt as u32)
+        .into_par_iter()
+        .flat_map_iter(|ti| {
+            let v = t.tet(ti);
+            let mut out = [0u64; 6];
+            let mut k = 0;
+            for i in 0..4 {
+                for j in i + 1..4 {
+                    let (a, b) = (v[i].min(v[j]) as u64, v[i].max(v[j]) as u64);
+                    out[k] = (a << 32) | b;
+                    k += 1;
+                }
+            }
+            out
+        })
+        .collect();
+    edges.par_sort_unstable();
+    edges.dedup();
+    let vcount = t.num_distinct() + 1;
+    let (e, f) = (edges.len(), 2 * nt);
+    if vcount + f != e + nt {
+        return Err(ValidationError::Euler {
+            v: vcount,
+            e,
+            f,
+            t: nt,
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,148 @@
+//! Voronoi cells as convex polyhedra, read off the Delaunay triangulation (duality, thesis
+//! 2.4.1): the vertices of the cell of site `v` are the circumcentres of the tetrahedra incident
+//! to `v`, and it has one face per Delaunay edge `(v, w)`, on the bisector of `v` and `w`, whose
+//! vertices are the circumcentres of the tetrahedra around the edge, in cyclic order.
+
+use crate::insert::INF;
+use crate::Triangulation;
+use glam::DVec3;
+
+/// Circumcentre of a tetrahedron (a construction in f64, no exactness claimed; for a flat
+/// tetrahedron the result is not finite).
+#[inline]
+pub fn circumcenter(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> DVec3 {
+    let (ba, ca, da) = (b - a, c - a, d - a);
+    let den = 2.0 * ba.dot(ca.cross(da));
+    let num = ba.length_squared() * ca.cross(da)
+        + ca.length_squared() * da.cross(ba)
+        + da.length_squared() * ba.cross(ca);
+    a + num / den
+}
+
+/// One face of a Voronoi cell: the part of the bisector of the site and `neighbor`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VoronoiFace {
+    /// The Delaunay neighbour across this face.
+    pub neighbor: u32,
+    /// Indices into [`VoronoiCell::vertices`], counter-clockwise seen from outside the cell
+    /// (the right-hand normal points from the site to `neighbor`). For an unbounded face, the
+    /// finite vertices in that order, as an open chain from one unbounded end to the other.
+    pub vertices: Vec<u32>,
+    /// `false` when the face extends to infinity.
+    pub bounded: bool,
+}
+
+/// The Voronoi cell of one site.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VoronoiCell {
+    /// The site.
+    pub site: u32,
+    /// Circumcentres of the finite tetrahedra incident to the site.
+    pub vertices: Vec<DVec3>,
+    /// The tetrahedron each vertex is the circumcentre of.
+    pub tets: Vec<u32>,
+    /// One face per Delaunay neighbour.
+    pub faces: Vec<VoronoiFace>,
+    /// `false` for a site on the convex hull: its cell is unbounded.
+    pub bounded: bool,
+}
+
+impl Triangulation {
+    /// The Voronoi cell of vertex `v` (`None` for a duplicate point).
+    pub fn voronoi_cell(&self, v: u32) -> Option<VoronoiCell> {
+        self.vertex_tet(v)?;
+        let mut tets = Vec::with_capacity(32);
+        self.incident_tets(v, &mut tets);
+        let pts = self.points();
+        let mut local = Vec::with_capacity(tets.len());
+        let mut vertices = Vec::with_capacity(tets.len());
+        let mut vt = Vec::with_capacity(tets.len());
+        for &t in &tets {
+            let q = self.tet(t);
+            if q.contains(&INF) {
+                local.push(u32::MAX);
+            } else {
+                local.push(vertices.len() as u32);
+                let p = |i: usize| pts[q[i] as usize];
+                vertices.push(circumcenter(p(0), p(1), p(2), p(3)));
+                vt.push(t);
+            }
+        }
+        let index_of = |t: u32| local[tets.iter().position(|&x| x == t).expect("incident")];
+        let bounded = !local.contains(&u32::MAX);
+        // neighbours, each with one tetrahedron containing the edge
+        let mut nbrs: Vec<(u32, u32)> = Vec::new();
+        for &t in &tets {
+            for &w in &self.tet(t) {
+                if w != INF && w != v && !nbrs.iter().any(|&(x, _)| x == w) {
+                    nbrs.push((w, t));
+                }
+            }
+        }
+        let mut faces = Vec::with_capacity(nbrs.len());
+        for (w, t0) in nbrs {
+            let mut ring = Vec::new();
+            let mut t = t0;
+            loop {
+                ring.push(t);
+                t = self.next_around_edge(t, v, w);
+                if t == t0 {
+                    break;
+                }
+            }
+            let face_bounded = ring.iter().all(|&t| !self.is_infinite(t));
+            let vertices = if face_bounded {
+                ring.iter().map(|&t| index_of(t)).collect()
+            } else {
+                // rotate so the chain starts right after an infinite tetrahedron
+                let k = ring.iter().position(|&t| self.is_infinite(t)).unwrap();
+                let m = ring.len();
+                (1..m)
+                    .map(|s| ring[(k + s) % m])
+                    .filter(|&t| !self.is_infinite(t))
+                    .map(index_of)
+                    .collect()
+            };
+            faces.push(VoronoiFace {
+                neighbor: w,
+                vertices,
+                bounded: face_bounded,
+            });
+        }
+        Some(VoronoiCell {
+            site: v,
+            vertices,
+            tets: vt,
+            faces,
+            bounded,
+        })
+    }
+
+    /// The next tetrahedron around edge `(v, w)`, counter-clockwise about the direction `w - v`.
+    fn next_around_edge(&self, t: u32, v: u32, w: u32) -> u32 {
+        let q = self.tet(t);
+        let iv = q.iter().position(|&x| x == v).unwrap();
+        let iw = q.iter().position(|&x| x == w).unwrap();
+        let mut rest = (0..4).filter(|&i| i != iv && i != iw);
+        let (mut ia, mut ib) = (rest.next().unwrap(), rest.next().unwrap());
+        if perm_parity([iv, iw, ia, ib]) == 1 {
+            std::mem::swap(&mut ia, &mut ib);
+        }
+        // (v, w, a, b) positive: rotating from a to b is counter-clockwise about w - v, so the
+        // next tetrahedron is across the face (v, w, b), opposite a.
+        let _ = ib;
+        self.neighbor(t, ia)
+    }
+}
+
+fn perm_parity(p: [usize; 4]) -> usize {
+    let mut inv = 0;
+    for i in 0..4 {
+        for j in i + 1..4 {
+            if p[i] > p[j] {
+                inv += 1;
+            }
+        }
+    }
+    inv % 2
+}
