@@ -41,6 +41,16 @@ fn main() {
         }
         _ => (0..n).map(|_| DVec3::new(f(), f(), f())).collect(),
     };
+    if let Ok(path) = std::env::var("DUMP") {
+        let mut b = Vec::with_capacity(8 + pts.len() * 24);
+        b.extend_from_slice(&(pts.len() as u64).to_le_bytes());
+        for p in &pts {
+            for x in p.to_array() {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        std::fs::write(path, b).unwrap();
+    }
     let t0 = std::time::Instant::now();
     let seed: u64 = std::env::var("SEED")
         .ok()

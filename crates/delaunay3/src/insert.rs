@@ -18,20 +18,27 @@
 //! free of data races: a tetrahedron's `tv`/`tn` entries are only touched by the worker holding
 //! its lock, and lock/unlock are acquire/release operations.
 
-use geom_predicates::{insphere, insphere_sos, orient3d, Sign};
+use geom_predicates::{
+    insphere_exact, insphere_filtered, insphere_sos, insphere_sos_int, orient3d_exact,
+    orient3d_filtered, orient3d_int, LatticeScale, Sign,
+};
 use glam::DVec3;
 use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
 
 use crate::sort::Rng;
 
-/// The infinite vertex.
-pub const INF: u32 = u32::MAX;
+/// The infinite vertex, as stored during construction (vertex ids use the low 28 bits; the
+/// public value is [`crate::INF`]).
+pub const INF: u32 = 0x0FFF_FFFF;
+/// The vertex-id bits of `v[0]`; bits 28-29 hold the conflict mark of the tetrahedron while an
+/// insertion runs (no separate mark array: one cache miss less a visited tetrahedron).
+const VMASK: u32 = 0x0FFF_FFFF;
+const MARK_SHIFT: u32 = 28;
 /// "No tetrahedron".
 pub const NO_TET: u32 = u32::MAX;
 
 const CONFLICT: u8 = 1;
 const OUTSIDE: u8 = 2;
-const MARKS: u8 = 3;
 /// Fresh slots a parallel worker takes from the shared counter at a time.
 const CHUNK: usize = 256;
 
@@ -69,15 +76,28 @@ pub enum Inserted {
     Duplicate(u32),
 }
 
+/// One tetrahedron: vertices and encoded neighbours side by side, 32-byte aligned, so that a
+/// visit costs one cache-line fill instead of two.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+#[repr(C, align(32))]
+pub struct Tet {
+    /// Vertices (face `i` is opposite `v[i]`).
+    pub v: [u32; 4],
+    /// Neighbours, `tet << 2 | back face`.
+    pub n: [u32; 4],
+}
+
 /// Raw view of the storage shared by the workers.
 #[derive(Copy, Clone)]
 pub struct Store {
-    pub tv: *mut [u32; 4],
-    pub tn: *mut [u32; 4],
+    pub tets: *mut Tet,
     pub flags: *const AtomicU8,
     pub pts: *const DVec3,
     pub orig: *const u32,
     pub cap: usize,
+    /// Set when every input coordinate is a small multiple of a power of two: exact arithmetic
+    /// then runs in `i128` (see `geom_predicates::LatticeScale`).
+    pub lattice: Option<LatticeScale>,
 }
 
 // SAFETY: see the module documentation: every access through these pointers is made by the
@@ -140,26 +160,44 @@ impl<'a> Worker<'a> {
     fn tv(&self, t: u32) -> [u32; 4] {
         debug_assert!((t as usize) < self.st.cap);
         // SAFETY: t < cap, and the caller holds t (module docs).
-        unsafe { *self.st.tv.add(t as usize) }
+        let mut v = unsafe { (*self.st.tets.add(t as usize)).v };
+        v[0] &= VMASK;
+        v
     }
     #[inline(always)]
     fn tn(&self, t: u32) -> [u32; 4] {
         debug_assert!((t as usize) < self.st.cap);
         // SAFETY: as for tv.
-        unsafe { *self.st.tn.add(t as usize) }
+        unsafe { (*self.st.tets.add(t as usize)).n }
     }
     #[inline(always)]
     fn set_tv(&mut self, t: u32, v: [u32; 4]) {
         debug_assert!((t as usize) < self.st.cap);
         // SAFETY: t < cap and held by this worker.
-        unsafe { *self.st.tv.add(t as usize) = v }
+        unsafe { (*self.st.tets.add(t as usize)).v = v }
     }
     #[inline(always)]
     fn set_tn(&mut self, t: u32, f: usize, e: u32) {
         debug_assert!((t as usize) < self.st.cap);
         // SAFETY: t < cap and held by this worker.
-        unsafe { (*self.st.tn.add(t as usize))[f] = e }
+        unsafe { (*self.st.tets.add(t as usize)).n[f] = e }
     }
+    /// Hints the cache about a tetrahedron that is about to be visited.
+    #[inline(always)]
+    fn prefetch(&self, t: u32) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: prefetching is a hint; the address is inside the allocation (t < cap).
+        unsafe {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            _mm_prefetch::<_MM_HINT_T0>(self.st.tets.add(t as usize) as *const i8);
+            if self.parallel {
+                _mm_prefetch::<_MM_HINT_T0>(self.st.flags.add(t as usize) as *const i8);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = t;
+    }
+
     #[inline(always)]
     fn flag(&self, t: u32) -> &AtomicU8 {
         // SAFETY: t < cap.
@@ -172,12 +210,19 @@ impl<'a> Worker<'a> {
     }
     #[inline(always)]
     fn mark_of(&self, t: u32) -> u8 {
-        self.flag(t).load(Ordering::Relaxed) & MARKS
+        // SAFETY: t < cap and held by this worker.
+        let v0 = unsafe { (*self.st.tets.add(t as usize)).v[0] };
+        (v0 >> MARK_SHIFT) as u8 & 3
     }
     #[inline(always)]
     fn set_mark(&mut self, t: u32, m: u8) {
-        self.flag(t).store(self.tag | m, Ordering::Relaxed);
+        // SAFETY: t < cap and held by this worker.
+        unsafe {
+            let v0 = &mut (*self.st.tets.add(t as usize)).v[0];
+            *v0 = (*v0 & VMASK) | ((m as u32) << MARK_SHIFT);
+        }
         if !self.parallel {
+            // parallel: t is already in `touched`, since it was locked
             self.touched.push(t);
         }
     }
@@ -190,7 +235,7 @@ impl<'a> Worker<'a> {
         }
         let f = self.flag(t);
         let cur = f.load(Ordering::Relaxed);
-        if cur & !MARKS == self.tag {
+        if cur == self.tag {
             return true;
         }
         if cur != 0 {
@@ -206,7 +251,7 @@ impl<'a> Worker<'a> {
         }
     }
 
-    /// Clears marks (sequential) or releases every lock (parallel).
+    /// Clears the marks, and in parallel mode releases every lock.
     fn release_all(&mut self) {
         let ord = if self.parallel {
             Ordering::Release
@@ -214,8 +259,13 @@ impl<'a> Worker<'a> {
             Ordering::Relaxed
         };
         for &t in &self.touched {
-            // SAFETY: t < cap.
-            unsafe { &*self.st.flags.add(t as usize) }.store(0, ord);
+            // SAFETY: t < cap and held by this worker until the store below.
+            unsafe {
+                (*self.st.tets.add(t as usize)).v[0] &= VMASK;
+                if self.parallel {
+                    (*self.st.flags.add(t as usize)).store(0, ord);
+                }
+            }
         }
         self.touched.clear();
     }
@@ -226,7 +276,19 @@ impl<'a> Worker<'a> {
         for k in 0..4 {
             q[k] = if k == i { p } else { self.pt(v[k]) };
         }
-        orient3d(q[0], q[1], q[2], q[3])
+        self.orient(q)
+    }
+
+    /// Exact orientation (filter, then lattice integers or adaptive expansions).
+    #[inline(always)]
+    fn orient(&self, q: [DVec3; 4]) -> Sign {
+        if let Some(s) = orient3d_filtered(q[0], q[1], q[2], q[3]) {
+            return s;
+        }
+        match self.st.lattice {
+            Some(l) => orient3d_int(l.int(q[0]), l.int(q[1]), l.int(q[2]), l.int(q[3])),
+            None => orient3d_exact(q[0], q[1], q[2], q[3]),
+        }
     }
 
     /// Visibility walk from the hint to a tetrahedron whose closure contains `p`, or to an
@@ -308,19 +370,30 @@ impl<'a> Worker<'a> {
             self.pt(v[3]),
             p,
         ];
-        match insphere(q[0], q[1], q[2], q[3], q[4]) {
-            Sign::Positive => true,
-            Sign::Negative => false,
-            Sign::Zero => {
-                let ix = [
-                    self.orig(v[0]),
-                    self.orig(v[1]),
-                    self.orig(v[2]),
-                    self.orig(v[3]),
-                ];
-                insphere_sos(q, [ix[0], ix[1], ix[2], ix[3], self.orig(pi)]) == Sign::Positive
-            }
+        match insphere_filtered(q[0], q[1], q[2], q[3], q[4]) {
+            Some(s) => s == Sign::Positive,
+            None => self.conflict_exact(q, v, pi),
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn conflict_exact(&self, q: [DVec3; 5], v: [u32; 4], pi: u32) -> bool {
+        let ix = [
+            self.orig(v[0]),
+            self.orig(v[1]),
+            self.orig(v[2]),
+            self.orig(v[3]),
+            self.orig(pi),
+        ];
+        let s = match self.st.lattice {
+            Some(l) => insphere_sos_int(q.map(|x| l.int(x)), ix),
+            None => match insphere_exact(q[0], q[1], q[2], q[3], q[4]) {
+                Sign::Zero => insphere_sos(q, ix),
+                s => s,
+            },
+        };
+        s == Sign::Positive
     }
 
     /// Is tetrahedron `t` (held) in conflict with `p`?
@@ -438,6 +511,9 @@ impl<'a> Worker<'a> {
         self.stack.push(t0);
         while let Some(c) = self.stack.pop() {
             let n = self.tn(c);
+            for &e in &n {
+                self.prefetch(tet_of(e));
+            }
             for f in 0..4 {
                 let m = tet_of(n[f]);
                 if !self.acquire(m) {

@@ -31,13 +31,15 @@ pub mod sort;
 mod validate;
 mod voronoi;
 
-pub use insert::INF;
+/// The infinite vertex: [`Triangulation::tet`] returns it for infinite tetrahedra.
+pub const INF: u32 = u32::MAX;
+use insert::INF as IINF;
 pub use validate::ValidationError;
 pub use voronoi::{circumcenter, VoronoiCell, VoronoiFace};
 
 use geom_predicates::{orient2d, orient3d, InputError, Sign};
 use glam::{DVec2, DVec3};
-use insert::{enc, tet_of, Abort, Inserted, Store, Worker};
+use insert::{enc, tet_of, Abort, Inserted, Store, Tet, Worker};
 use rayon::prelude::*;
 use sort::Brio;
 use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
@@ -138,8 +140,7 @@ impl Adjacency {
 /// triangulation of the 3-sphere).
 pub struct Triangulation {
     points: Vec<DVec3>,
-    tv: Vec<[u32; 4]>,
-    tn: Vec<[u32; 4]>,
+    tets: Vec<Tet>,
     flags: Vec<AtomicU8>,
     vtet: Vec<u32>,
     dups: Vec<Duplicate>,
@@ -148,6 +149,7 @@ pub struct Triangulation {
     opts: BuildOptions,
     /// Points inserted by the parallel phase / deferred to the sequential one (last build).
     stats: BuildStats,
+    lattice: Option<geom_predicates::LatticeScale>,
 }
 
 /// Counters of the last construction.
@@ -175,8 +177,7 @@ impl Triangulation {
     pub fn build(points: Vec<DVec3>, opts: &BuildOptions) -> Result<Self, BuildError> {
         let mut t = Triangulation {
             points,
-            tv: Vec::new(),
-            tn: Vec::new(),
+            tets: Vec::new(),
             flags: Vec::new(),
             vtet: Vec::new(),
             dups: Vec::new(),
@@ -184,6 +185,7 @@ impl Triangulation {
             n_finite: 0,
             opts: opts.clone(),
             stats: BuildStats::default(),
+            lattice: None,
         };
         t.triangulate()?;
         Ok(t)
@@ -237,6 +239,7 @@ impl Triangulation {
         if self.brio.order.len() != n {
             self.brio = sort::brio_order(&self.points, self.opts.seed, threads > 1);
         }
+        self.lattice = geom_predicates::LatticeScale::detect(&self.points);
         self.dups.clear();
         self.stats = BuildStats::default();
         self.vtet.clear();
@@ -248,12 +251,13 @@ impl Triangulation {
         permute_gather(&mut self.points, &self.brio.order);
         // storage
         let cap = estimate_tets(n);
-        self.tv.clear();
-        self.tv.resize(cap, [0; 4]);
-        self.tn.clear();
-        self.tn.resize(cap, [0; 4]);
+        self.tets.clear();
+        self.tets.resize(cap, Tet::default());
+        // the lock bytes are only needed by parallel workers
         self.flags.clear();
-        self.flags.resize_with(cap, || AtomicU8::new(0));
+        if threads > 1 {
+            self.flags.resize_with(cap, || AtomicU8::new(0));
+        }
         self.init_tets(first);
         let next = AtomicUsize::new(5);
         let mut seq = Worker::new(self.store(), &next, false, 0, 0);
@@ -276,27 +280,28 @@ impl Triangulation {
         }
         let free = std::mem::take(&mut seq.free);
         drop(seq);
-        let used = next.load(Ordering::Relaxed).min(self.tv.len());
+        let used = next.load(Ordering::Relaxed).min(self.tets.len());
         self.finish(used, free);
         Ok(())
     }
 
     fn store(&mut self) -> Store {
         Store {
-            tv: self.tv.as_mut_ptr(),
-            tn: self.tn.as_mut_ptr(),
+            tets: self.tets.as_mut_ptr(),
             flags: self.flags.as_ptr(),
             pts: self.points.as_ptr(),
             orig: self.brio.order.as_ptr(),
-            cap: self.tv.len(),
+            cap: self.tets.len(),
+            lattice: self.lattice,
         }
     }
 
     fn grow(&mut self) {
-        let cap = self.tv.len() + self.tv.len() / 8 + 4096;
-        self.tv.resize(cap, [0; 4]);
-        self.tn.resize(cap, [0; 4]);
-        self.flags.resize_with(cap, || AtomicU8::new(0));
+        let cap = self.tets.len() + self.tets.len() / 8 + 4096;
+        self.tets.resize(cap, Tet::default());
+        if !self.flags.is_empty() {
+            self.flags.resize_with(cap, || AtomicU8::new(0));
+        }
         self.stats.regrowths += 1;
     }
 
@@ -310,7 +315,7 @@ impl Triangulation {
                     return;
                 }
                 Err(Abort::Full) => {
-                    debug_assert!(next.load(Ordering::Relaxed) >= self.tv.len());
+                    debug_assert!(next.load(Ordering::Relaxed) >= self.tets.len());
                     self.grow();
                     w.rebind(self.store());
                 }
@@ -330,10 +335,10 @@ impl Triangulation {
         let pts = &all[..];
         // make sure the round cannot run out of slots in the common case
         let need = next.load(Ordering::Relaxed) + pts.len() * 68 / 10 + 1024 * threads;
-        while self.tv.len() < need {
+        while self.tets.len() < need {
             self.grow();
         }
-        let cap_round = self.tv.len();
+        let cap_round = self.tets.len();
         seq.rebind(self.store());
         let store = self.store();
         let chunk = pts.len().div_ceil(threads);
@@ -461,14 +466,14 @@ impl Triangulation {
     }
 
     fn init_tets(&mut self, s: [u32; 4]) {
-        self.tv[0] = s;
+        self.tets[0].v = s;
         for f in 0..4 {
             let mut v = s;
-            v[f] = INF;
+            v[f] = IINF;
             v.swap((f + 1) % 4, (f + 2) % 4);
-            self.tv[1 + f] = v;
-            self.tn[0][f] = enc(1 + f as u32, f);
-            self.tn[1 + f][f] = enc(0, f);
+            self.tets[1 + f].v = v;
+            self.tets[0].n[f] = enc(1 + f as u32, f);
+            self.tets[1 + f].n[f] = enc(0, f);
         }
         // infinite tets: link faces that share three vertices
         for a in 1..5usize {
@@ -477,17 +482,19 @@ impl Triangulation {
                     continue;
                 }
                 for fa in 0..4 {
-                    if self.tv[a][fa] == INF {
+                    if self.tets[a].v[fa] == IINF {
                         continue;
                     }
-                    let face: Vec<u32> =
-                        (0..4).filter(|&k| k != fa).map(|k| self.tv[a][k]).collect();
+                    let face: Vec<u32> = (0..4)
+                        .filter(|&k| k != fa)
+                        .map(|k| self.tets[a].v[k])
+                        .collect();
                     if let Some(fb) = (0..4).find(|&fb| {
                         (0..4)
                             .filter(|&k| k != fb)
-                            .all(|k| face.contains(&self.tv[b][k]))
+                            .all(|k| face.contains(&self.tets[b].v[k]))
                     }) {
-                        self.tn[a][fa] = enc(b as u32, fb);
+                        self.tets[a].n[fa] = enc(b as u32, fb);
                     }
                 }
             }
@@ -514,27 +521,24 @@ impl Triangulation {
             // end - 1 is live: move it into the lowest hole
             let (src, dst) = (end - 1, holes[lo] as usize);
             lo += 1;
-            self.tv[dst] = self.tv[src];
-            self.tn[dst] = self.tn[src];
+            self.tets[dst] = self.tets[src];
             for f in 0..4 {
-                let e = self.tn[dst][f];
-                self.tn[tet_of(e) as usize][insert::face_of(e)] = enc(dst as u32, f);
+                let e = self.tets[dst].n[f];
+                self.tets[tet_of(e) as usize].n[insert::face_of(e)] = enc(dst as u32, f);
             }
             end -= 1;
         }
-        self.tv.truncate(end);
-        self.tn.truncate(end);
-        self.flags.truncate(end);
-        self.tv.shrink_to_fit();
-        self.tn.shrink_to_fit();
-        self.flags.shrink_to_fit();
+        self.tets.truncate(end);
+        // no shrink_to_fit: for a 32-byte aligned type the allocator cannot shrink in place, it
+        // would copy the whole array (a transient doubling of the peak memory); the initial
+        // estimate leaves only a few percent of slack anyway.
+        // lock bytes are only used while building
+        self.flags = Vec::new();
         // back to input indices
         let order = &self.brio.order;
-        self.tv.par_iter_mut().for_each(|v| {
-            for x in v.iter_mut() {
-                if *x != INF {
-                    *x = order[*x as usize];
-                }
+        self.tets.par_iter_mut().for_each(|t| {
+            for x in t.v.iter_mut() {
+                *x = if *x == IINF { INF } else { order[*x as usize] };
             }
         });
         permute_scatter(&mut self.points, order);
@@ -542,12 +546,12 @@ impl Triangulation {
             d.index = order[d.index as usize];
             d.of = order[d.of as usize];
         }
-        self.n_finite = self.tv.par_iter().filter(|v| !v.contains(&INF)).count();
+        self.n_finite = self.tets.par_iter().filter(|t| !t.v.contains(&INF)).count();
         let mut vtet = std::mem::take(&mut self.vtet);
         vtet.clear();
         vtet.resize(self.points.len(), insert::NO_TET);
-        for (t, v) in self.tv.iter().enumerate() {
-            for &x in v {
+        for (t, tt) in self.tets.iter().enumerate() {
+            for &x in &tt.v {
                 if x != INF {
                     vtet[x as usize] = t as u32;
                 }
@@ -585,7 +589,7 @@ impl Triangulation {
     }
     /// Number of tetrahedra, infinite ones included.
     pub fn num_tets(&self) -> usize {
-        self.tv.len()
+        self.tets.len()
     }
     /// Number of finite tetrahedra.
     pub fn num_finite_tets(&self) -> usize {
@@ -594,26 +598,26 @@ impl Triangulation {
     /// Vertices of tetrahedron `t` (may contain [`INF`]); positively oriented.
     #[inline]
     pub fn tet(&self, t: u32) -> [u32; 4] {
-        self.tv[t as usize]
+        self.tets[t as usize].v
     }
     /// Does tetrahedron `t` have the infinite vertex?
     #[inline]
     pub fn is_infinite(&self, t: u32) -> bool {
-        self.tv[t as usize].contains(&INF)
+        self.tets[t as usize].v.contains(&INF)
     }
     /// The tetrahedron across face `f` (opposite vertex `f`) of `t`.
     #[inline]
     pub fn neighbor(&self, t: u32, f: usize) -> u32 {
-        tet_of(self.tn[t as usize][f])
+        tet_of(self.tets[t as usize].n[f])
     }
     /// The face of `neighbor(t, f)` that is shared with `t`.
     #[inline]
     pub fn neighbor_face(&self, t: u32, f: usize) -> usize {
-        insert::face_of(self.tn[t as usize][f])
+        insert::face_of(self.tets[t as usize].n[f])
     }
     /// The finite tetrahedra.
     pub fn finite_tets(&self) -> impl Iterator<Item = [u32; 4]> + '_ {
-        self.tv.iter().copied().filter(|v| !v.contains(&INF))
+        self.tets.iter().map(|t| t.v).filter(|v| !v.contains(&INF))
     }
     /// One tetrahedron incident to vertex `v` (`None` for a duplicate).
     pub fn vertex_tet(&self, v: u32) -> Option<u32> {
@@ -632,7 +636,7 @@ impl Triangulation {
         while i < out.len() {
             let t = out[i];
             i += 1;
-            let tv = self.tv[t as usize];
+            let tv = self.tets[t as usize].v;
             for f in 0..4 {
                 if tv[f] == v {
                     continue;
@@ -653,7 +657,7 @@ impl Triangulation {
         let start = out.len();
         let mut hull = false;
         for &t in &tets {
-            for &x in &self.tv[t as usize] {
+            for &x in &self.tets[t as usize].v {
                 if x == INF {
                     hull = true;
                 } else if x != v && !out[start..].contains(&x) {
@@ -683,7 +687,7 @@ impl Triangulation {
                     if self.vertex_tet(v).is_some() {
                         self.incident_tets(v, tets);
                         for &t in tets.iter() {
-                            for &x in &self.tv[t as usize] {
+                            for &x in &self.tets[t as usize].v {
                                 if x != INF && x != v {
                                     out.push(x);
                                 }
@@ -726,8 +730,8 @@ impl Triangulation {
     }
 
     /// Raw neighbour array (encoded `tet << 2 | face`), for the validation module.
-    pub(crate) fn raw_neighbors(&self) -> &[[u32; 4]] {
-        &self.tn
+    pub(crate) fn raw_neighbors(&self, t: usize) -> [u32; 4] {
+        self.tets[t].n
     }
 }
 

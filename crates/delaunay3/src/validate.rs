@@ -1,7 +1,8 @@
 //! Exhaustive, exact validity check of a triangulation.
 
-use crate::insert::{enc, face_of, tet_of, INF};
+use crate::insert::{enc, face_of, tet_of};
 use crate::Triangulation;
+use crate::INF;
 use geom_predicates::{insphere_sos, orient3d, Sign};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -94,7 +95,6 @@ fn face_verts(v: [u32; 4], f: usize) -> [u32; 3] {
 pub(crate) fn validate(t: &Triangulation) -> Result<(), ValidationError> {
     let pts = t.points();
     let n = pts.len();
-    let tn = t.raw_neighbors();
     let nt = t.num_tets();
     let p = |v: u32| pts[v as usize];
     let check_tet = |ti: usize| -> Result<(), ValidationError> {
@@ -111,9 +111,9 @@ pub(crate) fn validate(t: &Triangulation) -> Result<(), ValidationError> {
             }
         }
         for f in 0..4 {
-            let e = tn[ti][f];
+            let e = t.raw_neighbors(ti)[f];
             let (m, g) = (tet_of(e), face_of(e));
-            if m as usize >= nt || tn[m as usize][g] != enc(tet, f) {
+            if m as usize >= nt || t.raw_neighbors(m as usize)[g] != enc(tet, f) {
                 return Err(ValidationError::NotMutual { tet, face: f });
             }
             if face_verts(v, f) != face_verts(t.tet(m), g) {

@@ -3,8 +3,8 @@
 //! to `v`, and it has one face per Delaunay edge `(v, w)`, on the bisector of `v` and `w`, whose
 //! vertices are the circumcentres of the tetrahedra around the edge, in cyclic order.
 
-use crate::insert::INF;
 use crate::Triangulation;
+use crate::INF;
 use glam::DVec3;
 
 /// Circumcentre of a tetrahedron (a construction in f64, no exactness claimed; for a flat

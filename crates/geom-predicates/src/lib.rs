@@ -29,8 +29,10 @@
 use glam::{DVec2, DVec3};
 use robust::{Coord, Coord3D};
 
+mod lattice;
 mod sos;
-pub use sos::{incircle_sos, insphere_sos, orient2d_sos, orient3d_sos};
+pub use lattice::{insphere_int, orient3d_int, LatticeScale, LATTICE_MAX};
+pub use sos::{incircle_sos, insphere_sos, insphere_sos_int, orient2d_sos, orient3d_sos};
 
 /// The sign of a predicate's determinant.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -198,8 +200,48 @@ pub fn orient2d(a: DVec2, b: DVec2, c: DVec2) -> Sign {
 }
 
 /// Exact sign of `det[b - a, c - a, d - a]` (positive for the right-handed unit tetrahedron).
+///
+/// Cascade: CGAL's semi-static filter (bound `5.1107127829973299e-15 * maxx * maxy * maxz` for
+/// this evaluation order, used here with a safety factor of 2), then `robust` (Shewchuk's
+/// adaptive stages and exact expansion arithmetic).
 #[inline]
 pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Sign {
+    match orient3d_filtered(a, b, c, d) {
+        Some(s) => s,
+        None => orient3d_exact(a, b, c, d),
+    }
+}
+
+/// The floating-point filter of [`orient3d`] alone: `Some(sign)` when the sign is certain,
+/// `None` when exact arithmetic is needed.
+#[inline(always)]
+pub fn orient3d_filtered(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Option<Sign> {
+    let (p, q, r) = (b - a, c - a, d - a);
+    let maxx = p.x.abs().max(q.x.abs()).max(r.x.abs());
+    let maxy = p.y.abs().max(q.y.abs()).max(r.y.abs());
+    let maxz = p.z.abs().max(q.z.abs()).max(r.z.abs());
+    let lo = maxx.min(maxy).min(maxz);
+    let hi = maxx.max(maxy).max(maxz);
+    if lo >= 1e-97 && hi < 1e102 {
+        let eps = 2.0 * 5.110_712_782_997_33e-15 * maxx * maxy * maxz;
+        let m01 = p.x * q.y - q.x * p.y;
+        let m02 = p.x * r.y - r.x * p.y;
+        let m12 = q.x * r.y - r.x * q.y;
+        let det = m01 * r.z - m02 * q.z + m12 * p.z;
+        if det > eps {
+            return Some(Sign::Positive);
+        }
+        if det < -eps {
+            return Some(Sign::Negative);
+        }
+    }
+    None
+}
+
+/// The exact stage of [`orient3d`] alone (adaptive expansions).
+#[cold]
+#[inline(never)]
+pub fn orient3d_exact(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Sign {
     // robust::orient3d(a,b,c,d) = det[a-d, b-d, c-d] = -det[b-a, c-a, d-a].
     Sign::of(robust::orient3d(c3(a), c3(b), c3(c), c3(d))).reversed()
 }
@@ -213,8 +255,66 @@ pub fn incircle(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> Sign {
 
 /// Exact insphere sign: positive when `e` is strictly inside the sphere `abcd` and
 /// [`orient3d`]`(a, b, c, d)` is positive.
+///
+/// Cascade: CGAL's semi-static filter for `Side_of_oriented_sphere_3` (bound
+/// `1.2466136531027298e-13 * maxx * maxy * maxz * maxz^2` with sorted maxima, for this evaluation
+/// order; used here with a safety factor of 2), then `robust`.
 #[inline]
 pub fn insphere(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Sign {
+    match insphere_filtered(a, b, c, d, e) {
+        Some(s) => s,
+        None => insphere_exact(a, b, c, d, e),
+    }
+}
+
+/// The floating-point filter of [`insphere`] alone: `Some(sign)` when the sign is certain,
+/// `None` when exact arithmetic is needed.
+#[inline(always)]
+pub fn insphere_filtered(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Option<Sign> {
+    let (p, q, r, s) = (a - e, b - e, c - e, d - e);
+    let maxx = p.x.abs().max(q.x.abs()).max(r.x.abs()).max(s.x.abs());
+    let maxy = p.y.abs().max(q.y.abs()).max(r.y.abs()).max(s.y.abs());
+    let maxz = p.z.abs().max(q.z.abs()).max(r.z.abs()).max(s.z.abs());
+    // CGAL sorts the three maxima and uses maxx * maxy * maxz * max^2; the product of the three
+    // does not depend on the order, so min and max suffice (no data-dependent branches).
+    let lo = maxx.min(maxy).min(maxz);
+    let hi = maxx.max(maxy).max(maxz);
+    if lo >= 1e-58 && hi < 1e61 {
+        let eps = 2.0 * 1.246_613_653_102_729_8e-13 * (maxx * maxy * maxz) * (hi * hi);
+        let p2 = p.x * p.x + p.y * p.y + p.z * p.z;
+        let q2 = q.x * q.x + q.y * q.y + q.z * q.z;
+        let r2 = r.x * r.x + r.y * r.y + r.z * r.z;
+        let s2 = s.x * s.x + s.y * s.y + s.z * s.z;
+        // CGAL::determinant 4x4 of the rows (p, r, q, s), columns (x, y, z, lift)
+        let (a00, a01, a02, a03) = (p.x, p.y, p.z, p2);
+        let (a10, a11, a12, a13) = (r.x, r.y, r.z, r2);
+        let (a20, a21, a22, a23) = (q.x, q.y, q.z, q2);
+        let (a30, a31, a32, a33) = (s.x, s.y, s.z, s2);
+        let m01 = a10 * a01 - a00 * a11;
+        let m02 = a20 * a01 - a00 * a21;
+        let m03 = a30 * a01 - a00 * a31;
+        let m12 = a20 * a11 - a10 * a21;
+        let m13 = a30 * a11 - a10 * a31;
+        let m23 = a30 * a21 - a20 * a31;
+        let m012 = m12 * a02 - m02 * a12 + m01 * a22;
+        let m013 = m13 * a02 - m03 * a12 + m01 * a32;
+        let m023 = m23 * a02 - m03 * a22 + m02 * a32;
+        let m123 = m23 * a12 - m13 * a22 + m12 * a32;
+        let det = m123 * a03 - m023 * a13 + m013 * a23 - m012 * a33;
+        if det > eps {
+            return Some(Sign::Positive);
+        }
+        if det < -eps {
+            return Some(Sign::Negative);
+        }
+    }
+    None
+}
+
+/// The exact stage of [`insphere`] alone (adaptive expansions).
+#[cold]
+#[inline(never)]
+pub fn insphere_exact(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Sign {
     // robust::insphere is positive for e inside when robust::orient3d(a,b,c,d) > 0, which is our
     // negative orientation: the two conventions differ by a sign.
     Sign::of(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(e))).reversed()

@@ -17,7 +17,7 @@
 //!   coefficients are signed minors; they are enumerated in decreasing order of magnitude and the
 //!   first non-zero one decides. Never answers zero for pairwise distinct indices.
 
-use crate::{incircle, insphere, orient2d, orient3d, Sign};
+use crate::{incircle, insphere, insphere_int, orient2d, orient3d, orient3d_int, Sign};
 use glam::{DVec2, DVec3};
 
 /// [`insphere`] with symbolic perturbation: never [`Sign::Zero`] unless all five points are
@@ -38,19 +38,47 @@ pub fn insphere_sos(p: [DVec3; 5], idx: [u32; 5]) -> Sign {
 #[cold]
 #[inline(never)]
 fn insphere_sos_perturbed(p: [DVec3; 5], idx: [u32; 5]) -> Sign {
+    lifted_sos5(idx, |i| {
+        let q = others(&p, i);
+        orient3d(q[0], q[1], q[2], q[3])
+    })
+}
+
+/// [`insphere_sos`] for integer (lattice) points, see [`crate::LatticeScale`]; same
+/// perturbation, so the two agree on the points they represent.
+#[inline]
+pub fn insphere_sos_int(p: [[i64; 3]; 5], idx: [u32; 5]) -> Sign {
+    let s = insphere_int(p[0], p[1], p[2], p[3], p[4]);
+    if !s.is_zero() {
+        return s;
+    }
+    lifted_sos5(idx, |i| {
+        let q = others(&p, i);
+        orient3d_int(q[0], q[1], q[2], q[3])
+    })
+}
+
+fn others<T: Copy + Default>(p: &[T; 5], i: usize) -> [T; 4] {
+    let mut q = [T::default(); 4];
+    let mut k = 0;
+    for (j, &pj) in p.iter().enumerate() {
+        if j != i {
+            q[k] = pj;
+            k += 1;
+        }
+    }
+    q
+}
+
+/// The lifted perturbation of a 5-point in-sphere determinant, given the cofactor orientations
+/// `orient(i)` = orientation of the four points other than `i`, in argument order.
+#[inline]
+fn lifted_sos5(idx: [u32; 5], orient: impl Fn(usize) -> Sign) -> Sign {
     debug_assert!(distinct(&idx), "insphere_sos: indices must be distinct");
     let mut order = [0usize, 1, 2, 3, 4];
     order.sort_unstable_by(|&a, &b| idx[b].cmp(&idx[a]));
     for &i in &order {
-        let mut q = [DVec3::ZERO; 4];
-        let mut k = 0;
-        for (j, &pj) in p.iter().enumerate() {
-            if j != i {
-                q[k] = pj;
-                k += 1;
-            }
-        }
-        let o = orient3d(q[0], q[1], q[2], q[3]);
+        let o = orient(i);
         if !o.is_zero() {
             // d(det_ours)/d(delta_i) has sign -(-1)^i * orient3d(others), see module docs.
             return if i % 2 == 0 { o.reversed() } else { o };
