@@ -509,11 +509,11 @@ impl<'a> Worker<'a> {
         self.set_mark(t0, CONFLICT);
         self.cavity.push(t0);
         self.stack.push(t0);
+        for &e in &self.tn(t0) {
+            self.prefetch(tet_of(e));
+        }
         while let Some(c) = self.stack.pop() {
             let n = self.tn(c);
-            for &e in &n {
-                self.prefetch(tet_of(e));
-            }
             for f in 0..4 {
                 let m = tet_of(n[f]);
                 if !self.acquire(m) {
@@ -524,6 +524,11 @@ impl<'a> Worker<'a> {
                     OUTSIDE => self.bnd.push((c, f as u8)),
                     _ => {
                         if self.conflict(m, p, pi)? {
+                            // m's record is in cache now: start fetching its neighbours,
+                            // which the BFS visits after the rest of c's
+                            for &e in &self.tn(m) {
+                                self.prefetch(tet_of(e));
+                            }
                             self.set_mark(m, CONFLICT);
                             self.cavity.push(m);
                             self.stack.push(m);

@@ -179,6 +179,26 @@ pub fn check_point2(p: DVec2) -> Result<(), (usize, InputError)> {
     Ok(())
 }
 
+/// `max` without NaN handling (one `maxsd`): the filters only see validated, finite input.
+#[inline(always)]
+fn fmax(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `min` without NaN handling (one `minsd`).
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 #[inline(always)]
 fn c2(p: DVec2) -> Coord<f64> {
     Coord { x: p.x, y: p.y }
@@ -217,11 +237,11 @@ pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Sign {
 #[inline(always)]
 pub fn orient3d_filtered(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Option<Sign> {
     let (p, q, r) = (b - a, c - a, d - a);
-    let maxx = p.x.abs().max(q.x.abs()).max(r.x.abs());
-    let maxy = p.y.abs().max(q.y.abs()).max(r.y.abs());
-    let maxz = p.z.abs().max(q.z.abs()).max(r.z.abs());
-    let lo = maxx.min(maxy).min(maxz);
-    let hi = maxx.max(maxy).max(maxz);
+    let maxx = fmax(fmax(p.x.abs(), q.x.abs()), r.x.abs());
+    let maxy = fmax(fmax(p.y.abs(), q.y.abs()), r.y.abs());
+    let maxz = fmax(fmax(p.z.abs(), q.z.abs()), r.z.abs());
+    let lo = fmin(fmin(maxx, maxy), maxz);
+    let hi = fmax(fmax(maxx, maxy), maxz);
     if lo >= 1e-97 && hi < 1e102 {
         let eps = 2.0 * 5.110_712_782_997_33e-15 * maxx * maxy * maxz;
         let m01 = p.x * q.y - q.x * p.y;
@@ -272,13 +292,13 @@ pub fn insphere(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Sign {
 #[inline(always)]
 pub fn insphere_filtered(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Option<Sign> {
     let (p, q, r, s) = (a - e, b - e, c - e, d - e);
-    let maxx = p.x.abs().max(q.x.abs()).max(r.x.abs()).max(s.x.abs());
-    let maxy = p.y.abs().max(q.y.abs()).max(r.y.abs()).max(s.y.abs());
-    let maxz = p.z.abs().max(q.z.abs()).max(r.z.abs()).max(s.z.abs());
+    let maxx = fmax(fmax(p.x.abs(), q.x.abs()), fmax(r.x.abs(), s.x.abs()));
+    let maxy = fmax(fmax(p.y.abs(), q.y.abs()), fmax(r.y.abs(), s.y.abs()));
+    let maxz = fmax(fmax(p.z.abs(), q.z.abs()), fmax(r.z.abs(), s.z.abs()));
     // CGAL sorts the three maxima and uses maxx * maxy * maxz * max^2; the product of the three
     // does not depend on the order, so min and max suffice (no data-dependent branches).
-    let lo = maxx.min(maxy).min(maxz);
-    let hi = maxx.max(maxy).max(maxz);
+    let lo = fmin(fmin(maxx, maxy), maxz);
+    let hi = fmax(fmax(maxx, maxy), maxz);
     if lo >= 1e-58 && hi < 1e61 {
         let eps = 2.0 * 1.246_613_653_102_729_8e-13 * (maxx * maxy * maxz) * (hi * hi);
         let p2 = p.x * p.x + p.y * p.y + p.z * p.z;
