@@ -691,6 +691,14 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
             cgal_par.note = Some("CGAL TBB build missing".to_string());
         }
 
+        if let (Some(a), Some(b)) = (cgal_seq_tbb, cgal_seq.median_s) {
+            if (a - b).abs() > 0.2 * a.min(b) {
+                checks.push(format!(
+                    "CGAL seq medians of the two builds differ by more than 20 % ({b:.3} s, \
+                     {a:.3} s in the TBB build): the machine was probably busy; rerun"
+                ));
+            }
+        }
         if let (Some(p), Some(q)) = (cgal_par.median_s, cgal_seq.median_s) {
             if p > q {
                 checks.push(format!(

@@ -162,6 +162,8 @@ pub struct BuildStats {
     pub deferred: usize,
     /// Times the storage had to grow beyond its initial estimate.
     pub regrowths: usize,
+    /// The input was recognised as a lattice (exact stages in `i128`).
+    pub lattice: bool,
 }
 
 /// What a parallel worker hands back: deferred points, duplicates, unused slots, insertions.
@@ -241,7 +243,10 @@ impl Triangulation {
         }
         self.lattice = geom_predicates::LatticeScale::detect(&self.points);
         self.dups.clear();
-        self.stats = BuildStats::default();
+        self.stats = BuildStats {
+            lattice: self.lattice.is_some(),
+            ..BuildStats::default()
+        };
         self.vtet.clear();
         self.n_finite = 0;
         let first = self.initial_simplex()?;
@@ -341,7 +346,8 @@ impl Triangulation {
         let cap_round = self.tets.len();
         seq.rebind(self.store());
         let store = self.store();
-        let chunk = pts.len().div_ceil(threads);
+        // more pieces than threads: rayon balances the load by stealing whole pieces
+        let chunk = pts.len().div_ceil((4 * threads).min(62));
         let pieces: Vec<&[u32]> = pts.chunks(chunk).collect();
         // a start tetrahedron near each piece
         let hints: Vec<u32> = pieces
