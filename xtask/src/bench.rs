@@ -461,17 +461,33 @@ struct Ctx<'a> {
     root: &'a Path,
     timeout: Duration,
     wait: bool,
+    /// Quiet-checks that gave up on a busy machine since the last drain.
+    busy: std::cell::RefCell<Vec<String>>,
 }
 
 impl Ctx<'_> {
-    /// Waits (up to 60 s) for an idle machine before a timed program, when the script exists.
-    fn wait_quiet(&self) {
+    /// Waits (up to 60 s) for an idle machine before a timed program, when the script exists;
+    /// remembers it when the machine stayed busy.
+    fn wait_quiet(&self, before: &str) {
         if !self.wait {
             return;
         }
         let script = self.root.join("../shared/anchors/waitquiet.sh");
-        if script.exists() {
-            let _ = Command::new("bash").arg(&script).arg("60").status();
+        if !script.exists() {
+            return;
+        }
+        let Ok(out) = Command::new("bash").arg(&script).arg("60").output() else {
+            return;
+        };
+        let text = String::from_utf8_lossy(&out.stdout);
+        let line = text.trim();
+        eprintln!("  {line}");
+        if let Some(idle) = num_after::<u32>(line, "idle=") {
+            if idle < 90 {
+                self.busy
+                    .borrow_mut()
+                    .push(format!("machine busy before {before}: {line}"));
+            }
         }
     }
 }
@@ -488,7 +504,7 @@ fn run_cgal(
         runs.to_string(),
         threads.to_string(),
     ];
-    ctx.wait_quiet();
+    ctx.wait_quiet(&format!("CGAL (threads {threads})"));
     eprintln!("  $ {} {}", bin.display(), args.join(" "));
     match measure::run(bin, &args, ctx.root, ctx.timeout, true) {
         Ok(m) => {
@@ -512,7 +528,7 @@ fn run_ours(ctx: &Ctx<'_>, bin: &Path, file: &Path, runs: usize, threads: usize)
         threads.to_string(),
     ];
     let mut t = Timing::default();
-    ctx.wait_quiet();
+    ctx.wait_quiet(&format!("ours (threads {threads})"));
     for r in 0..runs {
         eprintln!(
             "  $ {} {}   (run {}/{runs})",
@@ -628,6 +644,7 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
         root: &root,
         timeout: Duration::from_secs(args.timeout_s),
         wait: !args.no_wait,
+        busy: Default::default(),
     };
     let mut results = Vec::new();
     let mut cgal_version = None;
@@ -744,6 +761,7 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
                 }
             }
         }
+        checks.append(&mut ctx.busy.borrow_mut());
         for c in &checks {
             eprintln!("  check: {c}");
         }

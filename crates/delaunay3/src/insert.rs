@@ -472,7 +472,8 @@ impl<'a> Worker<'a> {
                 let e = self.hvals[s];
                 self.set_tn(t, g, e);
                 self.set_tn(tet_of(e), face_of(e), enc(t, g));
-                self.hkeys[s] = u64::MAX - 1; // tombstone: keeps probe chains intact
+                // the entry stays: every edge is matched exactly once, and leaving it keeps the
+                // probe chains intact without a tombstone write
                 return;
             }
             if k == u64::MAX {
@@ -621,7 +622,6 @@ impl<'a> Worker<'a> {
             self.hkeys[s as usize] = u64::MAX;
         }
         self.hused.clear();
-        // tombstones left by `link` are cleared with the used slots (every used slot got one)
         self.hint = self.newt[nb - 1];
         Ok(Inserted::Vertex)
     }
