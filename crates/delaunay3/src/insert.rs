@@ -106,10 +106,9 @@ unsafe impl Send for Store {}
 unsafe impl Sync for Store {}
 
 /// One inserting thread's state and scratch buffers.
-pub struct Worker<'a> {
+pub struct Worker<'a, const PAR: bool> {
     st: Store,
     next: &'a AtomicUsize,
-    parallel: bool,
     tag: u8,
     /// Free slots owned by this worker (parallel: already locked by it).
     pub free: Vec<u32>,
@@ -127,15 +126,15 @@ pub struct Worker<'a> {
     rng: Rng,
 }
 
-impl<'a> Worker<'a> {
-    /// A worker. `tid` is 0 for the sequential worker; parallel workers use `1..=62`.
-    pub fn new(st: Store, next: &'a AtomicUsize, parallel: bool, tid: u8, hint: u32) -> Self {
+impl<'a, const PAR: bool> Worker<'a, PAR> {
+    /// A worker (`PAR`: parallel mode, with locks). `tid` is 0 for the sequential worker;
+    /// parallel workers use `1..=62`.
+    pub fn new(st: Store, next: &'a AtomicUsize, tid: u8, hint: u32) -> Self {
         assert!(tid < 63);
         Worker {
             st,
             next,
-            parallel,
-            tag: if parallel { (tid + 1) << 2 } else { 0 },
+            tag: if PAR { (tid + 1) << 2 } else { 0 },
             free: Vec::new(),
             stack: Vec::with_capacity(64),
             touched: Vec::with_capacity(256),
@@ -190,7 +189,7 @@ impl<'a> Worker<'a> {
         unsafe {
             use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
             _mm_prefetch::<_MM_HINT_T0>(self.st.tets.add(t as usize) as *const i8);
-            if self.parallel {
+            if PAR {
                 _mm_prefetch::<_MM_HINT_T0>(self.st.flags.add(t as usize) as *const i8);
             }
         }
@@ -221,8 +220,10 @@ impl<'a> Worker<'a> {
             let v0 = &mut (*self.st.tets.add(t as usize)).v[0];
             *v0 = (*v0 & VMASK) | ((m as u32) << MARK_SHIFT);
         }
-        if !self.parallel {
-            // parallel: t is already in `touched`, since it was locked
+        if !PAR && m == OUTSIDE {
+            // Sequential: only marks on tetrahedra that survive need clearing; cavity
+            // tetrahedra are overwritten (or cleared explicitly on an abort). Parallel: t is
+            // already in `touched`, since it was locked.
             self.touched.push(t);
         }
     }
@@ -230,7 +231,7 @@ impl<'a> Worker<'a> {
     /// Locks `t` for this worker (always succeeds sequentially).
     #[inline(always)]
     fn acquire(&mut self, t: u32) -> bool {
-        if !self.parallel {
+        if !PAR {
             return true;
         }
         let f = self.flag(t);
@@ -253,7 +254,7 @@ impl<'a> Worker<'a> {
 
     /// Clears the marks, and in parallel mode releases every lock.
     fn release_all(&mut self) {
-        let ord = if self.parallel {
+        let ord = if PAR {
             Ordering::Release
         } else {
             Ordering::Relaxed
@@ -262,7 +263,7 @@ impl<'a> Worker<'a> {
             // SAFETY: t < cap and held by this worker until the store below.
             unsafe {
                 (*self.st.tets.add(t as usize)).v[0] &= VMASK;
-                if self.parallel {
+                if PAR {
                     (*self.st.flags.add(t as usize)).store(0, ord);
                 }
             }
@@ -343,7 +344,7 @@ impl<'a> Worker<'a> {
     /// Parallel walk: after locking `next`, drop the lock on `cur` (hand over hand).
     #[inline(always)]
     fn release_last_before(&mut self, cur: u32, next: u32) {
-        if self.parallel {
+        if PAR {
             // touched ends with [.., cur, next] when both were locked during this walk
             let n = self.touched.len();
             if n >= 2 && self.touched[n - 1] == next && self.touched[n - 2] == cur {
@@ -428,7 +429,7 @@ impl<'a> Worker<'a> {
         if let Some(t) = self.free.pop() {
             return Ok(t);
         }
-        if self.parallel {
+        if PAR {
             Err(Abort::Full) // refilled by the caller in chunks, see `refill`
         } else {
             let t = self.next.fetch_add(1, Ordering::Relaxed);
@@ -489,6 +490,13 @@ impl<'a> Worker<'a> {
     /// Inserts point `pi` (coordinates `p`).
     pub fn insert(&mut self, pi: u32, p: DVec3) -> Result<Inserted, Abort> {
         let r = self.insert_inner(pi, p);
+        if r.is_err() && !PAR {
+            // the cavity was marked but not rebuilt
+            for i in 0..self.cavity.len() {
+                let t = self.cavity[i];
+                self.touched.push(t);
+            }
+        }
         self.release_all();
         r
     }
@@ -549,7 +557,7 @@ impl<'a> Worker<'a> {
         while self.newt.len() < nb {
             match self.fresh() {
                 Ok(t) => self.newt.push(t),
-                Err(Abort::Full) if self.parallel && self.refill() => {}
+                Err(Abort::Full) if PAR && self.refill() => {}
                 Err(e) => {
                     // give the fresh slots back
                     for &t in &self.newt[reuse..] {
@@ -559,7 +567,7 @@ impl<'a> Worker<'a> {
                 }
             }
         }
-        if self.parallel {
+        if PAR {
             // fresh slots were locked when taken; release them with the rest
             for i in reuse..nb {
                 let t = self.newt[i];
@@ -611,7 +619,7 @@ impl<'a> Worker<'a> {
             let t = self.cavity[i];
             self.set_tv(t, [INF; 4]);
             self.free.push(t);
-            if self.parallel {
+            if PAR {
                 if let Some(k) = self.touched.iter().position(|&x| x == t) {
                     self.touched.swap_remove(k);
                 }

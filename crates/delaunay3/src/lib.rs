@@ -265,7 +265,7 @@ impl Triangulation {
         }
         self.init_tets(first);
         let next = AtomicUsize::new(5);
-        let mut seq = Worker::new(self.store(), &next, false, 0, 0);
+        let mut seq = Worker::<false>::new(self.store(), &next, 0, 0);
         let rounds = self.brio.rounds.clone();
         let mut pos = 4;
         let par_min = 4096 * threads;
@@ -310,7 +310,7 @@ impl Triangulation {
         self.stats.regrowths += 1;
     }
 
-    fn insert_seq(&mut self, w: &mut Worker<'_>, next: &AtomicUsize, pi: u32) {
+    fn insert_seq(&mut self, w: &mut Worker<'_, false>, next: &AtomicUsize, pi: u32) {
         let p = self.points[pi as usize];
         loop {
             match w.insert(pi, p) {
@@ -332,7 +332,7 @@ impl Triangulation {
     fn parallel_round(
         &mut self,
         range: std::ops::Range<u32>,
-        seq: &mut Worker<'_>,
+        seq: &mut Worker<'_, false>,
         next: &AtomicUsize,
         threads: usize,
     ) {
@@ -363,7 +363,7 @@ impl Triangulation {
             .zip(hints.par_iter())
             .enumerate()
             .map(|(k, (piece, &hint))| {
-                let mut w = Worker::new(store, next, true, k as u8 + 1, hint);
+                let mut w = Worker::<true>::new(store, next, k as u8 + 1, hint);
                 let mut deferred = Vec::new();
                 let mut dups = Vec::new();
                 let mut done = 0;
