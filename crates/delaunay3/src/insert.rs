@@ -19,8 +19,8 @@
 //! its lock, and lock/unlock are acquire/release operations.
 
 use geom_predicates::{
-    insphere_exact, insphere_filtered, insphere_sos, insphere_sos_int, orient3d_exact,
-    orient3d_filtered, orient3d_int, LatticeScale, Sign,
+    insphere_exact, insphere_filtered, insphere_sos, lex_ranks, orient3d_exact, orient3d_filtered,
+    LatticeScale, Sign,
 };
 use glam::DVec3;
 use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
@@ -93,7 +93,6 @@ pub struct Store {
     pub tets: *mut Tet,
     pub flags: *const AtomicU8,
     pub pts: *const DVec3,
-    pub orig: *const u32,
     pub cap: usize,
     /// Set when every input coordinate is a small multiple of a power of two: exact arithmetic
     /// then runs in `i128` (see `geom_predicates::LatticeScale`).
@@ -287,7 +286,7 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
             return s;
         }
         match self.st.lattice {
-            Some(l) => orient3d_int(l.int(q[0]), l.int(q[1]), l.int(q[2]), l.int(q[3])),
+            Some(l) => l.orient3d(q[0], q[1], q[2], q[3]),
             None => orient3d_exact(q[0], q[1], q[2], q[3]),
         }
     }
@@ -354,16 +353,8 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
         }
     }
 
-    /// Original (input) index of internal vertex `v`: the symbolic perturbation is by input
-    /// index, so the triangulation does not depend on the insertion order.
     #[inline(always)]
-    fn orig(&self, v: u32) -> u32 {
-        // SAFETY: v < number of points.
-        unsafe { *self.st.orig.add(v as usize) }
-    }
-
-    #[inline(always)]
-    fn conflict_finite(&self, v: [u32; 4], p: DVec3, pi: u32) -> bool {
+    fn conflict_finite(&self, v: [u32; 4], p: DVec3) -> bool {
         let q = [
             self.pt(v[0]),
             self.pt(v[1]),
@@ -373,24 +364,20 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
         ];
         match insphere_filtered(q[0], q[1], q[2], q[3], q[4]) {
             Some(s) => s == Sign::Positive,
-            None => self.conflict_exact(q, v, pi),
+            None => self.conflict_exact(q),
         }
     }
 
     #[cold]
     #[inline(never)]
-    fn conflict_exact(&self, q: [DVec3; 5], v: [u32; 4], pi: u32) -> bool {
-        let ix = [
-            self.orig(v[0]),
-            self.orig(v[1]),
-            self.orig(v[2]),
-            self.orig(v[3]),
-            self.orig(pi),
-        ];
+    fn conflict_exact(&self, q: [DVec3; 5]) -> bool {
+        // Symbolic perturbation by lexicographic rank of the coordinates: the triangulation of
+        // a degenerate set depends only on the set (not on indices, order, seed, threads, or
+        // which copy of a repeated point was kept).
         let s = match self.st.lattice {
-            Some(l) => insphere_sos_int(q.map(|x| l.int(x)), ix),
+            Some(l) => l.insphere_sos(q, lex_ranks(&q)),
             None => match insphere_exact(q[0], q[1], q[2], q[3], q[4]) {
-                Sign::Zero => insphere_sos(q, ix),
+                Sign::Zero => insphere_sos(q, lex_ranks(&q)),
                 s => s,
             },
         };
@@ -399,10 +386,10 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
 
     /// Is tetrahedron `t` (held) in conflict with `p`?
     #[inline]
-    fn conflict(&mut self, t: u32, p: DVec3, pi: u32) -> Result<bool, Abort> {
+    fn conflict(&mut self, t: u32, p: DVec3) -> Result<bool, Abort> {
         let v = self.tv(t);
         match v.iter().position(|&x| x == INF) {
-            None => Ok(self.conflict_finite(v, p, pi)),
+            None => Ok(self.conflict_finite(v, p)),
             Some(k) => match self.orient_with(v, k, p) {
                 Sign::Positive => Ok(true),
                 Sign::Negative => Ok(false),
@@ -417,7 +404,7 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                     match self.mark_of(m) {
                         CONFLICT => Ok(true),
                         OUTSIDE => Ok(false),
-                        _ => Ok(self.conflict_finite(self.tv(m), p, pi)),
+                        _ => Ok(self.conflict_finite(self.tv(m), p)),
                     }
                 }
             },
@@ -532,7 +519,7 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                     CONFLICT => {}
                     OUTSIDE => self.bnd.push((c, f as u8)),
                     _ => {
-                        if self.conflict(m, p, pi)? {
+                        if self.conflict(m, p)? {
                             // m's record is in cache now: start fetching its neighbours,
                             // which the BFS visits after the rest of c's
                             for &e in &self.tn(m) {

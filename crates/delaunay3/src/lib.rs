@@ -51,7 +51,8 @@ pub struct BuildOptions {
     /// sequential.
     pub threads: usize,
     /// Seed of the insertion order's shuffle (the triangulation itself does not depend on it,
-    /// since the perturbation is by index; only the construction time does).
+    /// since the perturbation is by lexicographic rank of the coordinates; only the construction
+    /// time does).
     pub seed: u64,
 }
 
@@ -295,7 +296,6 @@ impl Triangulation {
             tets: self.tets.as_mut_ptr(),
             flags: self.flags.as_ptr(),
             pts: self.points.as_ptr(),
-            orig: self.brio.order.as_ptr(),
             cap: self.tets.len(),
             lattice: self.lattice,
         }
@@ -552,6 +552,7 @@ impl Triangulation {
             d.index = order[d.index as usize];
             d.of = order[d.of as usize];
         }
+        self.canonical_duplicates();
         self.n_finite = self.tets.par_iter().filter(|t| !t.v.contains(&INF)).count();
         let mut vtet = std::mem::take(&mut self.vtet);
         vtet.clear();
@@ -565,6 +566,37 @@ impl Triangulation {
         }
         self.vtet = vtet;
         self.dups.sort_unstable();
+    }
+
+    /// Makes the lowest input index of each group of equal points its vertex (the copy inserted
+    /// first depends on the insertion order; the perturbation does not, so only the labels move).
+    fn canonical_duplicates(&mut self) {
+        if self.dups.is_empty() {
+            return;
+        }
+        let n = self.points.len();
+        let mut rep: Vec<u32> = (0..n as u32).collect();
+        for d in &self.dups {
+            let r = &mut rep[d.of as usize];
+            *r = (*r).min(d.index);
+        }
+        if !self.dups.iter().any(|d| rep[d.of as usize] != d.of) {
+            return;
+        }
+        self.tets.par_iter_mut().for_each(|t| {
+            for x in t.v.iter_mut() {
+                if *x != INF {
+                    *x = rep[*x as usize];
+                }
+            }
+        });
+        for d in self.dups.iter_mut() {
+            let r = rep[d.of as usize];
+            if d.index == r {
+                d.index = d.of;
+            }
+            d.of = r;
+        }
     }
 
     // ------------------------------------------------------------------ queries

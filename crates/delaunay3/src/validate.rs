@@ -3,7 +3,7 @@
 use crate::insert::{enc, face_of, tet_of};
 use crate::Triangulation;
 use crate::INF;
-use geom_predicates::{insphere_sos, orient3d, Sign};
+use geom_predicates::{insphere_sos_lex, orient3d, Sign};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -131,10 +131,7 @@ pub(crate) fn validate(t: &Triangulation) -> Result<(), ValidationError> {
                     if w == INF {
                         continue;
                     }
-                    let s = insphere_sos(
-                        [p(v[0]), p(v[1]), p(v[2]), p(v[3]), p(w)],
-                        [v[0], v[1], v[2], v[3], w],
-                    );
+                    let s = insphere_sos_lex([p(v[0]), p(v[1]), p(v[2]), p(v[3]), p(w)]);
                     if s != Sign::Negative {
                         return Err(ValidationError::NotDelaunay {
                             tet,
@@ -173,10 +170,8 @@ pub(crate) fn validate(t: &Triangulation) -> Result<(), ValidationError> {
                         Sign::Negative => false,
                         Sign::Zero => {
                             let mv = t.tet(m);
-                            insphere_sos(
-                                [p(mv[0]), p(mv[1]), p(mv[2]), p(mv[3]), p(w)],
-                                [mv[0], mv[1], mv[2], mv[3], w],
-                            ) == Sign::Positive
+                            insphere_sos_lex([p(mv[0]), p(mv[1]), p(mv[2]), p(mv[3]), p(w)])
+                                == Sign::Positive
                         }
                     };
                     if bad {

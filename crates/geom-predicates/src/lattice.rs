@@ -19,6 +19,9 @@ pub const LATTICE_MAX: i64 = 1 << 23;
 pub struct LatticeScale {
     /// `2^k`.
     pub scale: f64,
+    /// Numerators are below `2^bits` in magnitude (`bits <= 23`); with `bits <= 10` the
+    /// determinants fit in `i64` (insphere terms below `72 * 2^55 < 2^62`).
+    pub bits: i32,
 }
 
 impl LatticeScale {
@@ -47,7 +50,10 @@ impl LatticeScale {
             }
         }
         if lo == i32::MAX {
-            return Some(LatticeScale { scale: 1.0 });
+            return Some(LatticeScale {
+                scale: 1.0,
+                bits: 0,
+            });
         }
         // |x| < 2^hi and x is a multiple of 2^lo: numerators below 2^(hi - lo)
         if hi - lo > 23 {
@@ -55,6 +61,7 @@ impl LatticeScale {
         }
         Some(LatticeScale {
             scale: 2f64.powi(-lo),
+            bits: hi - lo,
         })
     }
 
@@ -67,6 +74,78 @@ impl LatticeScale {
             (p.z * self.scale) as i64,
         ]
     }
+}
+
+impl LatticeScale {
+    /// Exact orientation of lattice points (`i64` or `i128` by size).
+    #[inline]
+    pub fn orient3d(&self, a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Sign {
+        let (a, b, c, d) = (self.int(a), self.int(b), self.int(c), self.int(d));
+        if self.bits <= 10 {
+            orient3d_i64(a, b, c, d)
+        } else {
+            orient3d_int(a, b, c, d)
+        }
+    }
+
+    /// Exact in-sphere sign of lattice points (`i64` or `i128` by size).
+    #[inline]
+    pub fn insphere(&self, p: [DVec3; 5]) -> Sign {
+        let q = p.map(|x| self.int(x));
+        if self.bits <= 10 {
+            insphere_i64(q[0], q[1], q[2], q[3], q[4])
+        } else {
+            insphere_int(q[0], q[1], q[2], q[3], q[4])
+        }
+    }
+
+    /// [`crate::insphere_sos`] for lattice points (same perturbation, exact integer stages).
+    #[inline]
+    pub fn insphere_sos(&self, p: [DVec3; 5], idx: [u32; 5]) -> Sign {
+        let q = p.map(|x| self.int(x));
+        if self.bits <= 10 {
+            let s = insphere_i64(q[0], q[1], q[2], q[3], q[4]);
+            if !s.is_zero() {
+                return s;
+            }
+            crate::sos::lifted_sos5(idx, |i| {
+                let r = crate::sos::others(&q, i);
+                orient3d_i64(r[0], r[1], r[2], r[3])
+            })
+        } else {
+            crate::insphere_sos_int(q, idx)
+        }
+    }
+}
+
+#[inline(always)]
+fn sub64(a: [i64; 3], b: [i64; 3]) -> [i64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// [`orient3d_int`] in `i64`, for numerators below `2^10`.
+#[inline]
+fn orient3d_i64(a: [i64; 3], b: [i64; 3], c: [i64; 3], d: [i64; 3]) -> Sign {
+    let (p, q, r) = (sub64(b, a), sub64(c, a), sub64(d, a));
+    let det = p[0] * (q[1] * r[2] - q[2] * r[1]) - p[1] * (q[0] * r[2] - q[2] * r[0])
+        + p[2] * (q[0] * r[1] - q[1] * r[0]);
+    Sign::of_i128(det as i128)
+}
+
+/// [`insphere_int`] in `i64`, for numerators below `2^10`.
+#[inline]
+fn insphere_i64(a: [i64; 3], b: [i64; 3], c: [i64; 3], d: [i64; 3], e: [i64; 3]) -> Sign {
+    let r = [sub64(a, e), sub64(b, e), sub64(c, e), sub64(d, e)];
+    let l = |v: &[i64; 3]| v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    let lift = [l(&r[0]), l(&r[1]), l(&r[2]), l(&r[3])];
+    let m3 = |x: &[i64; 3], y: &[i64; 3], z: &[i64; 3]| {
+        x[0] * (y[1] * z[2] - y[2] * z[1]) - x[1] * (y[0] * z[2] - y[2] * z[0])
+            + x[2] * (y[0] * z[1] - y[1] * z[0])
+    };
+    let det4 = -lift[0] * m3(&r[1], &r[2], &r[3]) + lift[1] * m3(&r[0], &r[2], &r[3])
+        - lift[2] * m3(&r[0], &r[1], &r[3])
+        + lift[3] * m3(&r[0], &r[1], &r[2]);
+    Sign::of_i128(det4 as i128).reversed()
 }
 
 #[inline(always)]

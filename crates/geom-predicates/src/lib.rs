@@ -32,7 +32,10 @@ use robust::{Coord, Coord3D};
 mod lattice;
 mod sos;
 pub use lattice::{insphere_int, orient3d_int, LatticeScale, LATTICE_MAX};
-pub use sos::{incircle_sos, insphere_sos, insphere_sos_int, orient2d_sos, orient3d_sos};
+pub use sos::{
+    incircle_sos, insphere_sos, insphere_sos_int, insphere_sos_lex, lex_ranks, orient2d_sos,
+    orient3d_sos,
+};
 
 /// The sign of a predicate's determinant.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

@@ -58,7 +58,7 @@ pub fn insphere_sos_int(p: [[i64; 3]; 5], idx: [u32; 5]) -> Sign {
     })
 }
 
-fn others<T: Copy + Default>(p: &[T; 5], i: usize) -> [T; 4] {
+pub(crate) fn others<T: Copy + Default>(p: &[T; 5], i: usize) -> [T; 4] {
     let mut q = [T::default(); 4];
     let mut k = 0;
     for (j, &pj) in p.iter().enumerate() {
@@ -73,7 +73,7 @@ fn others<T: Copy + Default>(p: &[T; 5], i: usize) -> [T; 4] {
 /// The lifted perturbation of a 5-point in-sphere determinant, given the cofactor orientations
 /// `orient(i)` = orientation of the four points other than `i`, in argument order.
 #[inline]
-fn lifted_sos5(idx: [u32; 5], orient: impl Fn(usize) -> Sign) -> Sign {
+pub(crate) fn lifted_sos5(idx: [u32; 5], orient: impl Fn(usize) -> Sign) -> Sign {
     debug_assert!(distinct(&idx), "insphere_sos: indices must be distinct");
     let mut order = [0usize, 1, 2, 3, 4];
     order.sort_unstable_by(|&a, &b| idx[b].cmp(&idx[a]));
@@ -85,6 +85,46 @@ fn lifted_sos5(idx: [u32; 5], orient: impl Fn(usize) -> Sign) -> Sign {
         }
     }
     Sign::Zero
+}
+
+/// Ranks of distinct points in lexicographic `(x, y, z)` order (0 = smallest).
+///
+/// Passing these as the indices of the `*_sos` predicates perturbs by *coordinates* instead of
+/// input positions: the outcome then depends only on the set of points, not on how they are
+/// numbered or which copy of a repeated point is kept (what `delaunay3` uses).
+#[inline]
+pub fn lex_ranks<const N: usize>(p: &[DVec3; N]) -> [u32; N] {
+    let mut r = [0u32; N];
+    for i in 0..N {
+        for j in 0..N {
+            if j != i && lex_less(p[j], p[i]) {
+                r[i] += 1;
+            }
+        }
+    }
+    r
+}
+
+#[inline(always)]
+fn lex_less(a: DVec3, b: DVec3) -> bool {
+    if a.x != b.x {
+        return a.x < b.x;
+    }
+    if a.y != b.y {
+        return a.y < b.y;
+    }
+    a.z < b.z
+}
+
+/// [`insphere_sos`] perturbed by lexicographic rank of the points ([`lex_ranks`]): depends only on
+/// the five points, never answers zero for a non-degenerate first tetrahedron.
+#[inline]
+pub fn insphere_sos_lex(p: [DVec3; 5]) -> Sign {
+    let s = insphere(p[0], p[1], p[2], p[3], p[4]);
+    if !s.is_zero() {
+        return s;
+    }
+    insphere_sos_perturbed(p, lex_ranks(&p))
 }
 
 /// [`incircle`] with symbolic perturbation: never [`Sign::Zero`] unless all four points are
