@@ -171,7 +171,6 @@ pub struct Worker<'a, const PAR: bool> {
     stack: Vec<u32>,
     touched: Vec<u32>,
     cavity: Vec<u32>,
-    bnd: Vec<(u32, u8)>,
     newv: Vec<([u32; 4], u32, u8)>,
     newt: Vec<u32>,
     hkeys: Vec<u64>,
@@ -195,7 +194,6 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
             stack: Vec::with_capacity(64),
             touched: Vec::with_capacity(256),
             cavity: Vec::with_capacity(64),
-            bnd: Vec::with_capacity(128),
             newv: Vec::with_capacity(128),
             newt: Vec::with_capacity(128),
             hkeys: vec![u64::MAX; 256],
@@ -276,12 +274,15 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
             let v0 = &mut (*self.st.tets.add(t as usize)).v[0];
             *v0 = (*v0 & VMASK) | ((m as u32) << MARK_SHIFT);
         }
-        if !PAR && m == OUTSIDE {
-            // Sequential: only marks on tetrahedra that survive need clearing; cavity
-            // tetrahedra are overwritten (or cleared explicitly on an abort). Parallel: t is
-            // already in `touched`, since it was locked.
-            self.touched.push(t);
-        }
+        // Sequential: the marks are cleared without a list: cavity tetrahedra are overwritten,
+        // boundary ones are cleared when their back pointer is rewritten (and both explicitly on
+        // an abort). Parallel: t is in `touched` since it was locked, and cleared on release.
+    }
+
+    #[inline(always)]
+    fn clear_mark(&mut self, t: u32) {
+        // SAFETY: t < cap and held by this worker.
+        unsafe { (*self.st.tets.add(t as usize)).v[0] &= VMASK }
     }
 
     /// Locks `t` for this worker (always succeeds sequentially).
@@ -431,6 +432,16 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
             self.pt(v[3]),
             p,
         ];
+        if let Some(l) = self.st.lattice {
+            if l.bits <= 10 {
+                // small lattices: exact i64 arithmetic costs about what the float filter does,
+                // and on co-spherical input the filter would fail anyway
+                return match l.insphere(q) {
+                    Sign::Zero => l.insphere_sos(q, lex_ranks(&q)) == Sign::Positive,
+                    s => s == Sign::Positive,
+                };
+            }
+        }
         match insphere_filtered(q[0], q[1], q[2], q[3], q[4]) {
             Some(s) => s == Sign::Positive,
             None => self.conflict_exact(q),
@@ -524,9 +535,11 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
         let mask = self.hkeys.len() - 1;
         let mut s = self.hash_slot(key);
         loop {
-            let k = self.hkeys[s];
+            // SAFETY: s is masked by len - 1 (the length is a power of two)
+            let k = unsafe { *self.hkeys.get_unchecked(s) };
             if k == key {
-                let e = self.hvals[s];
+                // SAFETY: as above; hvals has the length of hkeys
+                let e = unsafe { *self.hvals.get_unchecked(s) };
                 self.set_tn(t, g, e);
                 self.set_tn(tet_of(e), face_of(e), enc(t, g));
                 // the entry stays: every edge is matched exactly once, and leaving it keeps the
@@ -534,8 +547,11 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                 return;
             }
             if k == u64::MAX {
-                self.hkeys[s] = key;
-                self.hvals[s] = enc(t, g);
+                // SAFETY: as above
+                unsafe {
+                    *self.hkeys.get_unchecked_mut(s) = key;
+                    *self.hvals.get_unchecked_mut(s) = enc(t, g);
+                }
                 self.hused.push(s as u32);
                 return;
             }
@@ -547,10 +563,14 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
     pub fn insert(&mut self, pi: u32, p: DVec3) -> Result<Inserted, Abort> {
         let r = self.insert_inner(pi, p);
         if r.is_err() && !PAR {
-            // the cavity was marked but not rebuilt
+            // the cavity and its boundary were marked but not rebuilt
             for i in 0..self.cavity.len() {
                 let t = self.cavity[i];
-                self.touched.push(t);
+                self.clear_mark(t);
+            }
+            for i in 0..self.newv.len() {
+                let t = tet_of(self.newv[i].1);
+                self.clear_mark(t);
             }
         }
         self.release_all();
@@ -569,7 +589,7 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
         }
         // --- cavity: tetrahedra whose (perturbed) circumsphere contains p
         self.cavity.clear();
-        self.bnd.clear();
+        self.newv.clear();
         self.stack.clear();
         self.set_mark(t0, CONFLICT);
         self.cavity.push(t0);
@@ -579,6 +599,9 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
         }
         while let Some(c) = self.stack.pop() {
             let n = self.tn(c);
+            // the new tetrahedron on a boundary face (c, f) is c with v[f] replaced by p:
+            // record it now, while c is in cache (the slots are overwritten only later)
+            let vc = self.tv(c);
             for f in 0..4 {
                 let m = tet_of(n[f]);
                 if !self.acquire(m) {
@@ -586,7 +609,11 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                 }
                 match self.mark_of(m) {
                     CONFLICT => {}
-                    OUTSIDE => self.bnd.push((c, f as u8)),
+                    OUTSIDE => {
+                        let mut v = vc;
+                        v[f] = pi;
+                        self.newv.push((v, n[f], f as u8));
+                    }
                     _ => {
                         if self.conflict(m, p)? {
                             // m's record is in cache now: start fetching its neighbours,
@@ -599,14 +626,16 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                             self.stack.push(m);
                         } else {
                             self.set_mark(m, OUTSIDE);
-                            self.bnd.push((c, f as u8));
+                            let mut v = vc;
+                            v[f] = pi;
+                            self.newv.push((v, n[f], f as u8));
                         }
                     }
                 }
             }
         }
         // --- slots: reuse the cavity, then fresh ones
-        let nb = self.bnd.len();
+        let nb = self.newv.len();
         self.newt.clear();
         let reuse = self.cavity.len().min(nb);
         self.newt.extend_from_slice(&self.cavity[..reuse]);
@@ -630,15 +659,6 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                 self.touched.push(t);
             }
         }
-        // --- gather the new tetrahedra before overwriting the cavity slots
-        self.newv.clear();
-        for i in 0..nb {
-            let (c, f) = self.bnd[i];
-            let mut v = self.tv(c);
-            v[f as usize] = pi;
-            let outer = self.tn(c)[f as usize];
-            self.newv.push((v, outer, f));
-        }
         // --- hash table large enough for the 3 nb / 2 edges
         let need = (nb * 3).next_power_of_two().max(64) * 2;
         if self.hkeys.len() < need {
@@ -652,6 +672,9 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
             self.set_tv(t, v);
             self.set_tn(t, f, outer);
             self.set_tn(tet_of(outer), face_of(outer), enc(t, f));
+            if !PAR {
+                self.clear_mark(tet_of(outer));
+            }
             for g in 0..4 {
                 if g == f {
                     continue;

@@ -257,8 +257,16 @@ impl Triangulation {
         permute_gather(&mut self.points, &self.brio.order);
         // storage
         let cap = estimate_tets(n);
-        self.tets.clear();
-        self.tets.resize(cap, Tet::default());
+        // Slots are always fully written before they are read, so old contents need no
+        // clearing: a rebuild reuses the buffer as it is, a first build takes zeroed pages
+        // from the allocator (no write pass over ~220 bytes a point).
+        if self.tets.capacity() == 0 {
+            self.tets = zeroed_tets(cap);
+        } else if self.tets.len() > cap {
+            self.tets.truncate(cap);
+        } else {
+            self.tets.resize(cap, Tet::default());
+        }
         // the lock bytes are only needed by parallel workers
         self.flags.clear();
         if threads > 1 {
@@ -540,27 +548,40 @@ impl Triangulation {
         // estimate leaves only a few percent of slack anyway.
         // lock bytes are only used while building
         self.flags = Vec::new();
-        // back to input indices
+        // back to input indices; one incident tetrahedron a vertex and the finite count, all in
+        // one pass over the tetrahedra
         let order = &self.brio.order;
-        self.tets.par_iter_mut().for_each(|t| {
-            for x in t.v.iter_mut() {
-                *x = if *x == IINF { INF } else { order[*x as usize] };
+        let mut vtet = std::mem::take(&mut self.vtet);
+        vtet.clear();
+        vtet.resize(self.points.len(), insert::NO_TET);
+        let mut n_finite = 0;
+        for (t, tt) in self.tets.iter_mut().enumerate() {
+            let mut finite = true;
+            for x in tt.v.iter_mut() {
+                if *x == IINF {
+                    *x = INF;
+                    finite = false;
+                } else {
+                    let y = order[*x as usize];
+                    *x = y;
+                    vtet[y as usize] = t as u32;
+                }
             }
-        });
+            n_finite += finite as usize;
+        }
+        self.n_finite = n_finite;
         permute_scatter(&mut self.points, order);
         for d in self.dups.iter_mut() {
             d.index = order[d.index as usize];
             d.of = order[d.of as usize];
         }
-        self.canonical_duplicates();
-        self.n_finite = self.tets.par_iter().filter(|t| !t.v.contains(&INF)).count();
-        let mut vtet = std::mem::take(&mut self.vtet);
-        vtet.clear();
-        vtet.resize(self.points.len(), insert::NO_TET);
-        for (t, tt) in self.tets.iter().enumerate() {
-            for &x in &tt.v {
-                if x != INF {
-                    vtet[x as usize] = t as u32;
+        if self.canonical_duplicates() {
+            vtet.iter_mut().for_each(|x| *x = insert::NO_TET);
+            for (t, tt) in self.tets.iter().enumerate() {
+                for &x in &tt.v {
+                    if x != INF {
+                        vtet[x as usize] = t as u32;
+                    }
                 }
             }
         }
@@ -570,9 +591,10 @@ impl Triangulation {
 
     /// Makes the lowest input index of each group of equal points its vertex (the copy inserted
     /// first depends on the insertion order; the perturbation does not, so only the labels move).
-    fn canonical_duplicates(&mut self) {
+    /// Returns whether any vertex was relabelled.
+    fn canonical_duplicates(&mut self) -> bool {
         if self.dups.is_empty() {
-            return;
+            return false;
         }
         let n = self.points.len();
         let mut rep: Vec<u32> = (0..n as u32).collect();
@@ -581,7 +603,7 @@ impl Triangulation {
             *r = (*r).min(d.index);
         }
         if !self.dups.iter().any(|d| rep[d.of as usize] != d.of) {
-            return;
+            return false;
         }
         self.tets.par_iter_mut().for_each(|t| {
             for x in t.v.iter_mut() {
@@ -597,6 +619,7 @@ impl Triangulation {
             }
             d.of = r;
         }
+        true
     }
 
     // ------------------------------------------------------------------ queries
@@ -770,6 +793,24 @@ impl Triangulation {
     /// Raw neighbour array (encoded `tet << 2 | face`), for the validation module.
     pub(crate) fn raw_neighbors(&self, t: usize) -> [u32; 4] {
         self.tets[t].n
+    }
+}
+
+/// A vector of `cap` all-zero tetrahedra straight from `alloc_zeroed` (lazily zeroed pages).
+fn zeroed_tets(cap: usize) -> Vec<Tet> {
+    let layout = std::alloc::Layout::array::<Tet>(cap).expect("tetrahedron storage size");
+    if layout.size() == 0 {
+        return Vec::new();
+    }
+    // SAFETY: `Tet` is plain `u32` data, for which all-zero bytes are a valid value; the memory
+    // comes from the global allocator with exactly the layout `Vec<Tet>` uses for `cap`
+    // elements, so `from_raw_parts` may take ownership of it.
+    unsafe {
+        let p = std::alloc::alloc_zeroed(layout) as *mut Tet;
+        if p.is_null() {
+            std::alloc::handle_alloc_error(layout);
+        }
+        Vec::from_raw_parts(p, cap, cap)
     }
 }
 

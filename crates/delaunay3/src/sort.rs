@@ -3,7 +3,7 @@
 //!
 //! The points are shuffled, then split into rounds of geometrically growing size (each round is
 //! 7/8 of what remains, the first round is at most [`FIRST_ROUND`] points); each round is sorted by
-//! its Hilbert key on a 2^12 grid over the bounding box. Consecutive insertions are then close in
+//! its Hilbert key on a 2^10 grid over the bounding box. Consecutive insertions are then close in
 //! space, so the walk from the last created tetrahedron is short, while the randomisation between
 //! rounds keeps the expected cost optimal.
 
@@ -132,9 +132,9 @@ pub fn brio_order(points: &[DVec3], seed: u64, parallel: bool) -> Brio {
     bounds.dedup();
     let (lo, hi) = bbox(points);
     let ext = (hi - lo).max(DVec3::splat(f64::MIN_POSITIVE));
-    // 2^12 cells an axis (6.9e10 cells) resolve any point set we triangulate; fewer levels make
-    // the key cheaper.
-    const BITS: u32 = 12;
+    // 2^10 cells an axis (1.1e9 cells) order any point set we triangulate well enough for
+    // locality; fewer levels make the key cheaper.
+    const BITS: u32 = 10;
     let scale = ((1u64 << BITS) - 1) as f64;
     let key = |i: u32| -> u64 {
         let q = (points[i as usize] - lo) / ext * scale;
