@@ -19,8 +19,8 @@
 //! its lock, and lock/unlock are acquire/release operations.
 
 use geom_predicates::{
-    insphere_exact, insphere_filtered, insphere_sos, lex_ranks, orient3d_exact, orient3d_filtered,
-    LatticeScale, Sign,
+    insphere_exact, insphere_filtered, insphere_sos_perturbed, lex_ranks, orient3d_exact,
+    orient3d_filtered, LatticeScale, Sign,
 };
 use glam::DVec3;
 use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
@@ -432,16 +432,6 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
             self.pt(v[3]),
             p,
         ];
-        if let Some(l) = self.st.lattice {
-            if l.bits <= 10 {
-                // small lattices: exact i64 arithmetic costs about what the float filter does,
-                // and on co-spherical input the filter would fail anyway
-                return match l.insphere(q) {
-                    Sign::Zero => l.insphere_sos(q, lex_ranks(&q)) == Sign::Positive,
-                    s => s == Sign::Positive,
-                };
-            }
-        }
         match insphere_filtered(q[0], q[1], q[2], q[3], q[4]) {
             Some(s) => s == Sign::Positive,
             None => self.conflict_exact(q),
@@ -455,9 +445,12 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
         // a degenerate set depends only on the set (not on indices, order, seed, threads, or
         // which copy of a repeated point was kept).
         let s = match self.st.lattice {
-            Some(l) => l.insphere_sos(q, lex_ranks(&q)),
+            Some(l) => match l.insphere(q) {
+                Sign::Zero => l.insphere_perturbed(q, lex_ranks(&q)),
+                s => s,
+            },
             None => match insphere_exact(q[0], q[1], q[2], q[3], q[4]) {
-                Sign::Zero => insphere_sos(q, lex_ranks(&q)),
+                Sign::Zero => insphere_sos_perturbed(q, lex_ranks(&q)),
                 s => s,
             },
         };

@@ -102,18 +102,27 @@ impl LatticeScale {
     /// [`crate::insphere_sos`] for lattice points (same perturbation, exact integer stages).
     #[inline]
     pub fn insphere_sos(&self, p: [DVec3; 5], idx: [u32; 5]) -> Sign {
+        match self.insphere(p) {
+            Sign::Zero => self.insphere_perturbed(p, idx),
+            s => s,
+        }
+    }
+
+    /// The perturbation stage of [`LatticeScale::insphere_sos`] alone (the exact sign is known
+    /// to be zero).
+    #[inline]
+    pub fn insphere_perturbed(&self, p: [DVec3; 5], idx: [u32; 5]) -> Sign {
         let q = p.map(|x| self.int(x));
         if self.bits <= 10 {
-            let s = insphere_i64(q[0], q[1], q[2], q[3], q[4]);
-            if !s.is_zero() {
-                return s;
-            }
             crate::sos::lifted_sos5(idx, |i| {
                 let r = crate::sos::others(&q, i);
                 orient3d_i64(r[0], r[1], r[2], r[3])
             })
         } else {
-            crate::insphere_sos_int(q, idx)
+            crate::sos::lifted_sos5(idx, |i| {
+                let r = crate::sos::others(&q, i);
+                orient3d_int(r[0], r[1], r[2], r[3])
+            })
         }
     }
 }

@@ -35,9 +35,11 @@ pub fn insphere_sos(p: [DVec3; 5], idx: [u32; 5]) -> Sign {
     insphere_sos_perturbed(p, idx)
 }
 
+/// The symbolic-perturbation stage of [`insphere_sos`] alone, for callers that already know the
+/// exact (unperturbed) sign is zero.
 #[cold]
 #[inline(never)]
-fn insphere_sos_perturbed(p: [DVec3; 5], idx: [u32; 5]) -> Sign {
+pub fn insphere_sos_perturbed(p: [DVec3; 5], idx: [u32; 5]) -> Sign {
     lifted_sos5(idx, |i| {
         let q = others(&p, i);
         orient3d(q[0], q[1], q[2], q[3])
@@ -96,10 +98,11 @@ pub(crate) fn lifted_sos5(idx: [u32; 5], orient: impl Fn(usize) -> Sign) -> Sign
 pub fn lex_ranks<const N: usize>(p: &[DVec3; N]) -> [u32; N] {
     let mut r = [0u32; N];
     for i in 0..N {
-        for j in 0..N {
-            if j != i && lex_less(p[j], p[i]) {
-                r[i] += 1;
-            }
+        for j in i + 1..N {
+            // distinct points: exactly one of the two is smaller (branch-free update)
+            let jl = lex_less(p[j], p[i]) as u32;
+            r[i] += jl;
+            r[j] += 1 - jl;
         }
     }
     r
@@ -107,13 +110,7 @@ pub fn lex_ranks<const N: usize>(p: &[DVec3; N]) -> [u32; N] {
 
 #[inline(always)]
 fn lex_less(a: DVec3, b: DVec3) -> bool {
-    if a.x != b.x {
-        return a.x < b.x;
-    }
-    if a.y != b.y {
-        return a.y < b.y;
-    }
-    a.z < b.z
+    (a.x < b.x) | ((a.x == b.x) & ((a.y < b.y) | ((a.y == b.y) & (a.z < b.z))))
 }
 
 /// [`insphere_sos`] perturbed by lexicographic rank of the points ([`lex_ranks`]): depends only on
