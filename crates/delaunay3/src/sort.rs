@@ -147,21 +147,22 @@ pub fn brio_order(points: &[DVec3], seed: u64, parallel: bool) -> Brio {
             BITS,
         )
     };
-    let mut keyed: Vec<(u64, u32)> = Vec::new();
+    // key (30 bits) and index packed in one u64: one integer compare a sort step
+    let mut keyed: Vec<u64> = Vec::new();
     for w in bounds.windows(2) {
         let r = &mut order[w[0]..w[1]];
         keyed.clear();
         if parallel {
             r.par_iter()
-                .map(|&i| (key(i), i))
+                .map(|&i| (key(i) << 32) | i as u64)
                 .collect_into_vec(&mut keyed);
             keyed.par_sort_unstable();
         } else {
-            keyed.extend(r.iter().map(|&i| (key(i), i)));
+            keyed.extend(r.iter().map(|&i| (key(i) << 32) | i as u64));
             keyed.sort_unstable();
         }
-        for (dst, &(_, i)) in r.iter_mut().zip(keyed.iter()) {
-            *dst = i;
+        for (dst, &k) in r.iter_mut().zip(keyed.iter()) {
+            *dst = k as u32;
         }
     }
     Brio {
