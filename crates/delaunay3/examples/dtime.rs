@@ -1,4 +1,9 @@
-//! Times a triangulation of uniform random points: `dtime N [threads] [validate]`.
+//! Times one triangulation: `dtime N [threads] [x|grid|bcc] [validate] [hash]`.
+//!
+//! `x` = N uniform random points, `grid` = a shuffled integer grid of about N points, `bcc` = a
+//! shuffled BCC lattice of about N points. `validate` runs the exhaustive check, `hash` prints a
+//! hash of the sorted tetrahedra (compare runs with `SEED=...` or other thread counts). `DUMP=F`
+//! writes the points as F in the CGAL peer's `.bin` format.
 use delaunay3::{sort::Rng, BuildOptions, Triangulation};
 use glam::DVec3;
 fn main() {
