@@ -20,7 +20,7 @@
 
 use geom_predicates::{
     insphere_exact, insphere_filtered, insphere_sos_perturbed, lex_ranks, orient3d_exact,
-    orient3d_filtered, LatticeScale, Sign,
+    orient3d_filtered, FaceOrientFilter, LatticeScale, Sign,
 };
 use glam::DVec3;
 use std::sync::atomic::{AtomicU8, AtomicUsize, Ordering};
@@ -41,63 +41,6 @@ const CONFLICT: u8 = 1;
 const OUTSIDE: u8 = 2;
 /// Fresh slots a parallel worker takes from the shared counter at a time.
 const CHUNK: usize = 256;
-
-/// Semi-static error bound for the four orientations of a walk step (CGAL's `Orientation_3`
-/// bound, `5.1107127829973299e-15 * maxx * maxy * maxz`, with a safety factor 2, the maxima taken
-/// over all four difference vectors, a superset of each determinant's three); `NaN` when the
-/// magnitudes are outside the range where the bound holds (then every test goes exact).
-#[inline(always)]
-fn walk_bound(d: &[DVec3; 4]) -> f64 {
-    let m = |f: fn(&DVec3) -> f64| {
-        let (a, b, c, e) = (
-            f(&d[0]).abs(),
-            f(&d[1]).abs(),
-            f(&d[2]).abs(),
-            f(&d[3]).abs(),
-        );
-        let x = if a > b { a } else { b };
-        let y = if c > e { c } else { e };
-        if x > y {
-            x
-        } else {
-            y
-        }
-    };
-    let (mx, my, mz) = (m(|v| v.x), m(|v| v.y), m(|v| v.z));
-    let lo = mx.min(my).min(mz);
-    let hi = mx.max(my).max(mz);
-    if lo >= 1e-97 && hi < 1e102 {
-        2.0 * 5.110_712_782_997_33e-15 * mx * my * mz
-    } else {
-        f64::NAN
-    }
-}
-
-/// Filtered sign of `orient3d` of the tetrahedron with vertex `i` replaced by `p`, from the
-/// differences `d[k] = v_k - p`: `+det(d1,d2,d3)`, `-det(d0,d2,d3)`, `+det(d0,d1,d3)`,
-/// `-det(d0,d1,d2)` for `i = 0..3`. `None` when the filter cannot decide.
-#[inline(always)]
-fn walk_orient(d: &[DVec3; 4], i: usize, eps: f64) -> Option<Sign> {
-    let (r0, r1, r2, neg) = match i {
-        0 => (d[1], d[2], d[3], false),
-        1 => (d[0], d[2], d[3], true),
-        2 => (d[0], d[1], d[3], false),
-        _ => (d[0], d[1], d[2], true),
-    };
-    // CGAL's evaluation order for the 3x3 determinant (the bound is for this order)
-    let m01 = r0.x * r1.y - r1.x * r0.y;
-    let m02 = r0.x * r2.y - r2.x * r0.y;
-    let m12 = r1.x * r2.y - r2.x * r1.y;
-    let det = m01 * r2.z - m02 * r1.z + m12 * r0.z;
-    let det = if neg { -det } else { det };
-    if det > eps {
-        Some(Sign::Positive)
-    } else if det < -eps {
-        Some(Sign::Negative)
-    } else {
-        None
-    }
-}
 
 /// `tet << 2 | face`.
 #[inline(always)]
@@ -378,13 +321,10 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                 continue;
             }
             // the four orientations share the differences to p and one error bound
-            let d = [
-                self.pt(v[0]) - p,
-                self.pt(v[1]) - p,
-                self.pt(v[2]) - p,
-                self.pt(v[3]) - p,
-            ];
-            let eps = walk_bound(&d);
+            let filter = FaceOrientFilter::new(
+                [self.pt(v[0]), self.pt(v[1]), self.pt(v[2]), self.pt(v[3])],
+                p,
+            );
             let r = self.rng.next_u64() as usize;
             for s in 0..4 {
                 let i = (r + s) & 3;
@@ -392,7 +332,7 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                 if nb == prev {
                     continue;
                 }
-                let o = match walk_orient(&d, i, eps) {
+                let o = match filter.orient(i) {
                     Some(o) => o,
                     None => self.orient_with(v, i, p),
                 };

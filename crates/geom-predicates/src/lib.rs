@@ -251,14 +251,74 @@ pub fn orient3d_filtered(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> Option<Sign>
         let m02 = p.x * r.y - r.x * p.y;
         let m12 = q.x * r.y - r.x * q.y;
         let det = m01 * r.z - m02 * q.z + m12 * p.z;
-        if det > eps {
-            return Some(Sign::Positive);
-        }
-        if det < -eps {
-            return Some(Sign::Negative);
-        }
+        return certain(det, eps);
     }
     None
+}
+
+/// Filters for the four orientations of a tetrahedron `v` with one vertex replaced by a query
+/// point `p`, as a point-location walk needs them: `orient(i)` is the filtered sign of
+/// [`orient3d`] of `v` with `v[i]` replaced by `p`. The four share the differences `v[k] - p`
+/// and one CGAL `Orientation_3` bound (times 2) taken over all four difference vectors, a
+/// superset of each determinant's three.
+#[derive(Copy, Clone, Debug)]
+pub struct FaceOrientFilter {
+    d: [DVec3; 4],
+    eps: f64,
+}
+
+impl FaceOrientFilter {
+    /// Prepares the differences and the bound.
+    #[inline(always)]
+    pub fn new(v: [DVec3; 4], p: DVec3) -> Self {
+        let d = [v[0] - p, v[1] - p, v[2] - p, v[3] - p];
+        let m = |f: fn(&DVec3) -> f64| {
+            fmax(
+                fmax(f(&d[0]).abs(), f(&d[1]).abs()),
+                fmax(f(&d[2]).abs(), f(&d[3]).abs()),
+            )
+        };
+        let (mx, my, mz) = (m(|v| v.x), m(|v| v.y), m(|v| v.z));
+        let lo = fmin(fmin(mx, my), mz);
+        let hi = fmax(fmax(mx, my), mz);
+        // outside the range where the bound holds, NaN makes every test undecided
+        let eps = if lo >= 1e-97 && hi < 1e102 {
+            2.0 * 5.110_712_782_997_33e-15 * mx * my * mz
+        } else {
+            f64::NAN
+        };
+        FaceOrientFilter { d, eps }
+    }
+
+    /// Filtered sign with `v[i]` replaced by `p`: `+det(d1,d2,d3)`, `-det(d0,d2,d3)`,
+    /// `+det(d0,d1,d3)`, `-det(d0,d1,d2)` for `i = 0..3`; `None` when exact arithmetic is needed.
+    #[inline(always)]
+    pub fn orient(&self, i: usize) -> Option<Sign> {
+        let d = &self.d;
+        let (r0, r1, r2, neg) = match i {
+            0 => (d[1], d[2], d[3], false),
+            1 => (d[0], d[2], d[3], true),
+            2 => (d[0], d[1], d[3], false),
+            _ => (d[0], d[1], d[2], true),
+        };
+        let m01 = r0.x * r1.y - r1.x * r0.y;
+        let m02 = r0.x * r2.y - r2.x * r0.y;
+        let m12 = r1.x * r2.y - r2.x * r1.y;
+        let det = m01 * r2.z - m02 * r1.z + m12 * r0.z;
+        certain(if neg { -det } else { det }, self.eps)
+    }
+}
+
+/// The sign of `det` when `|det| > eps` (the filter succeeded).
+#[inline(always)]
+fn certain(det: f64, eps: f64) -> Option<Sign> {
+    if det > eps {
+        Some(Sign::Positive)
+    } else if det < -eps {
+        Some(Sign::Negative)
+    } else {
+        None
+    }
 }
 
 /// The exact stage of [`orient3d`] alone (adaptive expansions).
@@ -324,12 +384,7 @@ pub fn insphere_filtered(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Op
         let m023 = m23 * a02 - m03 * a22 + m02 * a32;
         let m123 = m23 * a12 - m13 * a22 + m12 * a32;
         let det = m123 * a03 - m023 * a13 + m013 * a23 - m012 * a33;
-        if det > eps {
-            return Some(Sign::Positive);
-        }
-        if det < -eps {
-            return Some(Sign::Negative);
-        }
+        return certain(det, eps);
     }
     None
 }
@@ -356,6 +411,40 @@ mod tests {
 
     fn v(x: f64, y: f64, z: f64) -> DVec3 {
         DVec3::new(x, y, z)
+    }
+
+    #[test]
+    fn face_orient_filter_agrees_with_orient3d() {
+        let mut st = 99u64;
+        let mut r = || {
+            st ^= st << 13;
+            st ^= st >> 7;
+            st ^= st << 17;
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for k in 0..5000 {
+            // every fifth case exactly degenerate (p on a face plane or a vertex)
+            let t = [
+                v(r(), r(), r()),
+                v(r(), r(), r()),
+                v(r(), r(), r()),
+                v(r(), r(), r()),
+            ];
+            let p = match k % 5 {
+                0 => (t[0] + t[1]) * 0.5,
+                1 => t[2],
+                _ => v(r(), r(), r()),
+            };
+            let f = FaceOrientFilter::new(t, p);
+            for i in 0..4 {
+                let mut q = t;
+                q[i] = p;
+                let exact = orient3d(q[0], q[1], q[2], q[3]);
+                if let Some(s) = f.orient(i) {
+                    assert_eq!(s, exact, "case {k} face {i}");
+                }
+            }
+        }
     }
 
     #[test]
