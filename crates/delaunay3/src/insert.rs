@@ -111,7 +111,6 @@ pub struct Worker<'a, const PAR: bool> {
     tag: u8,
     /// Free slots owned by this worker (parallel: already locked by it).
     pub free: Vec<u32>,
-    stack: Vec<u32>,
     touched: Vec<u32>,
     cavity: Vec<u32>,
     newv: Vec<([u32; 4], u32, u8)>,
@@ -134,7 +133,6 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
             next,
             tag: if PAR { (tid + 1) << 2 } else { 0 },
             free: Vec::new(),
-            stack: Vec::with_capacity(64),
             touched: Vec::with_capacity(256),
             cavity: Vec::with_capacity(64),
             newv: Vec::with_capacity(128),
@@ -523,14 +521,16 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
         // --- cavity: tetrahedra whose (perturbed) circumsphere contains p
         self.cavity.clear();
         self.newv.clear();
-        self.stack.clear();
         self.set_mark(t0, CONFLICT);
         self.cavity.push(t0);
-        self.stack.push(t0);
         for &e in &self.tn(t0) {
             self.prefetch(tet_of(e));
         }
-        while let Some(c) = self.stack.pop() {
+        // the cavity list is the BFS queue
+        let mut head = 0;
+        while head < self.cavity.len() {
+            let c = self.cavity[head];
+            head += 1;
             let n = self.tn(c);
             // the new tetrahedron on a boundary face (c, f) is c with v[f] replaced by p:
             // record it now, while c is in cache (the slots are overwritten only later)
@@ -556,7 +556,6 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
                             }
                             self.set_mark(m, CONFLICT);
                             self.cavity.push(m);
-                            self.stack.push(m);
                         } else {
                             self.set_mark(m, OUTSIDE);
                             let mut v = vc;
