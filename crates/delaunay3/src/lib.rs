@@ -37,8 +37,8 @@ use insert::INF as IINF;
 pub use validate::ValidationError;
 pub use voronoi::{circumcenter, VoronoiCell, VoronoiFace};
 
-use geom_predicates::{orient2d, orient3d, InputError, Sign};
-use glam::{DVec2, DVec3};
+use geom_predicates::{collinear3, orient3d, InputError, Sign};
+use glam::DVec3;
 use insert::{enc, tet_of, Abort, Inserted, Store, Tet, Worker};
 use rayon::prelude::*;
 use sort::Brio;
@@ -432,32 +432,14 @@ impl Triangulation {
             return Err(BuildError::TooFewDistinct { distinct: 1 });
         };
         let b = pts[order[ib] as usize];
-        let collinear = |c: DVec3| {
-            let xy = |p: DVec3| DVec2::new(p.x, p.y);
-            let yz = |p: DVec3| DVec2::new(p.y, p.z);
-            let zx = |p: DVec3| DVec2::new(p.z, p.x);
-            orient2d(xy(a), xy(b), xy(c)).is_zero()
-                && orient2d(yz(a), yz(b), yz(c)).is_zero()
-                && orient2d(zx(a), zx(b), zx(c)).is_zero()
-        };
-        let ic = (ib + 1..n).find(|&i| !collinear(pts[order[i] as usize]));
+        let ic = (ib + 1..n).find(|&i| !collinear3(a, b, pts[order[i] as usize]));
         let Some(ic) = ic else {
-            let distinct = count_distinct(pts);
-            return Err(if distinct < 4 {
-                BuildError::TooFewDistinct { distinct }
-            } else {
-                BuildError::AllCollinear
-            });
+            return Err(degenerate(pts, BuildError::AllCollinear));
         };
         let c = pts[order[ic] as usize];
         let id = (ic + 1..n).find(|&i| !orient3d(a, b, c, pts[order[i] as usize]).is_zero());
         let Some(id) = id else {
-            let distinct = count_distinct(pts);
-            return Err(if distinct < 4 {
-                BuildError::TooFewDistinct { distinct }
-            } else {
-                BuildError::AllCoplanar
-            });
+            return Err(degenerate(pts, BuildError::AllCoplanar));
         };
         // move the four to the front, keeping the rest in order
         let chosen = [order[0], order[ib], order[ic], order[id]];
@@ -710,22 +692,37 @@ impl Triangulation {
         }
     }
 
-    /// Appends the Delaunay neighbours of `v` (finite vertices, unsorted) to `out`; returns
-    /// `true` when `v` is on the convex hull (adjacent to the infinite vertex).
+    /// Appends the Delaunay neighbours of `v` (finite vertices, sorted, each once) to `out`;
+    /// returns `true` when `v` is on the convex hull (adjacent to the infinite vertex).
     pub fn vertex_neighbors(&self, v: u32, out: &mut Vec<u32>) -> bool {
-        let mut tets = Vec::with_capacity(32);
-        self.incident_tets(v, &mut tets);
+        self.neighbors_into(v, &mut Vec::with_capacity(32), out)
+    }
+
+    /// [`Triangulation::vertex_neighbors`] with a caller-owned scratch buffer for the incident
+    /// tetrahedra (no allocation per vertex in loops).
+    fn neighbors_into(&self, v: u32, tets: &mut Vec<u32>, out: &mut Vec<u32>) -> bool {
+        tets.clear();
+        self.incident_tets(v, tets);
         let start = out.len();
         let mut hull = false;
-        for &t in &tets {
+        for &t in tets.iter() {
             for &x in &self.tets[t as usize].v {
                 if x == INF {
                     hull = true;
-                } else if x != v && !out[start..].contains(&x) {
+                } else if x != v {
                     out.push(x);
                 }
             }
         }
+        out[start..].sort_unstable();
+        let mut w = start;
+        for i in start..out.len() {
+            if w == start || out[i] != out[w - 1] {
+                out[w] = out[i];
+                w += 1;
+            }
+        }
+        out.truncate(w);
         hull
     }
 
@@ -736,37 +733,36 @@ impl Triangulation {
         tets.iter().any(|&t| self.is_infinite(t))
     }
 
-    /// The Delaunay graph as compressed adjacency lists (computed in parallel).
+    /// The Delaunay graph as compressed adjacency lists (computed in parallel; buffers are per
+    /// block of vertices, not per vertex).
     pub fn adjacency(&self) -> Adjacency {
-        let lists: Vec<Vec<u32>> = (0..self.points.len() as u32)
+        const BLOCK: usize = 4096;
+        let n = self.points.len();
+        let parts: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
-            .map_init(
-                || Vec::with_capacity(32),
-                |tets, v| {
-                    tets.clear();
-                    let mut out = Vec::new();
+            .map(|b| {
+                let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+                let mut tets = Vec::with_capacity(64);
+                let mut nbrs = Vec::with_capacity((hi - lo) * 15);
+                let mut lens = Vec::with_capacity(hi - lo);
+                for v in lo as u32..hi as u32 {
+                    let s = nbrs.len();
                     if self.vertex_tet(v).is_some() {
-                        self.incident_tets(v, tets);
-                        for &t in tets.iter() {
-                            for &x in &self.tets[t as usize].v {
-                                if x != INF && x != v {
-                                    out.push(x);
-                                }
-                            }
-                        }
-                        out.sort_unstable();
-                        out.dedup();
+                        self.neighbors_into(v, &mut tets, &mut nbrs);
                     }
-                    out
-                },
-            )
+                    lens.push((nbrs.len() - s) as u32);
+                }
+                (nbrs, lens)
+            })
             .collect();
-        let mut offsets = Vec::with_capacity(lists.len() + 1);
+        let mut offsets = Vec::with_capacity(n + 1);
         offsets.push(0u32);
-        let mut neighbors = Vec::with_capacity(lists.iter().map(Vec::len).sum());
-        for l in lists {
-            neighbors.extend_from_slice(&l);
-            offsets.push(neighbors.len() as u32);
+        let mut neighbors = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+        for (nbrs, lens) in parts {
+            neighbors.extend_from_slice(&nbrs);
+            for l in lens {
+                offsets.push(offsets.last().unwrap() + l);
+            }
         }
         Adjacency { offsets, neighbors }
     }
@@ -855,6 +851,14 @@ fn permute_scatter<T: Copy>(a: &mut [T], order: &[u32]) {
             j = order[j] as usize;
         }
         a[i] = carry;
+    }
+}
+
+/// The error for input without a tetrahedron: too few distinct points, else `flat`.
+fn degenerate(pts: &[DVec3], flat: BuildError) -> BuildError {
+    match count_distinct(pts) {
+        distinct @ 0..=3 => BuildError::TooFewDistinct { distinct },
+        _ => flat,
     }
 }
 

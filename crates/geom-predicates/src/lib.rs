@@ -398,6 +398,19 @@ pub fn insphere_exact(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> Sign 
     Sign::of(robust::insphere(c3(a), c3(b), c3(c), c3(d), c3(e))).reversed()
 }
 
+/// Exactly: do `a`, `b`, `c` lie on one line? (All three coordinate-plane projections have a zero
+/// [`orient2d`]; a 3D triple is collinear iff its cross product vanishes, i.e. iff all three
+/// projected 2D orientations are zero.)
+#[inline]
+pub fn collinear3(a: DVec3, b: DVec3, c: DVec3) -> bool {
+    let xy = |p: DVec3| DVec2::new(p.x, p.y);
+    let yz = |p: DVec3| DVec2::new(p.y, p.z);
+    let zx = |p: DVec3| DVec2::new(p.z, p.x);
+    orient2d(xy(a), xy(b), xy(c)).is_zero()
+        && orient2d(yz(a), yz(b), yz(c)).is_zero()
+        && orient2d(zx(a), zx(b), zx(c)).is_zero()
+}
+
 /// Raw value of the floating-point [`orient3d`] determinant (no guarantee on its sign). Useful for
 /// constructions and heuristics, never for decisions.
 #[inline]
@@ -445,6 +458,18 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn collinearity() {
+        assert!(collinear3(v(0., 0., 0.), v(1., 2., 3.), v(2., 4., 6.)));
+        assert!(collinear3(v(1., 1., 1.), v(1., 1., 1.), v(5., 0., 0.)));
+        assert!(!collinear3(
+            v(0., 0., 0.),
+            v(1., 2., 3.),
+            v(2., 4., 6.000000000000001)
+        ));
+        assert!(!collinear3(v(0., 0., 0.), v(1., 0., 0.), v(0., 0., 1.)));
     }
 
     #[test]
