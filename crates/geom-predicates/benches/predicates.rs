@@ -1,7 +1,7 @@
 #![allow(missing_docs)]
 //! Criterion benchmarks of the predicate cascade: the filtered path and the exact path.
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use geom_predicates::{insphere, insphere_sos, orient3d};
+use geom_predicates::{insphere, insphere_sos, orient3d, LatticeScale};
 use glam::DVec3;
 
 fn bench(c: &mut Criterion) {
@@ -39,6 +39,15 @@ fn bench(c: &mut Criterion) {
     c.bench_function("insphere_sos co-spherical (exact + SoS)", |b| {
         b.iter(|| {
             insphere_sos(
+                black_box([cube[0], cube[1], cube[2], cube[4], cube[7]]),
+                [0, 1, 2, 4, 7],
+            )
+        })
+    });
+    let ls = LatticeScale::detect(&cube).unwrap();
+    c.bench_function("lattice insphere_sos co-spherical (i64 + SoS)", |b| {
+        b.iter(|| {
+            ls.insphere_sos(
                 black_box([cube[0], cube[1], cube[2], cube[4], cube[7]]),
                 [0, 1, 2, 4, 7],
             )
