@@ -344,10 +344,10 @@ impl Triangulation {
         next: &AtomicUsize,
         threads: usize,
     ) {
-        let all: Vec<u32> = range.collect();
-        let pts = &all[..];
+        // internal ids are insertion positions: the round is the id range itself
+        let len = (range.end - range.start) as usize;
         // make sure the round cannot run out of slots in the common case
-        let need = next.load(Ordering::Relaxed) + pts.len() * 68 / 10 + 1024 * threads;
+        let need = next.load(Ordering::Relaxed) + len * 68 / 10 + 1024 * threads;
         while self.tets.len() < need {
             self.grow();
         }
@@ -355,13 +355,18 @@ impl Triangulation {
         seq.rebind(self.store());
         let store = self.store();
         // more pieces than threads: rayon balances the load by stealing whole pieces
-        let chunk = pts.len().div_ceil((4 * threads).min(62));
-        let pieces: Vec<&[u32]> = pts.chunks(chunk).collect();
+        let chunk = len.div_ceil((4 * threads).min(62)) as u32;
+        let pieces: Vec<std::ops::Range<u32>> = (range.start..range.end)
+            .step_by(chunk as usize)
+            .map(|s| s..(s + chunk).min(range.end))
+            .collect();
         // a start tetrahedron near each piece
         let hints: Vec<u32> = pieces
             .iter()
             .map(|c| {
-                let h = seq.locate(self.points[c[0] as usize]).unwrap_or(seq.hint);
+                let h = seq
+                    .locate(self.points[c.start as usize])
+                    .unwrap_or(seq.hint);
                 seq.hint = h;
                 h
             })
@@ -376,7 +381,7 @@ impl Triangulation {
                 let mut dups = Vec::new();
                 let mut done = 0;
                 let mut full = false;
-                for &pi in piece.iter() {
+                for pi in piece.clone() {
                     if full {
                         deferred.push(pi);
                         continue;
