@@ -136,8 +136,8 @@ pub fn brio_order(points: &[DVec3], seed: u64, parallel: bool) -> Brio {
     // locality; fewer levels make the key cheaper.
     const BITS: u32 = 10;
     let scale = ((1u64 << BITS) - 1) as f64;
-    let key = |i: u32| -> u64 {
-        let q = (points[i as usize] - lo) / ext * scale;
+    let key = |p: &DVec3| -> u32 {
+        let q = (*p - lo) / ext * scale;
         hilbert3(
             [
                 q.x.clamp(0.0, scale) as u32,
@@ -145,20 +145,28 @@ pub fn brio_order(points: &[DVec3], seed: u64, parallel: bool) -> Brio {
                 q.z.clamp(0.0, scale) as u32,
             ],
             BITS,
-        )
+        ) as u32
     };
+    // The keys are computed in input order (a sequential pass over the points) and then read
+    // in shuffled order from this 4-byte-a-point array: computing them in shuffled order would
+    // take a cache miss on the 24-byte points every key (measured: 0.2 s of 10^6 points).
+    let mut keys: Vec<u32> = Vec::new();
+    if parallel {
+        points.par_iter().map(key).collect_into_vec(&mut keys);
+    } else {
+        keys.extend(points.iter().map(key));
+    }
     // key (30 bits) and index packed in one u64: one integer compare a sort step
     let mut keyed: Vec<u64> = Vec::new();
     for w in bounds.windows(2) {
         let r = &mut order[w[0]..w[1]];
         keyed.clear();
+        let pack = |&i: &u32| ((keys[i as usize] as u64) << 32) | i as u64;
         if parallel {
-            r.par_iter()
-                .map(|&i| (key(i) << 32) | i as u64)
-                .collect_into_vec(&mut keyed);
+            r.par_iter().map(pack).collect_into_vec(&mut keyed);
             keyed.par_sort_unstable();
         } else {
-            keyed.extend(r.iter().map(|&i| (key(i) << 32) | i as u64));
+            keyed.extend(r.iter().map(pack));
             keyed.sort_unstable();
         }
         for (dst, &k) in r.iter_mut().zip(keyed.iter()) {
