@@ -430,11 +430,13 @@ impl<'a, const PAR: bool> Worker<'a, PAR> {
         if PAR {
             Err(Abort::Full) // refilled by the caller in chunks, see `refill`
         } else {
-            let t = self.next.fetch_add(1, Ordering::Relaxed);
+            // The sequential worker never runs beside the parallel ones, so a plain load and
+            // store suffice (a `fetch_add` is a locked instruction, ~7 of them an insertion).
+            let t = self.next.load(Ordering::Relaxed);
             if t >= self.st.cap {
-                self.next.fetch_sub(1, Ordering::Relaxed);
                 return Err(Abort::Full);
             }
+            self.next.store(t + 1, Ordering::Relaxed);
             Ok(t as u32)
         }
     }

@@ -53,17 +53,18 @@ impl Rng {
 pub fn hilbert3(mut x: [u32; 3], bits: u32) -> u64 {
     let m = 1u32 << (bits - 1);
     // inverse undo excess work
+    // (branch-free: the bit tests are data-dependent coin flips for random points, and the
+    // branchy form spent ~200 cycles a key in mispredictions)
     let mut q = m;
     while q > 1 {
         let p = q - 1;
         for i in 0..3 {
-            if x[i] & q != 0 {
-                x[0] ^= p;
-            } else {
-                let t = (x[0] ^ x[i]) & p;
-                x[0] ^= t;
-                x[i] ^= t;
-            }
+            // all ones iff bit q of x[i] is set
+            let set = 0u32.wrapping_sub((x[i] & q != 0) as u32);
+            // set: invert the low bits of x[0]; clear: exchange the low bits of x[0] and x[i]
+            let t = (x[0] ^ x[i]) & p & !set;
+            x[0] ^= (p & set) | t;
+            x[i] ^= t;
         }
         q >>= 1;
     }
@@ -73,9 +74,7 @@ pub fn hilbert3(mut x: [u32; 3], bits: u32) -> u64 {
     let mut t = 0;
     let mut q = m;
     while q > 1 {
-        if x[2] & q != 0 {
-            t ^= q - 1;
-        }
+        t ^= (q - 1) & 0u32.wrapping_sub((x[2] & q != 0) as u32);
         q >>= 1;
     }
     for v in x.iter_mut() {
