@@ -1,0 +1,349 @@
+//! Moments of polytopes and the dimensionless second moment `G` (thesis chapter 3).
+//!
+//! Every clipper of the workspace reduces a cell to a sum of *signed simplices with a common apex*:
+//! a closed, outward-oriented boundary triangulation `{(a, b, c)}` of a polyhedron `P` gives
+//! `∫_P f = Σ ∫_{tet(o, a, b, c)} f` (signed) for any apex `o`, by the divergence theorem; a closed
+//! oriented polygon boundary `{(a, b)}` gives `∫_P f = Σ ∫_{tri(o, a, b)} f`. The accumulators
+//! here take the simplices with coordinates *relative to the apex* (the caller subtracts it, which
+//! keeps the numbers small and the sums well conditioned), and return volume, centroid and second
+//! moment about the centroid.
+//!
+//! `G` (eq. 3.4): `G(P) = (1/m) ∫_P |x - c|^2 dx / |P|^(1 + 2/m)`, `m` the dimension, `c` the
+//! centroid; invariant under translation, rotation and scaling. Reference values (Table 3.1):
+//! [`G2_HEXAGON`] (regular hexagon, optimal in 2D) and [`G3_TRUNCATED_OCTAHEDRON`] (the BCC
+//! Voronoi cell, conjectured optimal in 3D).
+
+use glam::{DMat2, DMat3, DVec2, DVec3};
+
+/// G of the regular hexagon, `5 / (36 sqrt 3)` (thesis section 3.3, `G_2`).
+pub const G2_HEXAGON: f64 = 0.080_187_537_387_448_03;
+/// G of the truncated octahedron, `19 / (192 cbrt 2)` (thesis section 3.3, `G_3`).
+pub const G3_TRUNCATED_OCTAHEDRON: f64 = 0.078_543_281_217_176_54;
+/// G of the square and the cube, `1/12`.
+pub const G_CUBE: f64 = 1.0 / 12.0;
+
+/// Neumaier's compensated sum: the running total of many terms of mixed sign (e.g. signed
+/// simplex volumes) with an error independent of the number of terms, to first order.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct CompensatedSum {
+    sum: f64,
+    c: f64,
+}
+
+impl CompensatedSum {
+    /// Zero.
+    pub const ZERO: Self = CompensatedSum { sum: 0.0, c: 0.0 };
+    /// Adds `x`.
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.c += (self.sum - t) + x;
+        } else {
+            self.c += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+    /// The compensated total.
+    #[inline]
+    pub fn value(&self) -> f64 {
+        self.sum + self.c
+    }
+}
+
+impl FromIterator<f64> for CompensatedSum {
+    fn from_iter<I: IntoIterator<Item = f64>>(it: I) -> Self {
+        let mut s = CompensatedSum::ZERO;
+        for x in it {
+            s.add(x);
+        }
+        s
+    }
+}
+
+/// Raw moments of a 3D region about an origin `o` (not stored): `volume = ∫ 1`,
+/// `first = ∫ (x - o)`, `second = ∫ (x - o)(x - o)^T`.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct Moments3 {
+    /// ∫ 1 dx (signed while accumulating; positive for an outward-oriented closed boundary).
+    pub volume: f64,
+    /// ∫ (x - o) dx.
+    pub first: DVec3,
+    /// ∫ (x - o)(x - o)^T dx (symmetric).
+    pub second: DMat3,
+}
+
+impl Moments3 {
+    /// All zero.
+    pub const ZERO: Self = Moments3 {
+        volume: 0.0,
+        first: DVec3::ZERO,
+        second: DMat3::ZERO,
+    };
+
+    /// Adds the signed tetrahedron `(o, o + a, o + b, o + c)`: volume `det[a, b, c] / 6`, first
+    /// moment `V (a + b + c) / 4`, second moment `V/20 (a a^T + b b^T + c c^T + s s^T)` with
+    /// `s = a + b + c` (the exact moments of a simplex with a vertex at the origin).
+    #[inline]
+    pub fn add_tet(&mut self, a: DVec3, b: DVec3, c: DVec3) {
+        let v = a.dot(b.cross(c)) / 6.0;
+        let s = a + b + c;
+        self.volume += v;
+        self.first += s * (v / 4.0);
+        let k = v / 20.0;
+        self.second += outer3(a, a * k)
+            + outer3(b, b * k)
+            + outer3(c, c * k)
+            + outer3(s, s * k);
+    }
+
+    /// Adds the signed tetrahedron with apex `o` over the triangle `(p, q, r)` given in absolute
+    /// coordinates.
+    #[inline]
+    pub fn add_cone(&mut self, o: DVec3, p: DVec3, q: DVec3, r: DVec3) {
+        self.add_tet(p - o, q - o, r - o);
+    }
+
+    /// Adds moments taken about the same origin.
+    #[inline]
+    pub fn add(&mut self, other: &Moments3) {
+        self.volume += other.volume;
+        self.first += other.first;
+        self.second += other.second;
+    }
+
+    /// The same region's moments about `o - t` (i.e. after translating the region by `t`
+    /// relative to its origin): `first += V t`, `second += t first^T + first t^T + V t t^T`.
+    pub fn shifted(&self, t: DVec3) -> Moments3 {
+        Moments3 {
+            volume: self.volume,
+            first: self.first + t * self.volume,
+            second: self.second
+                + outer3(t, self.first)
+                + outer3(self.first, t)
+                + outer3(t, t * self.volume),
+        }
+    }
+
+    /// Centroid relative to the origin (zero for an empty region).
+    pub fn centroid(&self) -> DVec3 {
+        if self.volume == 0.0 {
+            DVec3::ZERO
+        } else {
+            self.first / self.volume
+        }
+    }
+
+    /// Second moment about the centroid, `∫ (x - c)(x - c)^T dx`.
+    pub fn central_second(&self) -> DMat3 {
+        if self.volume == 0.0 {
+            return DMat3::ZERO;
+        }
+        self.second - outer3(self.first, self.first / self.volume)
+    }
+
+    /// `∫ |x - c|^2 dx` (the trace of [`Self::central_second`]).
+    pub fn polar(&self) -> f64 {
+        let m = self.central_second();
+        m.x_axis.x + m.y_axis.y + m.z_axis.z
+    }
+
+    /// G of eq. 3.4 with m = 3: `∫ |x - c|^2 / (3 V^(5/3))`; `NaN` for an empty region.
+    pub fn g(&self) -> f64 {
+        if self.volume <= 0.0 {
+            return f64::NAN;
+        }
+        self.polar() / (3.0 * self.volume.powf(5.0 / 3.0))
+    }
+}
+
+/// Raw moments of a 2D region about an origin (see [`Moments3`]).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct Moments2 {
+    /// ∫ 1 dx (the area; signed while accumulating).
+    pub area: f64,
+    /// ∫ (x - o) dx.
+    pub first: DVec2,
+    /// ∫ (x - o)(x - o)^T dx.
+    pub second: DMat2,
+}
+
+impl Moments2 {
+    /// All zero.
+    pub const ZERO: Self = Moments2 {
+        area: 0.0,
+        first: DVec2::ZERO,
+        second: DMat2::ZERO,
+    };
+
+    /// Adds the signed triangle `(o, o + a, o + b)`: area `(a x b) / 2`, first moment
+    /// `A (a + b) / 3`, second moment `A/12 (a a^T + b b^T + s s^T)`, `s = a + b`.
+    #[inline]
+    pub fn add_tri(&mut self, a: DVec2, b: DVec2) {
+        let ar = a.perp_dot(b) / 2.0;
+        let s = a + b;
+        self.area += ar;
+        self.first += s * (ar / 3.0);
+        let k = ar / 12.0;
+        self.second += outer2(a, a * k) + outer2(b, b * k) + outer2(s, s * k);
+    }
+
+    /// Adds moments taken about the same origin.
+    #[inline]
+    pub fn add(&mut self, other: &Moments2) {
+        self.area += other.area;
+        self.first += other.first;
+        self.second += other.second;
+    }
+
+    /// Centroid relative to the origin (zero for an empty region).
+    pub fn centroid(&self) -> DVec2 {
+        if self.area == 0.0 {
+            DVec2::ZERO
+        } else {
+            self.first / self.area
+        }
+    }
+
+    /// Second moment about the centroid.
+    pub fn central_second(&self) -> DMat2 {
+        if self.area == 0.0 {
+            return DMat2::ZERO;
+        }
+        self.second - outer2(self.first, self.first / self.area)
+    }
+
+    /// `∫ |x - c|^2 dx`.
+    pub fn polar(&self) -> f64 {
+        let m = self.central_second();
+        m.x_axis.x + m.y_axis.y
+    }
+
+    /// G of eq. 3.4 with m = 2: `∫ |x - c|^2 / (2 A^2)`; `NaN` for an empty region.
+    pub fn g(&self) -> f64 {
+        if self.area <= 0.0 {
+            return f64::NAN;
+        }
+        self.polar() / (2.0 * self.area * self.area)
+    }
+}
+
+/// `u v^T`.
+#[inline(always)]
+pub fn outer3(u: DVec3, v: DVec3) -> DMat3 {
+    DMat3::from_cols(u * v.x, u * v.y, u * v.z)
+}
+
+/// `u v^T`.
+#[inline(always)]
+pub fn outer2(u: DVec2, v: DVec2) -> DMat2 {
+    DMat2::from_cols(u * v.x, u * v.y)
+}
+
+/// Moments of a closed, outward-oriented triangle mesh about `origin` (cones from `origin`).
+pub fn mesh_moments(vertices: &[DVec3], triangles: &[[u32; 3]], origin: DVec3) -> Moments3 {
+    let mut m = Moments3::ZERO;
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices[i as usize] - origin);
+        m.add_tet(a, b, c);
+    }
+    m
+}
+
+/// Moments of a simple polygon (either orientation; the result has positive area) about
+/// `origin`.
+pub fn polygon_moments(poly: &[DVec2], origin: DVec2) -> Moments2 {
+    let mut m = Moments2::ZERO;
+    let n = poly.len();
+    for i in 0..n {
+        m.add_tri(poly[i] - origin, poly[(i + 1) % n] - origin);
+    }
+    if m.area < 0.0 {
+        m.area = -m.area;
+        m.first = -m.first;
+        m.second = -m.second;
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let v: Vec<DVec3> = (0..8)
+            .map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64))
+            .collect();
+        // outward quads as two triangles each
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let mut t = Vec::new();
+        for q in quads {
+            t.push([q[0], q[1], q[2]]);
+            t.push([q[0], q[2], q[3]]);
+        }
+        (v, t)
+    }
+
+    #[test]
+    fn unit_cube() {
+        let (v, t) = cube();
+        for o in [DVec3::ZERO, DVec3::new(0.3, -2.0, 5.0)] {
+            let m = mesh_moments(&v, &t, o);
+            assert!((m.volume - 1.0).abs() < 1e-14);
+            assert!((m.centroid() + o - DVec3::splat(0.5)).length() < 1e-13);
+            let c = m.central_second();
+            assert!((c.x_axis.x - 1.0 / 12.0).abs() < 1e-13);
+            assert!(c.x_axis.y.abs() < 1e-13);
+            assert!((m.g() - G_CUBE).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn square_and_hexagon() {
+        let sq = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(2.0, 0.0),
+            DVec2::new(2.0, 2.0),
+            DVec2::new(0.0, 2.0),
+        ];
+        let m = polygon_moments(&sq, DVec2::new(5.0, 1.0));
+        assert!((m.area - 4.0).abs() < 1e-14);
+        assert!((m.g() - G_CUBE).abs() < 1e-14);
+        let hex: Vec<DVec2> = (0..6)
+            .rev()
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::PI / 3.0;
+                DVec2::new(a.cos(), a.sin()) * 3.0
+            })
+            .collect();
+        let m = polygon_moments(&hex, DVec2::ZERO);
+        assert!((m.g() - G2_HEXAGON).abs() < 1e-14, "{}", m.g());
+        assert!((G2_HEXAGON - 5.0 / (36.0 * 3f64.sqrt())).abs() < 1e-17);
+        assert!((G3_TRUNCATED_OCTAHEDRON - 19.0 / (192.0 * 2f64.cbrt())).abs() < 1e-17);
+    }
+
+    #[test]
+    fn shift_matches_recomputation() {
+        let (v, t) = cube();
+        let m0 = mesh_moments(&v, &t, DVec3::ZERO);
+        let d = DVec3::new(1.5, -0.25, 3.0);
+        let m1 = mesh_moments(&v, &t, -d);
+        let s = m0.shifted(d);
+        assert!((s.first - m1.first).length() < 1e-12);
+        let e = s.second - m1.second;
+        assert!(e.x_axis.length() + e.y_axis.length() + e.z_axis.length() < 1e-11);
+    }
+
+    #[test]
+    fn compensated_sum_cancels() {
+        let s: CompensatedSum = [1e16, 1.0, -1e16, 1.0].into_iter().collect();
+        assert_eq!(s.value(), 2.0);
+    }
+}
