@@ -1,0 +1,5 @@
+//! Clipped Voronoi tessellations (thesis section 6.1, eq. 2.10): the Voronoi cells of sites
+//! `x_i` intersected with the volume `V` bounded by a closed triangle mesh (module `clip3`), or
+//! with a simple polygon in 2D (module `clip2`).
+
+pub mod mesh;
