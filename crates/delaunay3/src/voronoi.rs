@@ -118,8 +118,11 @@ impl Triangulation {
         })
     }
 
-    /// The next tetrahedron around edge `(v, w)`, counter-clockwise about the direction `w - v`.
-    fn next_around_edge(&self, t: u32, v: u32, w: u32) -> u32 {
+    /// The next tetrahedron around edge `(v, w)` after `t` (which must contain both),
+    /// counter-clockwise about the direction `w - v`. Consecutive tetrahedra share the triangle
+    /// `(v, w, k)`; the circumcentres in this order run counter-clockwise around the Voronoi face
+    /// of `(v, w)` seen from `w`.
+    pub fn next_around_edge(&self, t: u32, v: u32, w: u32) -> u32 {
         let q = self.tet(t);
         let iv = q.iter().position(|&x| x == v).unwrap();
         let iw = q.iter().position(|&x| x == w).unwrap();

@@ -34,7 +34,7 @@ mod sos;
 pub use lattice::{insphere_int, orient3d_int, LatticeScale, LATTICE_MAX};
 pub use sos::{
     incircle_sos, insphere_sos, insphere_sos_int, insphere_sos_lex, insphere_sos_perturbed,
-    lex_ranks, orient2d_sos, orient3d_sos,
+    lex_less, lex_ranks, orient2d_sos, orient3d_sos,
 };
 
 /// The sign of a predicate's determinant.

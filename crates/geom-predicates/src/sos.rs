@@ -108,8 +108,11 @@ pub fn lex_ranks<const N: usize>(p: &[DVec3; N]) -> [u32; N] {
     r
 }
 
+/// `a < b` in lexicographic `(x, y, z)` order: the order behind [`lex_ranks`]. Callers that
+/// must agree with the perturbation of `delaunay3` (a point of larger lexicographic rank is
+/// lifted more) compare sites with it.
 #[inline(always)]
-fn lex_less(a: DVec3, b: DVec3) -> bool {
+pub fn lex_less(a: DVec3, b: DVec3) -> bool {
     (a.x < b.x) | ((a.x == b.x) & ((a.y < b.y) | ((a.y == b.y) & (a.z < b.z))))
 }
 

@@ -1,0 +1,945 @@
+//! Clipped Voronoi cells of a closed triangle mesh (thesis section 6.1, eq. 2.10), exact in
+//! every combinatorial decision and without a tetrahedral mesh of the volume.
+//!
+//! # Method
+//! The boundary of `Omega_i ∩ V` consists of the pieces of the surface `S` inside the convex
+//! cell `Omega_i`, and of the pieces of the cell's faces (on bisector planes) inside `V`. Its
+//! moments are sums of signed tetrahedra with apex at the site (divergence theorem,
+//! [`regularity::Moments3`]), so neither part has to be triangulated:
+//! 1. **Surface pass** (parallel over mesh triangles): each triangle starts at the cell of the
+//!    site nearest to its first corner (greedy walk on the Delaunay graph) and floods over the
+//!    cells it meets, crossing to neighbour `j` only where its clipped polygon has an edge on the
+//!    bisector of `j`. Each (triangle, cell) pair is clipped Sutherland-Hodgman style against the
+//!    cell's bisector half-spaces, with symbolic vertices and exact, perturbed side tests
+//!    (module `pred`). A piece adds the cones over its fan triangles, and the cones over its cut
+//!    edges on bisector `j` reversed (they bound the face `(i, j)` inside `V`). Where a Voronoi
+//!    edge pierces the triangle, the crossing is recorded with its direction (entering or leaving
+//!    `V`, exact).
+//! 2. **Inside flags of Voronoi vertices** (the circumcentres of the Delaunay tetrahedra):
+//!    eight far *ghost sites* around everything make every real cell bounded and give seeds that
+//!    are certainly outside `V`; a breadth-first pass over the cells copies the flag of a cell
+//!    that meets no triangle to all its vertices, and carries the flag along the Voronoi edges
+//!    of a boundary cell, toggling it at each recorded crossing.
+//! 3. **Faces** (parallel over cells): along each edge `A -> B` of the face `(i, j)`, the part
+//!    inside `V` is `chi(A) [A, B] + sum_c jump_c [c, B]` as a 1-chain; the cones over the
+//!    triangles `(o_ij, p, q)` of these segments (`o_ij` the midpoint of the two sites, on the
+//!    bisector) complete the closed boundary. A cell that meets no triangle is the whole
+//!    Voronoi cell or empty.
+//!
+//! The ghost sites sit at `c + 4 r (±1, ±1, ±1)`, `c` and `r` the centre and half-diagonal of
+//! the bounding box of the mesh and the sites: a point of `V` is within `2r` of every site and
+//! more than `4 sqrt(3) r - r > 2r` from every ghost, so no ghost changes a cell inside `V`.
+
+pub mod pred;
+
+use delaunay3::{Adjacency, BuildError, BuildOptions, Triangulation};
+use glam::{DMat3, DVec3};
+use pred::{Ap, Exact, Kind, Plane};
+use rayon::prelude::*;
+use regularity::Moments3;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Options of [`clip_mesh`].
+#[derive(Clone, Debug, Default)]
+pub struct ClipOptions {
+    /// Threads for the Delaunay triangulation (0 = all cores); the clipping itself runs on
+    /// rayon's current pool. The result does not depend on it.
+    pub threads: usize,
+}
+
+/// One clipped cell `Omega_i ∩ V`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cell {
+    /// The site's index in the input.
+    pub site: u32,
+    /// Volume (0 for an empty cell: a site outside `V` whose cell misses it, or a duplicate).
+    pub volume: f64,
+    /// Centroid (the site itself for an empty cell).
+    pub centroid: DVec3,
+    /// Second moment about the centroid, `∫ (x - c)(x - c)^T`.
+    pub second: DMat3,
+    /// Area of the surface `S` inside the cell.
+    pub surface_area: f64,
+    /// Number of Voronoi faces (Delaunay neighbours) whose face meets `V`.
+    pub faces: u32,
+    /// The cell meets the surface.
+    pub boundary: bool,
+    /// G of eq. 3.4 (m = 3); `NaN` for an empty cell.
+    pub g: f64,
+}
+
+/// Counters of one clip.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ClipStats {
+    /// Cells that meet the surface.
+    pub boundary_cells: usize,
+    /// (triangle, cell) pieces.
+    pub pieces: usize,
+    /// Voronoi edges piercing the surface (counted once per cell).
+    pub crossings: usize,
+    /// Side tests the floating-point filter could not decide (exact rationals used).
+    pub exact_tests: usize,
+    /// Input sites that duplicate an earlier one (their cells are empty).
+    pub duplicate_sites: usize,
+}
+
+/// The clipped tessellation.
+#[derive(Clone, Debug)]
+pub struct Clipped {
+    /// One cell per input site, in input order.
+    pub cells: Vec<Cell>,
+    /// Counters.
+    pub stats: ClipStats,
+}
+
+/// Why a clip failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ClipError {
+    /// A site has an inadmissible coordinate.
+    InvalidSite {
+        /// Index of the site.
+        index: usize,
+        /// The problem.
+        message: String,
+    },
+    /// A mesh vertex has an inadmissible coordinate, or a triangle an index out of range.
+    InvalidMesh {
+        /// What is wrong, naming the element.
+        message: String,
+    },
+    /// No sites.
+    NoSites,
+    /// The surface is not closed or consistently oriented, so the inside of a cell is
+    /// ill-defined (validate the mesh first); names the cell where it showed.
+    NotClosed {
+        /// The cell.
+        site: u32,
+    },
+}
+
+impl std::fmt::Display for ClipError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ClipError::InvalidSite { index, message } => write!(f, "site {index}: {message}"),
+            ClipError::InvalidMesh { message } => write!(f, "mesh: {message}"),
+            ClipError::NoSites => write!(f, "no sites"),
+            ClipError::NotClosed { site } => write!(
+                f,
+                "the surface is not a closed, consistently oriented mesh (seen at the cell of site {site})"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ClipError {}
+
+/// A polygon edge's support: a triangle edge (from corner `e` to `e + 1 mod 3`) or a bisector
+/// (index in the cell's plane list).
+#[derive(Copy, Clone, Debug, PartialEq)]
+enum Sup {
+    Edge(u8),
+    Bis(u16),
+}
+
+/// A clipped-polygon vertex.
+#[derive(Copy, Clone, Debug)]
+struct PV {
+    kind: Kind,
+    /// Unnormalised barycentric weights (see `pred`).
+    lam: [Ap; 3],
+    p: DVec3,
+    /// Support of the edge to the next vertex.
+    out: Sup,
+}
+
+/// A piercing of a Voronoi edge `(i; j, k)`, `j < k` (site ids), through the surface.
+#[derive(Copy, Clone, Debug)]
+struct Crossing {
+    cell: u32,
+    j: u32,
+    k: u32,
+    p: DVec3,
+    /// +1 when moving along `(x_j - x_i) x (x_k - x_i)` enters `V` here, -1 when it leaves.
+    jump: i8,
+}
+
+/// One (triangle, cell) piece's contribution.
+#[derive(Copy, Clone, Debug)]
+struct Piece {
+    cell: u32,
+    tri: u32,
+    m: Moments3,
+    area: f64,
+}
+
+/// The cell's planes: one per Delaunay neighbour.
+struct CellCtx {
+    site: u32,
+    xi: DVec3,
+    planes: Vec<Plane>,
+}
+
+impl CellCtx {
+    fn new(site: u32, pts: &[DVec3], adj: &Adjacency) -> CellCtx {
+        let xi = pts[site as usize];
+        let planes = adj
+            .of(site)
+            .iter()
+            .map(|&k| Plane::new(xi, k, pts[k as usize]))
+            .collect();
+        CellCtx { site, xi, planes }
+    }
+}
+
+/// Scratch of one thread of the surface pass.
+#[derive(Default)]
+struct SurfOut {
+    pieces: Vec<Piece>,
+    crossings: Vec<Crossing>,
+    exact: usize,
+}
+
+fn side_of(
+    v: &PV,
+    fl: &[Ap; 3],
+    cs: &[i8; 3],
+    l: usize,
+    ctx: &CellCtx,
+    corners: &[DVec3; 3],
+    exact: &mut usize,
+) -> i8 {
+    let norm = match v.kind {
+        Kind::Corner(m) => return cs[m as usize],
+        Kind::Edge { .. } => 1,
+        Kind::Interior { norm, .. } => norm,
+    };
+    let val = fl[0]
+        .mul(v.lam[0])
+        .add(fl[1].mul(v.lam[1]))
+        .add(fl[2].mul(v.lam[2]));
+    match val.sign() {
+        Some(s) => s * norm,
+        None => {
+            *exact += 1;
+            Exact {
+                xi: ctx.xi,
+                corners: *corners,
+                planes: &ctx.planes,
+            }
+            .side(v.kind, l)
+        }
+    }
+}
+
+/// Clips triangle `corners` (mesh vertex ids `ids`) against the cell; returns the polygon
+/// (empty if the triangle misses the cell).
+fn clip_triangle(
+    ctx: &CellCtx,
+    corners: &[DVec3; 3],
+    ids: &[u32; 3],
+    poly: &mut Vec<PV>,
+    tmp: &mut Vec<PV>,
+    sides: &mut Vec<i8>,
+    exact: &mut usize,
+) {
+    poly.clear();
+    for m in 0..3u8 {
+        let mut lam = [Ap::ZERO; 3];
+        lam[m as usize] = Ap::exact(1.0);
+        poly.push(PV {
+            kind: Kind::Corner(m),
+            lam,
+            p: corners[m as usize],
+            out: Sup::Edge(m),
+        });
+    }
+    let ex = || Exact {
+        xi: ctx.xi,
+        corners: *corners,
+        planes: &ctx.planes,
+    };
+    for (l, pl) in ctx.planes.iter().enumerate() {
+        let fl = corners.map(|m| pl.f(m));
+        let mut cs = [0i8; 3];
+        for m in 0..3 {
+            cs[m] = match fl[m].sign() {
+                Some(s) => s,
+                None => {
+                    *exact += 1;
+                    ex().side(Kind::Corner(m as u8), l)
+                }
+            };
+        }
+        if cs == [-1, -1, -1] {
+            continue;
+        }
+        if cs == [1, 1, 1] {
+            poly.clear();
+            return;
+        }
+        // side of every polygon vertex
+        let n = poly.len();
+        sides.clear();
+        let mut any_out = false;
+        let mut any_in = false;
+        for v in poly.iter() {
+            let s = side_of(v, &fl, &cs, l, ctx, corners, exact);
+            any_out |= s > 0;
+            any_in |= s < 0;
+            sides.push(s);
+        }
+        if !any_out {
+            continue;
+        }
+        if !any_in {
+            poly.clear();
+            return;
+        }
+        tmp.clear();
+        for a in 0..n {
+            let b = (a + 1) % n;
+            let (pa, pb) = (poly[a], poly[b]);
+            let (sa, sb) = (sides[a], sides[b]);
+            if sa < 0 {
+                tmp.push(pa);
+            }
+            if sa != sb {
+                // the crossing point on edge a -> b
+                let nv = match pa.out {
+                    Sup::Edge(e) => {
+                        let (c0, c1) = (e as usize, (e as usize + 1) % 3);
+                        let (ia, ib) = if cs[c0] < 0 { (c0, c1) } else { (c1, c0) };
+                        debug_assert!(cs[ia] < 0 && cs[ib] > 0);
+                        let mut lam = [Ap::ZERO; 3];
+                        lam[ia] = fl[ib];
+                        lam[ib] = fl[ia].neg();
+                        // position computed from the lower mesh vertex id, so that the two
+                        // triangles of the edge construct the same point
+                        let (u, w) = if ids[c0] < ids[c1] {
+                            (c0, c1)
+                        } else {
+                            (c1, c0)
+                        };
+                        let t = fl[u].v / (fl[u].v - fl[w].v);
+                        let p = corners[u] + (corners[w] - corners[u]) * t;
+                        PV {
+                            kind: Kind::Edge {
+                                a: ia as u8,
+                                b: ib as u8,
+                                j: l as u16,
+                            },
+                            lam,
+                            p,
+                            out: pa.out,
+                        }
+                    }
+                    Sup::Bis(j) => {
+                        let fj = corners.map(|m| ctx.planes[j as usize].f(m));
+                        let lam = [
+                            fj[1].mul(fl[2]).sub(fj[2].mul(fl[1])),
+                            fj[2].mul(fl[0]).sub(fj[0].mul(fl[2])),
+                            fj[0].mul(fl[1]).sub(fj[1].mul(fl[0])),
+                        ];
+                        let sum = lam[0].add(lam[1]).add(lam[2]);
+                        let norm = match sum.sign() {
+                            Some(s) => s,
+                            None => {
+                                *exact += 1;
+                                ex().norm(j as usize, l)
+                            }
+                        };
+                        debug_assert!(norm != 0, "Voronoi edge parallel to the triangle");
+                        let norm = if norm == 0 { 1 } else { norm };
+                        let w = DVec3::new(lam[0].v, lam[1].v, lam[2].v) / sum.v;
+                        let p = corners[0] * w.x + corners[1] * w.y + corners[2] * w.z;
+                        PV {
+                            kind: Kind::Interior {
+                                j,
+                                k: l as u16,
+                                norm,
+                            },
+                            lam,
+                            p,
+                            out: pa.out,
+                        }
+                    }
+                };
+                let mut nv = nv;
+                if sa < 0 {
+                    // leaving: the edge from the new vertex runs along plane l
+                    nv.out = Sup::Bis(l as u16);
+                } else {
+                    nv.out = pa.out;
+                }
+                tmp.push(nv);
+            }
+            let _ = pb;
+        }
+        std::mem::swap(poly, tmp);
+    }
+}
+
+/// The nearest site to `p` by a greedy walk on the Delaunay graph from `start`.
+fn nearest_site(p: DVec3, start: u32, pts: &[DVec3], adj: &Adjacency) -> u32 {
+    let mut s = start;
+    let mut best = pts[s as usize].distance_squared(p);
+    loop {
+        let mut next = s;
+        for &k in adj.of(s) {
+            let d = pts[k as usize].distance_squared(p);
+            if d < best {
+                best = d;
+                next = k;
+            }
+        }
+        if next == s {
+            return s;
+        }
+        s = next;
+    }
+}
+
+/// Clips one triangle against every cell it meets, flooding from the cell nearest to its first
+/// corner. Returns the start hint for the next triangle.
+#[allow(clippy::too_many_arguments)]
+fn flood_triangle(
+    t: u32,
+    corners: [DVec3; 3],
+    ids: [u32; 3],
+    hint: u32,
+    n_real: u32,
+    pts: &[DVec3],
+    adj: &Adjacency,
+    out: &mut SurfOut,
+    visited: &mut Vec<u32>,
+    queue: &mut Vec<u32>,
+    poly: &mut Vec<PV>,
+    tmp: &mut Vec<PV>,
+    sides: &mut Vec<i8>,
+) -> Result<u32, ClipError> {
+    let s0 = nearest_site(corners[0], hint, pts, adj);
+    visited.clear();
+    queue.clear();
+    queue.push(s0);
+    visited.push(s0);
+    let mut head = 0;
+    let mut found = false;
+    // before the first non-empty piece, the queue searches around s0 (a corner exactly on a
+    // bisector may belong to a neighbour under the perturbation)
+    while head < queue.len() {
+        let c = queue[head];
+        head += 1;
+        if c >= n_real {
+            continue;
+        }
+        let ctx = CellCtx::new(c, pts, adj);
+        clip_triangle(&ctx, &corners, &ids, poly, tmp, sides, &mut out.exact);
+        if poly.is_empty() {
+            if !found {
+                if visited.len() > 256 {
+                    return Err(ClipError::InvalidMesh {
+                        message: format!("triangle {t}: no cell meets it"),
+                    });
+                }
+                for &k in adj.of(c) {
+                    if !visited.contains(&k) {
+                        visited.push(k);
+                        queue.push(k);
+                    }
+                }
+            }
+            continue;
+        }
+        if !found {
+            // restart the flood from this cell only
+            found = true;
+            visited.clear();
+            visited.push(c);
+            queue.clear();
+            queue.push(c);
+            head = 1;
+        }
+        emit_piece(t, &ctx, poly, out);
+        for v in poly.iter() {
+            if let Sup::Bis(j) = v.out {
+                let k = ctx.planes[j as usize].site;
+                if !visited.contains(&k) {
+                    visited.push(k);
+                    queue.push(k);
+                }
+            }
+        }
+    }
+    Ok(s0)
+}
+
+/// The moments of the surface piece and of its cut edges (reversed, as parts of the faces'
+/// boundaries), and the crossings.
+fn emit_piece(t: u32, ctx: &CellCtx, poly: &[PV], out: &mut SurfOut) {
+    let xi = ctx.xi;
+    let mut m = Moments3::ZERO;
+    let n = poly.len();
+    let p0 = poly[0].p - xi;
+    let mut area2 = DVec3::ZERO;
+    for k in 1..n - 1 {
+        let (a, b) = (poly[k].p - xi, poly[k + 1].p - xi);
+        m.add_tet(p0, a, b);
+        area2 += (a - p0).cross(b - p0);
+    }
+    for k in 0..n {
+        if let Sup::Bis(j) = poly[k].out {
+            let pl = &ctx.planes[j as usize];
+            let o = (xi + pl.x) * 0.5;
+            let q = poly[(k + 1) % n].p;
+            m.add_tet(o - xi, q - xi, poly[k].p - xi);
+        }
+        if let Kind::Interior { j, k: kk, norm } = poly[k].kind {
+            let (sj, sk) = (ctx.planes[j as usize].site, ctx.planes[kk as usize].site);
+            // det[1; F_j; F_k] has the sign of ((x_j - x_i) x (x_k - x_i)) . n_T: moving along
+            // that direction enters V iff it is negative
+            let (a, b, s) = if sj < sk {
+                (sj, sk, norm)
+            } else {
+                (sk, sj, -norm)
+            };
+            out.crossings.push(Crossing {
+                cell: ctx.site,
+                j: a,
+                k: b,
+                p: poly[k].p,
+                jump: -s,
+            });
+        }
+    }
+    out.pieces.push(Piece {
+        cell: ctx.site,
+        tri: t,
+        m,
+        area: 0.5 * area2.length(),
+    });
+}
+
+/// The Voronoi faces of cell `i`: for each Delaunay neighbour `j`, the ring of tetrahedra
+/// around edge `(i, j)` (counter-clockwise seen from `j`) and for each ring step the third
+/// vertex `k` of the shared triangle.
+#[derive(Default)]
+struct Rings {
+    tets: Vec<u32>,
+    faces: Vec<(u32, u32, u32)>, // (neighbour j, start, len) into ring / third
+    ring: Vec<u32>,
+    third: Vec<u32>,
+}
+
+impl Rings {
+    fn build(&mut self, tri: &Triangulation, i: u32) {
+        self.tets.clear();
+        self.faces.clear();
+        self.ring.clear();
+        self.third.clear();
+        tri.incident_tets(i, &mut self.tets);
+        let mut done: Vec<u32> = Vec::with_capacity(32);
+        for ti in 0..self.tets.len() {
+            let t0 = self.tets[ti];
+            for &j in &tri.tet(t0) {
+                if j == i || done.contains(&j) {
+                    continue;
+                }
+                done.push(j);
+                let start = self.ring.len() as u32;
+                let mut t = t0;
+                loop {
+                    let nt = tri.next_around_edge(t, i, j);
+                    let tv = tri.tet(t);
+                    let nv = tri.tet(nt);
+                    let k = *tv
+                        .iter()
+                        .find(|&&x| x != i && x != j && nv.contains(&x))
+                        .expect("consecutive tetrahedra around an edge share a triangle");
+                    self.ring.push(t);
+                    self.third.push(k);
+                    t = nt;
+                    if t == t0 {
+                        break;
+                    }
+                }
+                let len = self.ring.len() as u32 - start;
+                self.faces.push((j, start, len));
+            }
+        }
+    }
+}
+
+/// Crossings of one cell on the Voronoi edge `(j, k)` (any order), as (point, jump along the
+/// traversal from the tetrahedron before the shared triangle `(i, j, k)` to the one after it,
+/// in the ring of face `j`).
+fn crossings_on<'a>(cr: &'a [Crossing], j: u32, k: u32) -> impl Iterator<Item = (DVec3, i8)> + 'a {
+    let (a, b) = if j < k { (j, k) } else { (k, j) };
+    let dir: i8 = if j < k { 1 } else { -1 };
+    let start = cr.partition_point(|c| (c.j, c.k) < (a, b));
+    cr[start..]
+        .iter()
+        .take_while(move |c| c.j == a && c.k == b)
+        .map(move |c| (c.p, c.jump * dir))
+}
+
+/// Clipped Voronoi tessellation of the volume bounded by a closed, outward-oriented triangle
+/// mesh (`vertices`, `triangles`): one [`Cell`] per site, in input order.
+///
+/// The mesh must be closed and consistently oriented (validate it first, see the `mesh`
+/// module); sites may lie anywhere, also outside the volume or on the surface.
+pub fn clip_mesh(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    sites: &[DVec3],
+    opts: &ClipOptions,
+) -> Result<Clipped, ClipError> {
+    if sites.is_empty() {
+        return Err(ClipError::NoSites);
+    }
+    for (index, &p) in sites.iter().enumerate() {
+        if let Err((axis, e)) = geom_predicates::check_point3(p) {
+            return Err(ClipError::InvalidSite {
+                index,
+                message: format!("coordinate {axis}: {e:?}"),
+            });
+        }
+    }
+    for (index, &p) in vertices.iter().enumerate() {
+        if let Err((axis, e)) = geom_predicates::check_point3(p) {
+            return Err(ClipError::InvalidMesh {
+                message: format!("vertex {index}, coordinate {axis}: {e:?}"),
+            });
+        }
+    }
+    for (t, tr) in triangles.iter().enumerate() {
+        if let Some(&v) = tr.iter().find(|&&v| v as usize >= vertices.len()) {
+            return Err(ClipError::InvalidMesh {
+                message: format!("triangle {t} references vertex {v} of {}", vertices.len()),
+            });
+        }
+    }
+    let n = sites.len();
+    let n_real = n as u32;
+    // ghost sites
+    let (mut lo, mut hi) = (sites[0], sites[0]);
+    for &p in sites.iter().chain(vertices.iter()) {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let c = (lo + hi) * 0.5;
+    let r = ((hi - lo) * 0.5).length().max(1e-300);
+    let mut pts = sites.to_vec();
+    for g in 0..8 {
+        let s = DVec3::new(
+            if g & 1 == 0 { -1.0 } else { 1.0 },
+            if g & 2 == 0 { -1.0 } else { 1.0 },
+            if g & 4 == 0 { -1.0 } else { 1.0 },
+        );
+        pts.push(c + s * (4.0 * r));
+    }
+    let tri = Triangulation::build(
+        pts,
+        &BuildOptions {
+            threads: opts.threads,
+            seed: 0,
+        },
+    )
+    .map_err(|e| match e {
+        BuildError::InvalidCoordinate { index, axis, error } => ClipError::InvalidSite {
+            index,
+            message: format!("coordinate {axis}: {error:?}"),
+        },
+        other => ClipError::InvalidSite {
+            index: 0,
+            message: format!("{other:?}"),
+        },
+    })?;
+    let pts = tri.points();
+    let adj = tri.adjacency();
+    let is_dup: Vec<bool> = {
+        let mut d = vec![false; pts.len()];
+        for x in tri.duplicates() {
+            d[x.index as usize] = true;
+        }
+        d
+    };
+
+    // --- 1. surface pass
+    let chunk = 256;
+    let outs: Vec<Result<SurfOut, ClipError>> = triangles
+        .par_chunks(chunk)
+        .enumerate()
+        .map(|(ci, tris)| {
+            let mut out = SurfOut::default();
+            let (mut visited, mut queue) = (Vec::new(), Vec::new());
+            let (mut poly, mut tmp, mut sides) = (Vec::new(), Vec::new(), Vec::new());
+            let mut hint = 0u32;
+            for (k, tr) in tris.iter().enumerate() {
+                let t = (ci * chunk + k) as u32;
+                let corners = tr.map(|v| vertices[v as usize]);
+                hint = flood_triangle(
+                    t,
+                    corners,
+                    *tr,
+                    hint,
+                    n_real,
+                    pts,
+                    &adj,
+                    &mut out,
+                    &mut visited,
+                    &mut queue,
+                    &mut poly,
+                    &mut tmp,
+                    &mut sides,
+                )?;
+            }
+            Ok(out)
+        })
+        .collect();
+    let mut pieces = Vec::new();
+    let mut crossings = Vec::new();
+    let mut exact = 0;
+    for o in outs {
+        let o = o?;
+        pieces.extend(o.pieces);
+        crossings.extend(o.crossings);
+        exact += o.exact;
+    }
+    pieces.par_sort_unstable_by_key(|p| (p.cell, p.tri));
+    crossings.par_sort_unstable_by(|a, b| {
+        (a.cell, a.j, a.k)
+            .cmp(&(b.cell, b.j, b.k))
+            .then(a.p.x.total_cmp(&b.p.x))
+            .then(a.p.y.total_cmp(&b.p.y))
+            .then(a.p.z.total_cmp(&b.p.z))
+    });
+    let range_of = |cell: u32, key: &dyn Fn(usize) -> u32, len: usize| {
+        let s = partition(len, |i| key(i) < cell);
+        let e = partition(len, |i| key(i) <= cell);
+        s..e
+    };
+    let piece_range: Vec<std::ops::Range<usize>> = (0..n_real)
+        .into_par_iter()
+        .map(|c| range_of(c, &|i| pieces[i].cell, pieces.len()))
+        .collect();
+    let cross_range: Vec<std::ops::Range<usize>> = (0..n_real)
+        .into_par_iter()
+        .map(|c| range_of(c, &|i| crossings[i].cell, crossings.len()))
+        .collect();
+    let boundary: Vec<bool> = piece_range.iter().map(|r| !r.is_empty()).collect();
+
+    // circumcentres of all finite tetrahedra
+    let cc: Vec<DVec3> = (0..tri.num_tets() as u32)
+        .into_par_iter()
+        .map(|t| {
+            if tri.is_infinite(t) {
+                DVec3::NAN
+            } else {
+                let [a, b, c, d] = tri.tet(t).map(|v| pts[v as usize]);
+                delaunay3::circumcenter(a, b, c, d)
+            }
+        })
+        .collect();
+
+    // --- 2. inside flags of the Voronoi vertices
+    let mut chi = vec![-1i8; tri.num_tets()];
+    let mut cell_chi = vec![-1i8; pts.len()];
+    let mut processed = vec![false; pts.len()];
+    let mut queue: Vec<u32> = Vec::new();
+    let mut tets = Vec::new();
+    for g in n_real..pts.len() as u32 {
+        if !tri.is_vertex(g) {
+            continue;
+        }
+        tets.clear();
+        tri.incident_tets(g, &mut tets);
+        for &t in &tets {
+            chi[t as usize] = 0;
+        }
+        processed[g as usize] = true;
+        cell_chi[g as usize] = 0;
+        queue.push(g);
+    }
+    let mut rings = Rings::default();
+    let mut head = 0;
+    while head < queue.len() {
+        let c = queue[head];
+        head += 1;
+        for &nb in adj.of(c) {
+            if processed[nb as usize] || nb >= n_real {
+                continue;
+            }
+            if !boundary[nb as usize] {
+                tets.clear();
+                tri.incident_tets(nb, &mut tets);
+                let known = tets
+                    .iter()
+                    .map(|&t| chi[t as usize])
+                    .find(|&x| x >= 0)
+                    .expect("a neighbour of a processed cell shares its vertices");
+                for &t in &tets {
+                    let x = &mut chi[t as usize];
+                    if *x >= 0 && *x != known {
+                        return Err(ClipError::NotClosed { site: nb });
+                    }
+                    *x = known;
+                }
+                cell_chi[nb as usize] = known;
+            } else {
+                rings.build(&tri, nb);
+                let cr = &crossings[cross_range[nb as usize].clone()];
+                propagate(&rings, cr, &mut chi).map_err(|_| ClipError::NotClosed { site: nb })?;
+            }
+            processed[nb as usize] = true;
+            queue.push(nb);
+        }
+    }
+
+    // --- 3. cells
+    let cells: Vec<Cell> = (0..n_real)
+        .into_par_iter()
+        .map_init(Rings::default, |rings, i| {
+            let xi = pts[i as usize];
+            let empty = Cell {
+                site: i,
+                volume: 0.0,
+                centroid: xi,
+                second: DMat3::ZERO,
+                surface_area: 0.0,
+                faces: 0,
+                boundary: boundary[i as usize],
+                g: f64::NAN,
+            };
+            if is_dup[i as usize] || !processed[i as usize] {
+                return empty;
+            }
+            if !boundary[i as usize] && cell_chi[i as usize] != 1 {
+                return empty;
+            }
+            rings.build(&tri, i);
+            let mut m = Moments3::ZERO;
+            let mut area = 0.0;
+            for p in &pieces[piece_range[i as usize].clone()] {
+                m.add(&p.m);
+                area += p.area;
+            }
+            let cr = &crossings[cross_range[i as usize].clone()];
+            let mut faces = 0;
+            for &(j, start, len) in &rings.faces {
+                let o = (xi + pts[j as usize]) * 0.5 - xi;
+                let mut meets = false;
+                for s in 0..len {
+                    let ta = rings.ring[(start + s) as usize];
+                    let tb = rings.ring[(start + (s + 1) % len) as usize];
+                    let k = rings.third[(start + s) as usize];
+                    // chi(A) [A, B] + sum_c jump_c [c, B], rewritten about a reference
+                    // point R on the edge that is never a vertex outside V (those can be far
+                    // away, towards the ghosts, and would only add cancellation):
+                    // = chi(A) [A, B] + sum_c jump_c [c, R] + (chi(B) - chi(A)) [R, B]
+                    let (ca, cb) = (chi[ta as usize], chi[tb as usize]);
+                    let (a, b) = (cc[ta as usize] - xi, cc[tb as usize] - xi);
+                    let mut cross = crossings_on(cr, j, k).peekable();
+                    let r = match (ca, cb) {
+                        (1, 1) => {
+                            m.add_tet(o, a, b);
+                            meets = true;
+                            b
+                        }
+                        (1, _) => a,
+                        (_, 1) => b,
+                        _ => match cross.peek() {
+                            Some(&(p, _)) => p - xi,
+                            None => continue,
+                        },
+                    };
+                    for (p, jump) in cross {
+                        let p = p - xi;
+                        if jump > 0 {
+                            m.add_tet(o, p, r);
+                        } else {
+                            m.add_tet(o, r, p);
+                        }
+                        meets = true;
+                    }
+                }
+                faces += meets as u32;
+            }
+            let c = m.centroid();
+            Cell {
+                site: i,
+                volume: m.volume,
+                centroid: xi + c,
+                second: m.central_second(),
+                surface_area: area,
+                faces,
+                boundary: boundary[i as usize],
+                g: m.g(),
+            }
+        })
+        .collect();
+    let stats = ClipStats {
+        boundary_cells: boundary.iter().filter(|&&b| b).count(),
+        pieces: pieces.len(),
+        crossings: crossings.len(),
+        exact_tests: exact,
+        duplicate_sites: tri.duplicates().len(),
+    };
+    EXACT_TESTS.fetch_add(exact, Ordering::Relaxed);
+    Ok(Clipped { cells, stats })
+}
+
+/// Total exact side tests since the start of the process (for benchmarks).
+pub static EXACT_TESTS: AtomicUsize = AtomicUsize::new(0);
+
+fn partition(len: usize, pred: impl Fn(usize) -> bool) -> usize {
+    let (mut lo, mut hi) = (0, len);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if pred(mid) {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Carries the inside flags around the faces of one boundary cell from its known vertices,
+/// toggling at the crossings; `Err` when two paths disagree (the surface is not closed).
+fn propagate(rings: &Rings, cr: &[Crossing], chi: &mut [i8]) -> Result<(), ()> {
+    loop {
+        let mut changed = false;
+        let mut unknown = false;
+        for &(j, start, len) in &rings.faces {
+            // a known vertex on this face
+            let Some(s0) = (0..len).find(|&s| chi[rings.ring[(start + s) as usize] as usize] >= 0)
+            else {
+                unknown = true;
+                continue;
+            };
+            for step in 0..len {
+                let s = (s0 + step) % len;
+                let ta = rings.ring[(start + s) as usize];
+                let tb = rings.ring[(start + (s + 1) % len) as usize];
+                let k = rings.third[(start + s) as usize];
+                let mut x = chi[ta as usize] as i32;
+                for (_, jump) in crossings_on(cr, j, k) {
+                    x += jump as i32;
+                }
+                if !(0..=1).contains(&x) {
+                    return Err(());
+                }
+                let y = &mut chi[tb as usize];
+                if *y < 0 {
+                    *y = x as i8;
+                    changed = true;
+                } else if *y as i32 != x {
+                    return Err(());
+                }
+            }
+        }
+        if !unknown || !changed {
+            return if unknown { Err(()) } else { Ok(()) };
+        }
+    }
+}
