@@ -120,8 +120,9 @@ pub struct Duplicate {
     pub of: u32,
 }
 
-/// Compressed vertex adjacency (Delaunay graph): the neighbours of `v` are
-/// `neighbors[offsets[v]..offsets[v+1]]`, sorted; duplicates have none.
+/// Compressed per-vertex lists: the Delaunay graph ([`Triangulation::adjacency`]: the
+/// neighbours of `v` are `neighbors[offsets[v]..offsets[v+1]]`, sorted; duplicates have none),
+/// or the stars ([`Triangulation::stars`]: incident tetrahedra instead of neighbours).
 #[derive(Clone, Debug, Default)]
 pub struct Adjacency {
     /// `n + 1` offsets.
@@ -684,7 +685,35 @@ impl Triangulation {
         let Some(t0) = self.vertex_tet(v) else {
             return;
         };
-        out.push(t0);
+        // breadth-first over the tetrahedra around v, with a small open-addressing set on the
+        // stack (a star has ~27 tetrahedra; a linear `contains` made this quadratic)
+        const CAP: usize = 256;
+        let mut set = [u32::MAX; CAP];
+        let mut in_set = 0usize;
+        let mut insert = |t: u32, out: &mut Vec<u32>| -> bool {
+            if in_set >= CAP / 2 {
+                // very large star: fall back to a scan
+                if out[start..].contains(&t) {
+                    return false;
+                }
+                out.push(t);
+                return true;
+            }
+            let mut h = (t.wrapping_mul(0x9E37_79B9) >> 24) as usize;
+            loop {
+                if set[h] == t {
+                    return false;
+                }
+                if set[h] == u32::MAX {
+                    set[h] = t;
+                    in_set += 1;
+                    out.push(t);
+                    return true;
+                }
+                h = (h + 1) & (CAP - 1);
+            }
+        };
+        insert(t0, out);
         let mut i = start;
         while i < out.len() {
             let t = out[i];
@@ -695,9 +724,7 @@ impl Triangulation {
                     continue;
                 }
                 let m = self.neighbor(t, f);
-                if !out[start..].contains(&m) {
-                    out.push(m);
-                }
+                insert(m, out);
             }
         }
     }
@@ -761,6 +788,83 @@ impl Triangulation {
                         self.neighbors_into(v, &mut tets, &mut nbrs);
                     }
                     lens.push((nbrs.len() - s) as u32);
+                }
+                (nbrs, lens)
+            })
+            .collect();
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0u32);
+        let mut neighbors = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+        for (nbrs, lens) in parts {
+            neighbors.extend_from_slice(&nbrs);
+            for l in lens {
+                offsets.push(offsets.last().unwrap() + l);
+            }
+        }
+        Adjacency { offsets, neighbors }
+    }
+
+    /// For every vertex, its incident tetrahedra (finite and infinite), in increasing id, as
+    /// compressed lists: one counting pass over the tetrahedra, cheaper than
+    /// [`Self::incident_tets`] per vertex when all stars are wanted (4 bytes a tetrahedron
+    /// corner, about 108 bytes a point).
+    pub fn stars(&self) -> Adjacency {
+        let n = self.points.len();
+        let mut offsets = vec![0u32; n + 1];
+        for t in &self.tets {
+            for &x in &t.v {
+                if x != INF {
+                    offsets[x as usize + 1] += 1;
+                }
+            }
+        }
+        for v in 0..n {
+            offsets[v + 1] += offsets[v];
+        }
+        let mut fill = offsets.clone();
+        let mut neighbors = vec![0u32; offsets[n] as usize];
+        for (ti, t) in self.tets.iter().enumerate() {
+            for &x in &t.v {
+                if x != INF {
+                    let f = &mut fill[x as usize];
+                    neighbors[*f as usize] = ti as u32;
+                    *f += 1;
+                }
+            }
+        }
+        Adjacency { offsets, neighbors }
+    }
+
+    /// [`Self::adjacency`] computed from precomputed [`Self::stars`] (faster when the stars
+    /// are needed anyway).
+    pub fn adjacency_from_stars(&self, stars: &Adjacency) -> Adjacency {
+        let n = self.points.len();
+        const BLOCK: usize = 4096;
+        let parts: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
+            .into_par_iter()
+            .map(|b| {
+                let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+                let mut nbrs = Vec::with_capacity((hi - lo) * 15);
+                let mut lens = Vec::with_capacity(hi - lo);
+                for v in lo as u32..hi as u32 {
+                    let s = nbrs.len();
+                    for &t in stars.of(v) {
+                        for &w in &self.tets[t as usize].v {
+                            if w != v && w != INF {
+                                nbrs.push(w);
+                            }
+                        }
+                    }
+                    nbrs[s..].sort_unstable();
+                    let mut k = s;
+                    for r in s..nbrs.len() {
+                        if r == s || nbrs[r] != nbrs[k - 1] {
+                            nbrs[k] = nbrs[r];
+                            k += 1;
+                        }
+                    }
+                    nbrs.truncate(k);
+                    lens.push((k - s) as u32);
                 }
                 (nbrs, lens)
             })

@@ -138,6 +138,39 @@ impl Triangulation {
     }
 }
 
+/// `AROUND[i][j] = (a, b)`: for positions `i != j` of a tetrahedron, the other two positions
+/// ordered so that `(i, j, a, b)` is an even permutation.
+const AROUND: [[(u8, u8); 4]; 4] = [
+    [(0, 0), (2, 3), (3, 1), (1, 2)],
+    [(3, 2), (0, 0), (0, 3), (2, 0)],
+    [(1, 3), (3, 0), (0, 0), (0, 1)],
+    [(2, 1), (0, 2), (1, 0), (0, 0)],
+];
+
+impl Triangulation {
+    /// For tetrahedron `t` incident to vertex `v`: for each of its three other vertices `w`,
+    /// `(w, next, k)` with `next` = [`Self::next_around_edge`]`(t, v, w)` and `k` the third
+    /// vertex of the triangle `(v, w, k)` that `t` and `next` share. One record load; the
+    /// building block of Voronoi faces (`t -> next` is one edge of the face of `(v, w)`, from
+    /// the circumcentre of `t` to that of `next`, counter-clockwise seen from `w`).
+    #[inline]
+    pub fn around_edges(&self, t: u32, v: u32) -> [(u32, u32, u32); 3] {
+        let tv = self.tet(t);
+        let pv = tv.iter().position(|&x| x == v).expect("t is incident to v");
+        let mut out = [(0, 0, 0); 3];
+        let mut k = 0;
+        for pw in 0..4 {
+            if pw == pv {
+                continue;
+            }
+            let (a, b) = AROUND[pv][pw];
+            out[k] = (tv[pw], self.neighbor(t, a as usize), tv[b as usize]);
+            k += 1;
+        }
+        out
+    }
+}
+
 fn perm_parity(p: [usize; 4]) -> usize {
     let mut inv = 0;
     for i in 0..4 {

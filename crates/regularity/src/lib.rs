@@ -84,17 +84,21 @@ impl Moments3 {
     /// Adds the signed tetrahedron `(o, o + a, o + b, o + c)`: volume `det[a, b, c] / 6`, first
     /// moment `V (a + b + c) / 4`, second moment `V/20 (a a^T + b b^T + c c^T + s s^T)` with
     /// `s = a + b + c` (the exact moments of a simplex with a vertex at the origin).
-    #[inline]
+    #[inline(always)]
     pub fn add_tet(&mut self, a: DVec3, b: DVec3, c: DVec3) {
         let v = a.dot(b.cross(c)) / 6.0;
         let s = a + b + c;
         self.volume += v;
         self.first += s * (v / 4.0);
+        // the six distinct entries of the symmetric sum, then scaled once
         let k = v / 20.0;
-        self.second += outer3(a, a * k)
-            + outer3(b, b * k)
-            + outer3(c, c * k)
-            + outer3(s, s * k);
+        let sq = (a * a + b * b + c * c + s * s) * k;
+        let xy = (a.x * a.y + b.x * b.y + c.x * c.y + s.x * s.y) * k;
+        let xz = (a.x * a.z + b.x * b.z + c.x * c.z + s.x * s.z) * k;
+        let yz = (a.y * a.z + b.y * b.z + c.y * c.z + s.y * s.z) * k;
+        self.second.x_axis += DVec3::new(sq.x, xy, xz);
+        self.second.y_axis += DVec3::new(xy, sq.y, yz);
+        self.second.z_axis += DVec3::new(xz, yz, sq.z);
     }
 
     /// Adds the signed tetrahedron with apex `o` over the triangle `(p, q, r)` given in absolute

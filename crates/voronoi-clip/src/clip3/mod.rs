@@ -214,9 +214,9 @@ fn side_of(
         Kind::Interior { norm, .. } => norm,
     };
     let val = fl[0]
-        .mul(v.lam[0])
-        .add(fl[1].mul(v.lam[1]))
-        .add(fl[2].mul(v.lam[2]));
+        .times(v.lam[0])
+        .plus(fl[1].times(v.lam[1]))
+        .plus(fl[2].times(v.lam[2]));
     match val.sign() {
         Some(s) => s * norm,
         None => {
@@ -312,7 +312,7 @@ fn clip_triangle(
                         debug_assert!(cs[ia] < 0 && cs[ib] > 0);
                         let mut lam = [Ap::ZERO; 3];
                         lam[ia] = fl[ib];
-                        lam[ib] = fl[ia].neg();
+                        lam[ib] = fl[ia].negated();
                         // position computed from the lower mesh vertex id, so that the two
                         // triangles of the edge construct the same point
                         let (u, w) = if ids[c0] < ids[c1] {
@@ -336,11 +336,11 @@ fn clip_triangle(
                     Sup::Bis(j) => {
                         let fj = corners.map(|m| ctx.planes[j as usize].f(m));
                         let lam = [
-                            fj[1].mul(fl[2]).sub(fj[2].mul(fl[1])),
-                            fj[2].mul(fl[0]).sub(fj[0].mul(fl[2])),
-                            fj[0].mul(fl[1]).sub(fj[1].mul(fl[0])),
+                            fj[1].times(fl[2]).minus(fj[2].times(fl[1])),
+                            fj[2].times(fl[0]).minus(fj[0].times(fl[2])),
+                            fj[0].times(fl[1]).minus(fj[1].times(fl[0])),
                         ];
-                        let sum = lam[0].add(lam[1]).add(lam[2]);
+                        let sum = lam[0].plus(lam[1]).plus(lam[2]);
                         let norm = match sum.sign() {
                             Some(s) => s,
                             None => {
@@ -519,51 +519,21 @@ fn emit_piece(t: u32, ctx: &CellCtx, poly: &[PV], out: &mut SurfOut) {
     });
 }
 
-/// The Voronoi faces of cell `i`: for each Delaunay neighbour `j`, the ring of tetrahedra
-/// around edge `(i, j)` (counter-clockwise seen from `j`) and for each ring step the third
-/// vertex `k` of the shared triangle.
+/// The Voronoi edges of cell `i`, one per (tetrahedron of the star, other vertex `j`):
+/// `(t, next, j, k)` is the edge of the face of `(i, j)` from the circumcentre of `t` to that
+/// of `next` (counter-clockwise seen from `j`), dual to the triangle `(i, j, k)`.
 #[derive(Default)]
-struct Rings {
-    tets: Vec<u32>,
-    faces: Vec<(u32, u32, u32)>, // (neighbour j, start, len) into ring / third
-    ring: Vec<u32>,
-    third: Vec<u32>,
+struct Star {
+    edges: Vec<(u32, u32, u32, u32)>,
+    met: Vec<u32>,
 }
 
-impl Rings {
-    fn build(&mut self, tri: &Triangulation, i: u32) {
-        self.tets.clear();
-        self.faces.clear();
-        self.ring.clear();
-        self.third.clear();
-        tri.incident_tets(i, &mut self.tets);
-        let mut done: Vec<u32> = Vec::with_capacity(32);
-        for ti in 0..self.tets.len() {
-            let t0 = self.tets[ti];
-            for &j in &tri.tet(t0) {
-                if j == i || done.contains(&j) {
-                    continue;
-                }
-                done.push(j);
-                let start = self.ring.len() as u32;
-                let mut t = t0;
-                loop {
-                    let nt = tri.next_around_edge(t, i, j);
-                    let tv = tri.tet(t);
-                    let nv = tri.tet(nt);
-                    let k = *tv
-                        .iter()
-                        .find(|&&x| x != i && x != j && nv.contains(&x))
-                        .expect("consecutive tetrahedra around an edge share a triangle");
-                    self.ring.push(t);
-                    self.third.push(k);
-                    t = nt;
-                    if t == t0 {
-                        break;
-                    }
-                }
-                let len = self.ring.len() as u32 - start;
-                self.faces.push((j, start, len));
+impl Star {
+    fn build(&mut self, tri: &Triangulation, stars: &Adjacency, i: u32) {
+        self.edges.clear();
+        for &t in stars.of(i) {
+            for (j, nt, k) in tri.around_edges(t, i) {
+                self.edges.push((t, nt, j, k));
             }
         }
     }
@@ -628,7 +598,11 @@ pub fn clip_mesh(
     }
     let c = (lo + hi) * 0.5;
     let r = ((hi - lo) * 0.5).length().max(1e-300);
-    let mut pts = sites.to_vec();
+    // Internally the sites are numbered along a Hilbert curve: input order can be spatially
+    // random, and then every access to a neighbour's point or a star's tetrahedra would be a
+    // cache miss. Results are mapped back to input order at the end.
+    let order = spatial_order(sites);
+    let mut pts: Vec<DVec3> = order.iter().map(|&i| sites[i as usize]).collect();
     for g in 0..8 {
         let s = DVec3::new(
             if g & 1 == 0 { -1.0 } else { 1.0 },
@@ -646,7 +620,7 @@ pub fn clip_mesh(
     )
     .map_err(|e| match e {
         BuildError::InvalidCoordinate { index, axis, error } => ClipError::InvalidSite {
-            index,
+            index: order.get(index).map_or(index, |&i| i as usize),
             message: format!("coordinate {axis}: {error:?}"),
         },
         other => ClipError::InvalidSite {
@@ -655,7 +629,8 @@ pub fn clip_mesh(
         },
     })?;
     let pts = tri.points();
-    let adj = tri.adjacency();
+    let stars = tri.stars();
+    let adj = tri.adjacency_from_stars(&stars);
     let is_dup: Vec<bool> = {
         let mut d = vec![false; pts.len()];
         for x in tri.duplicates() {
@@ -665,7 +640,8 @@ pub fn clip_mesh(
     };
 
     // --- 1. surface pass
-    let chunk = 256;
+    // small chunks: a few large triangles (a box) may each meet thousands of cells
+    let chunk = (triangles.len() / (64 * rayon::current_num_threads())).clamp(1, 256);
     let outs: Vec<Result<SurfOut, ClipError>> = triangles
         .par_chunks(chunk)
         .enumerate()
@@ -713,19 +689,8 @@ pub fn clip_mesh(
             .then(a.p.y.total_cmp(&b.p.y))
             .then(a.p.z.total_cmp(&b.p.z))
     });
-    let range_of = |cell: u32, key: &dyn Fn(usize) -> u32, len: usize| {
-        let s = partition(len, |i| key(i) < cell);
-        let e = partition(len, |i| key(i) <= cell);
-        s..e
-    };
-    let piece_range: Vec<std::ops::Range<usize>> = (0..n_real)
-        .into_par_iter()
-        .map(|c| range_of(c, &|i| pieces[i].cell, pieces.len()))
-        .collect();
-    let cross_range: Vec<std::ops::Range<usize>> = (0..n_real)
-        .into_par_iter()
-        .map(|c| range_of(c, &|i| crossings[i].cell, crossings.len()))
-        .collect();
+    let piece_range = ranges(n, pieces.iter().map(|p| p.cell));
+    let cross_range = ranges(n, crossings.iter().map(|c| c.cell));
     let boundary: Vec<bool> = piece_range.iter().map(|r| !r.is_empty()).collect();
 
     // circumcentres of all finite tetrahedra
@@ -741,64 +706,62 @@ pub fn clip_mesh(
         })
         .collect();
 
-    // --- 2. inside flags of the Voronoi vertices
+    // --- 2. inside flags of the Voronoi vertices. Breadth-first over the cells from the
+    // ghosts (outside V): a cell that meets no triangle has one flag for all its vertices (its
+    // neighbours' if they also meet none, else read off a shared vertex); a boundary cell
+    // carries the flags around its faces from the vertices it shares with processed cells.
     let mut chi = vec![-1i8; tri.num_tets()];
     let mut cell_chi = vec![-1i8; pts.len()];
     let mut processed = vec![false; pts.len()];
     let mut queue: Vec<u32> = Vec::new();
-    let mut tets = Vec::new();
     for g in n_real..pts.len() as u32 {
-        if !tri.is_vertex(g) {
-            continue;
+        if tri.is_vertex(g) {
+            processed[g as usize] = true;
+            cell_chi[g as usize] = 0;
+            queue.push(g);
         }
-        tets.clear();
-        tri.incident_tets(g, &mut tets);
-        for &t in &tets {
-            chi[t as usize] = 0;
-        }
-        processed[g as usize] = true;
-        cell_chi[g as usize] = 0;
-        queue.push(g);
     }
-    let mut rings = Rings::default();
+    let mut star = Star::default();
     let mut head = 0;
     while head < queue.len() {
         let c = queue[head];
         head += 1;
+        if boundary.get(c as usize).copied().unwrap_or(false) {
+            continue; // its neighbours were handled when it was processed
+        }
         for &nb in adj.of(c) {
             if processed[nb as usize] || nb >= n_real {
                 continue;
             }
             if !boundary[nb as usize] {
-                tets.clear();
-                tri.incident_tets(nb, &mut tets);
-                let known = tets
-                    .iter()
-                    .map(|&t| chi[t as usize])
-                    .find(|&x| x >= 0)
-                    .expect("a neighbour of a processed cell shares its vertices");
-                for &t in &tets {
-                    let x = &mut chi[t as usize];
-                    if *x >= 0 && *x != known {
-                        return Err(ClipError::NotClosed { site: nb });
-                    }
-                    *x = known;
-                }
-                cell_chi[nb as usize] = known;
-            } else {
-                rings.build(&tri, nb);
-                let cr = &crossings[cross_range[nb as usize].clone()];
-                propagate(&rings, cr, &mut chi).map_err(|_| ClipError::NotClosed { site: nb })?;
+                cell_chi[nb as usize] = cell_chi[c as usize];
+                processed[nb as usize] = true;
+                queue.push(nb);
+                continue;
             }
-            processed[nb as usize] = true;
-            queue.push(nb);
+            process_boundary(
+                nb,
+                &tri,
+                &stars,
+                &mut star,
+                &crossings,
+                &cross_range,
+                &boundary,
+                &mut chi,
+                &mut cell_chi,
+                &mut processed,
+                &mut queue,
+                n_real,
+            )?;
         }
     }
 
     // --- 3. cells
+    // cells in Hilbert order of their sites: the stars of consecutive cells then share cache
+    // lines (input order can be spatially random, a cache miss per tetrahedron)
     let cells: Vec<Cell> = (0..n_real)
         .into_par_iter()
-        .map_init(Rings::default, |rings, i| {
+        .map_init(Star::default, |star, i| {
             let xi = pts[i as usize];
             let empty = Cell {
                 site: i,
@@ -816,7 +779,7 @@ pub fn clip_mesh(
             if !boundary[i as usize] && cell_chi[i as usize] != 1 {
                 return empty;
             }
-            rings.build(&tri, i);
+            let bnd = boundary[i as usize];
             let mut m = Moments3::ZERO;
             let mut area = 0.0;
             for p in &pieces[piece_range[i as usize].clone()] {
@@ -824,46 +787,52 @@ pub fn clip_mesh(
                 area += p.area;
             }
             let cr = &crossings[cross_range[i as usize].clone()];
-            let mut faces = 0;
-            for &(j, start, len) in &rings.faces {
+            star.build(&tri, &stars, i);
+            star.met.clear();
+            for &(ta, tb, j, k) in &star.edges {
                 let o = (xi + pts[j as usize]) * 0.5 - xi;
-                let mut meets = false;
-                for s in 0..len {
-                    let ta = rings.ring[(start + s) as usize];
-                    let tb = rings.ring[(start + (s + 1) % len) as usize];
-                    let k = rings.third[(start + s) as usize];
-                    // chi(A) [A, B] + sum_c jump_c [c, B], rewritten about a reference
-                    // point R on the edge that is never a vertex outside V (those can be far
-                    // away, towards the ghosts, and would only add cancellation):
-                    // = chi(A) [A, B] + sum_c jump_c [c, R] + (chi(B) - chi(A)) [R, B]
-                    let (ca, cb) = (chi[ta as usize], chi[tb as usize]);
-                    let (a, b) = (cc[ta as usize] - xi, cc[tb as usize] - xi);
-                    let mut cross = crossings_on(cr, j, k).peekable();
-                    let r = match (ca, cb) {
-                        (1, 1) => {
-                            m.add_tet(o, a, b);
-                            meets = true;
-                            b
-                        }
-                        (1, _) => a,
-                        (_, 1) => b,
-                        _ => match cross.peek() {
-                            Some(&(p, _)) => p - xi,
-                            None => continue,
-                        },
-                    };
-                    for (p, jump) in cross {
-                        let p = p - xi;
-                        if jump > 0 {
-                            m.add_tet(o, p, r);
-                        } else {
-                            m.add_tet(o, r, p);
-                        }
-                        meets = true;
-                    }
+                let (a, b) = (cc[ta as usize] - xi, cc[tb as usize] - xi);
+                if !bnd {
+                    // a cell that meets no triangle and is inside: the whole Voronoi cell
+                    m.add_tet(o, a, b);
+                    continue;
                 }
-                faces += meets as u32;
+                // chi(A) [A, B] + sum_c jump_c [c, B], rewritten about a reference point R on
+                // the edge that is never a vertex outside V (those can be far away, towards
+                // the ghosts, and would only add cancellation):
+                // = chi(A) [A, B] + sum_c jump_c [c, R] + (chi(B) - chi(A)) [R, B]
+                let (ca, cb) = (chi[ta as usize], chi[tb as usize]);
+                let mut cross = crossings_on(cr, j, k).peekable();
+                let r = match (ca, cb) {
+                    (1, 1) => {
+                        m.add_tet(o, a, b);
+                        star.met.push(j);
+                        b
+                    }
+                    (1, _) => a,
+                    (_, 1) => b,
+                    _ => match cross.peek() {
+                        Some(&(p, _)) => p - xi,
+                        None => continue,
+                    },
+                };
+                for (p, jump) in cross {
+                    let p = p - xi;
+                    if jump > 0 {
+                        m.add_tet(o, p, r);
+                    } else {
+                        m.add_tet(o, r, p);
+                    }
+                    star.met.push(j);
+                }
             }
+            let faces = if bnd {
+                star.met.sort_unstable();
+                star.met.dedup();
+                star.met.len() as u32
+            } else {
+                adj.of(i).len() as u32
+            };
             let c = m.centroid();
             Cell {
                 site: i,
@@ -877,6 +846,19 @@ pub fn clip_mesh(
             }
         })
         .collect();
+    // back to input order
+    let mut slot = vec![0u32; n];
+    for (k, &i) in order.iter().enumerate() {
+        slot[i as usize] = k as u32;
+    }
+    let cells: Vec<Cell> = slot
+        .iter()
+        .enumerate()
+        .map(|(input, &k)| Cell {
+            site: input as u32,
+            ..cells[k as usize].clone()
+        })
+        .collect();
     let stats = ClipStats {
         boundary_cells: boundary.iter().filter(|&&b| b).count(),
         pieces: pieces.len(),
@@ -888,58 +870,148 @@ pub fn clip_mesh(
     Ok(Clipped { cells, stats })
 }
 
+/// Site indices sorted along a Hilbert curve over their bounding box.
+fn spatial_order(sites: &[DVec3]) -> Vec<u32> {
+    let (mut lo, mut hi) = (sites[0], sites[0]);
+    for &p in sites {
+        lo = lo.min(p);
+        hi = hi.max(p);
+    }
+    let ext = (hi - lo).max(DVec3::splat(1e-300));
+    let scale = 1023.0;
+    let mut keyed: Vec<u64> = sites
+        .par_iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            let q = (p - lo) / ext * scale;
+            let k = delaunay3::sort::hilbert3(
+                [q.x as u32, q.y as u32, q.z as u32].map(|x| x.min(1023)),
+                10,
+            );
+            (k << 32) | i as u64
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|k| k as u32).collect()
+}
+
 /// Total exact side tests since the start of the process (for benchmarks).
 pub static EXACT_TESTS: AtomicUsize = AtomicUsize::new(0);
 
-fn partition(len: usize, pred: impl Fn(usize) -> bool) -> usize {
-    let (mut lo, mut hi) = (0, len);
-    while lo < hi {
-        let mid = (lo + hi) / 2;
-        if pred(mid) {
-            lo = mid + 1;
-        } else {
-            hi = mid;
+/// For keys sorted increasingly (cell ids below `n`), the index range of each cell.
+fn ranges(n: usize, keys: impl Iterator<Item = u32>) -> Vec<std::ops::Range<usize>> {
+    let mut r = vec![0..0; n];
+    let mut pos = 0;
+    let mut cur = u32::MAX;
+    let mut start = 0;
+    for k in keys {
+        if k != cur {
+            if cur != u32::MAX {
+                r[cur as usize] = start..pos;
+            }
+            cur = k;
+            start = pos;
         }
+        pos += 1;
     }
-    lo
+    if cur != u32::MAX {
+        r[cur as usize] = start..pos;
+    }
+    r
 }
 
-/// Carries the inside flags around the faces of one boundary cell from its known vertices,
-/// toggling at the crossings; `Err` when two paths disagree (the surface is not closed).
-fn propagate(rings: &Rings, cr: &[Crossing], chi: &mut [i8]) -> Result<(), ()> {
-    loop {
-        let mut changed = false;
-        let mut unknown = false;
-        for &(j, start, len) in &rings.faces {
-            // a known vertex on this face
-            let Some(s0) = (0..len).find(|&s| chi[rings.ring[(start + s) as usize] as usize] >= 0)
-            else {
-                unknown = true;
-                continue;
-            };
-            for step in 0..len {
-                let s = (s0 + step) % len;
-                let ta = rings.ring[(start + s) as usize];
-                let tb = rings.ring[(start + (s + 1) % len) as usize];
-                let k = rings.third[(start + s) as usize];
-                let mut x = chi[ta as usize] as i32;
-                for (_, jump) in crossings_on(cr, j, k) {
-                    x += jump as i32;
-                }
-                if !(0..=1).contains(&x) {
-                    return Err(());
-                }
-                let y = &mut chi[tb as usize];
-                if *y < 0 {
-                    *y = x as i8;
-                    changed = true;
-                } else if *y as i32 != x {
-                    return Err(());
+/// Processes boundary cell `b`: seeds the flags of its vertices shared with processed cells
+/// that meet no triangle, carries them along its edges, then settles its unprocessed
+/// neighbours that meet no triangle (from a shared vertex) and queues everything it settled;
+/// boundary neighbours are processed the same way, depth first.
+#[allow(clippy::too_many_arguments)]
+fn process_boundary(
+    b: u32,
+    tri: &Triangulation,
+    stars: &Adjacency,
+    star: &mut Star,
+    crossings: &[Crossing],
+    cross_range: &[std::ops::Range<usize>],
+    boundary: &[bool],
+    chi: &mut [i8],
+    cell_chi: &mut [i8],
+    processed: &mut [bool],
+    queue: &mut Vec<u32>,
+    n_real: u32,
+) -> Result<(), ClipError> {
+    let mut stack = vec![b];
+    processed[b as usize] = true;
+    while let Some(c) = stack.pop() {
+        star.build(tri, stars, c);
+        for &(t, nt, j, _) in &star.edges {
+            let settled = processed[j as usize] && (j >= n_real || !boundary[j as usize]);
+            let cj = cell_chi[j as usize];
+            if settled && cj >= 0 {
+                for x in [t, nt] {
+                    let y = &mut chi[x as usize];
+                    if *y >= 0 && *y != cj {
+                        return Err(ClipError::NotClosed { site: c });
+                    }
+                    *y = cj;
                 }
             }
         }
-        if !unknown || !changed {
-            return if unknown { Err(()) } else { Ok(()) };
+        let cr = &crossings[cross_range[c as usize].clone()];
+        propagate(star, cr, chi).map_err(|_| ClipError::NotClosed { site: c })?;
+        queue.push(c);
+        for &(t, _, j, _) in &star.edges {
+            if processed[j as usize] || j >= n_real {
+                continue;
+            }
+            processed[j as usize] = true;
+            if boundary[j as usize] {
+                stack.push(j);
+            } else {
+                cell_chi[j as usize] = chi[t as usize];
+                queue.push(j);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Carries the inside flags along the edges of one boundary cell from its known vertices,
+/// toggling at the crossings; `Err` when two paths disagree or a flag leaves {0, 1} (the
+/// surface is not closed).
+fn propagate(star: &Star, cr: &[Crossing], chi: &mut [i8]) -> Result<(), ()> {
+    loop {
+        let mut changed = false;
+        let mut unknown = false;
+        for &(t, nt, j, k) in &star.edges {
+            let (a, b) = (chi[t as usize], chi[nt as usize]);
+            if a < 0 && b < 0 {
+                unknown = true;
+                continue;
+            }
+            let jumps: i32 = crossings_on(cr, j, k).map(|(_, s)| s as i32).sum();
+            if a >= 0 {
+                let x = a as i32 + jumps;
+                if !(0..=1).contains(&x) || (b >= 0 && b as i32 != x) {
+                    return Err(());
+                }
+                if b < 0 {
+                    chi[nt as usize] = x as i8;
+                    changed = true;
+                }
+            } else {
+                let x = b as i32 - jumps;
+                if !(0..=1).contains(&x) {
+                    return Err(());
+                }
+                chi[t as usize] = x as i8;
+                changed = true;
+            }
+        }
+        if !unknown {
+            return Ok(());
+        }
+        if !changed {
+            return Err(());
         }
     }
 }

@@ -64,7 +64,7 @@ impl Ap {
 
     /// `self + o`.
     #[inline(always)]
-    pub fn add(self, o: Ap) -> Ap {
+    pub fn plus(self, o: Ap) -> Ap {
         let v = self.v + o.v;
         Ap {
             v,
@@ -73,7 +73,7 @@ impl Ap {
     }
     /// `self - o`.
     #[inline(always)]
-    pub fn sub(self, o: Ap) -> Ap {
+    pub fn minus(self, o: Ap) -> Ap {
         let v = self.v - o.v;
         Ap {
             v,
@@ -82,7 +82,7 @@ impl Ap {
     }
     /// `self * o`.
     #[inline(always)]
-    pub fn mul(self, o: Ap) -> Ap {
+    pub fn times(self, o: Ap) -> Ap {
         let v = self.v * o.v;
         Ap {
             v,
@@ -91,7 +91,7 @@ impl Ap {
     }
     /// `-self`.
     #[inline(always)]
-    pub fn neg(self) -> Ap {
+    pub fn negated(self) -> Ap {
         Ap {
             v: -self.v,
             e: self.e,
@@ -127,8 +127,8 @@ pub struct Plane {
 impl Plane {
     /// The bisector of cell site `xi` and neighbour `site` at `x`.
     pub fn new(xi: DVec3, site: u32, x: DVec3) -> Plane {
-        let d = [0, 1, 2].map(|c| Ap::exact(x[c]).sub(Ap::exact(xi[c])));
-        let s = [0, 1, 2].map(|c| Ap::exact(x[c]).add(Ap::exact(xi[c])));
+        let d = [0, 1, 2].map(|c| Ap::exact(x[c]).minus(Ap::exact(xi[c])));
+        let s = [0, 1, 2].map(|c| Ap::exact(x[c]).plus(Ap::exact(xi[c])));
         Plane { site, x, d, s }
     }
 
@@ -138,8 +138,8 @@ impl Plane {
         let mut acc = Ap::ZERO;
         for c in 0..3 {
             // 2 m_c is exact
-            let w = Ap::exact(2.0 * m[c]).sub(self.s[c]);
-            acc = acc.add(self.d[c].mul(w));
+            let w = Ap::exact(2.0 * m[c]).minus(self.s[c]);
+            acc = acc.plus(self.d[c].times(w));
         }
         acc
     }
@@ -316,12 +316,12 @@ mod tests {
     fn ap_bounds_hold_on_cancellation() {
         let a = Ap::exact(1.0 + 2f64.powi(-40));
         let b = Ap::exact(1.0);
-        let d = a.mul(a).sub(b.mul(b));
+        let d = a.times(a).minus(b.times(b));
         // exact value 2^-39 + 2^-80
         let exact = 2f64.powi(-39) + 2f64.powi(-80);
         assert!((d.v - exact).abs() <= d.e);
         assert_eq!(d.sign(), Some(1));
-        let z = a.sub(a);
+        let z = a.minus(a);
         assert_eq!(z.sign(), None);
     }
 
