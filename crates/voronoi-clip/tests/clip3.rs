@@ -109,3 +109,273 @@ fn cubic_lattice_gives_unit_cubes() {
         );
     }
 }
+
+/// An L-shaped prism (non-convex), volume 3: the polygon (0,0) (2,0) (2,1) (1,1) (1,2) (0,2)
+/// extruded over z in [0, 1].
+fn l_prism() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let poly = [
+        (0.0, 0.0),
+        (2.0, 0.0),
+        (2.0, 1.0),
+        (1.0, 1.0),
+        (1.0, 2.0),
+        (0.0, 2.0),
+    ];
+    let mut v = Vec::new();
+    for z in [0.0, 1.0] {
+        for &(x, y) in &poly {
+            v.push(DVec3::new(x, y, z));
+        }
+    }
+    // cap triangulation of the CCW polygon (fan from vertex 0 is invalid: use 0-1-3, 1-2-3,
+    // 0-3-5, 3-4-5)
+    let cap = [[0, 1, 3], [1, 2, 3], [0, 3, 5], [3, 4, 5]];
+    let mut t = Vec::new();
+    for c in cap {
+        t.push([c[0] + 6, c[1] + 6, c[2] + 6]); // top, CCW seen from +z
+        t.push([c[0], c[2], c[1]]); // bottom, reversed
+    }
+    for i in 0..6u32 {
+        let j = (i + 1) % 6;
+        t.push([i, j, j + 6]);
+        t.push([i, j + 6, i + 6]);
+    }
+    (v, t)
+}
+
+/// Icosphere of radius 1 (outward).
+fn icosphere(sub: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    let g = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut v: Vec<DVec3> = [
+        (-1.0, g, 0.0),
+        (1.0, g, 0.0),
+        (-1.0, -g, 0.0),
+        (1.0, -g, 0.0),
+        (0.0, -1.0, g),
+        (0.0, 1.0, g),
+        (0.0, -1.0, -g),
+        (0.0, 1.0, -g),
+        (g, 0.0, -1.0),
+        (g, 0.0, 1.0),
+        (-g, 0.0, -1.0),
+        (-g, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut t: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..sub {
+        let mut mid = std::collections::HashMap::new();
+        let mut nt = Vec::new();
+        let mut m = |a: u32, b: u32, v: &mut Vec<DVec3>| -> u32 {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                v.push(((v[a as usize] + v[b as usize]) * 0.5).normalize());
+                v.len() as u32 - 1
+            })
+        };
+        for [a, b, c] in t {
+            let (ab, bc, ca) = (m(a, b, &mut v), m(b, c, &mut v), m(c, a, &mut v));
+            nt.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        t = nt;
+    }
+    (v, t)
+}
+
+fn mesh_volume(v: &[DVec3], t: &[[u32; 3]]) -> f64 {
+    t.iter()
+        .map(|&[a, b, c]| v[a as usize].dot(v[b as usize].cross(v[c as usize])) / 6.0)
+        .sum()
+}
+
+#[test]
+fn l_prism_random_sites_conserve_volume() {
+    let (v, t) = l_prism();
+    assert!((mesh_volume(&v, &t) - 3.0).abs() < 1e-14);
+    let mut r = Rng(99);
+    for n in [3usize, 50, 1000] {
+        let sites: Vec<DVec3> = (0..n)
+            .map(|_| DVec3::new(r.f() * 2.4 - 0.2, r.f() * 2.4 - 0.2, r.f() * 1.2 - 0.1))
+            .collect();
+        let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+        let vol = total(&c);
+        assert!((vol - 3.0).abs() < 1e-12 * 3.0, "n={n}: {vol}");
+        // centroid of the whole = centroid of the L: (5/6, 5/6, 1/2)
+        let cm: DVec3 = c.cells.iter().map(|c| c.centroid * c.volume).sum::<DVec3>() / vol;
+        assert!(
+            (cm - DVec3::new(5.0 / 6.0, 5.0 / 6.0, 0.5)).length() < 1e-12,
+            "{cm}"
+        );
+    }
+}
+
+#[test]
+fn icosphere_random_sites_conserve_volume() {
+    let (v, t) = icosphere(3);
+    let vol0 = mesh_volume(&v, &t);
+    let mut r = Rng(5);
+    let sites: Vec<DVec3> = (0..3000)
+        .map(|_| DVec3::new(r.f(), r.f(), r.f()) * 2.2 - DVec3::splat(1.1))
+        .collect();
+    let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+    let vol = total(&c);
+    assert!((vol - vol0).abs() < 1e-12 * vol0, "{vol} vs {vol0}");
+    // surface area adds up too
+    let area: f64 = c.cells.iter().map(|c| c.surface_area).sum();
+    let area0: f64 = t
+        .iter()
+        .map(|&[a, b, c]| {
+            0.5 * (v[b as usize] - v[a as usize])
+                .cross(v[c as usize] - v[a as usize])
+                .length()
+        })
+        .sum();
+    assert!((area - area0).abs() < 1e-12 * area0, "{area} vs {area0}");
+}
+
+#[test]
+fn interior_cells_equal_the_voronoi_cells() {
+    let (v, t) = cube(DVec3::ZERO, DVec3::ONE);
+    let mut r = Rng(31);
+    let sites: Vec<DVec3> = (0..800).map(|_| DVec3::new(r.f(), r.f(), r.f())).collect();
+    let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+    let tri = delaunay3::Triangulation::from_slice(&sites, &Default::default()).unwrap();
+    let mut checked = 0;
+    for cell in c.cells.iter().filter(|c| !c.boundary) {
+        let vc = tri.voronoi_cell(cell.site).unwrap();
+        assert!(vc.bounded);
+        let xi = sites[cell.site as usize];
+        let mut m = regularity::Moments3::ZERO;
+        for f in &vc.faces {
+            let p = &vc.vertices;
+            let f0 = p[f.vertices[0] as usize] - xi;
+            for w in f.vertices[1..].windows(2) {
+                m.add_tet(f0, p[w[0] as usize] - xi, p[w[1] as usize] - xi);
+            }
+        }
+        assert!((m.volume - cell.volume).abs() < 1e-12, "cell {}", cell.site);
+        assert!((xi + m.centroid() - cell.centroid).length() < 1e-12);
+        checked += 1;
+    }
+    assert!(checked > 100, "{checked} interior cells");
+}
+
+#[test]
+fn bcc_lattice_gives_truncated_octahedra_inside() {
+    // BCC lattice (two interleaved cubic lattices) in a box; cells away from the boundary
+    // are truncated octahedra of volume 4 (lattice constant 2, 2 sites a cube of volume 8)
+    let k = 5;
+    let (v, t) = cube(DVec3::splat(-0.5), DVec3::splat(2.0 * k as f64 - 0.5));
+    let mut sites = Vec::new();
+    for x in 0..k {
+        for y in 0..k {
+            for z in 0..k {
+                let p = DVec3::new(x as f64, y as f64, z as f64) * 2.0;
+                sites.push(p);
+                sites.push(p + 1.0);
+            }
+        }
+    }
+    let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+    let vol0 = (2.0 * k as f64).powi(3);
+    assert!((total(&c) - vol0).abs() < 1e-11 * vol0);
+    let mut inner = 0;
+    // sites whose 14 lattice neighbours all exist
+    let full = |p: DVec3| (0..3).all(|a| p[a] >= 2.0 && p[a] <= 2.0 * k as f64 - 3.0);
+    for cell in c.cells.iter().filter(|c| full(sites[c.site as usize])) {
+        assert!(!cell.boundary);
+        assert!(
+            (cell.volume - 4.0).abs() < 1e-12,
+            "cell {} {}",
+            cell.site,
+            cell.volume
+        );
+        assert!(
+            (cell.g - regularity::G3_TRUNCATED_OCTAHEDRON).abs() < 1e-12,
+            "cell {} G {}",
+            cell.site,
+            cell.g
+        );
+        assert_eq!(cell.faces, 14);
+        inner += 1;
+    }
+    assert!(inner >= 27, "{inner}");
+}
+
+#[test]
+fn sites_on_mesh_vertices_edges_and_faces() {
+    let (v, t) = cube(DVec3::ZERO, DVec3::splat(2.0));
+    let mut sites: Vec<DVec3> = v.clone(); // on every corner
+    sites.push(DVec3::new(1.0, 0.0, 0.0)); // on an edge
+    sites.push(DVec3::new(1.0, 1.0, 0.0)); // on a face (on the diagonal of its two triangles)
+    sites.push(DVec3::new(0.5, 1.5, 2.0)); // on a face
+    sites.push(DVec3::splat(1.0)); // centre
+    let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+    assert!((total(&c) - 8.0).abs() < 1e-13, "{}", total(&c));
+    // by symmetry the eight corner cells... all cells non-empty
+    assert!(c.cells.iter().all(|c| c.volume > 0.0));
+}
+
+#[test]
+fn mesh_faces_coplanar_with_bisectors_and_vertices_on_them() {
+    // sites mirrored across the faces of the box: every box face is a bisector plane
+    let (v, t) = cube(DVec3::ZERO, DVec3::ONE);
+    let mut sites = vec![DVec3::splat(0.5)];
+    for a in 0..3 {
+        for s in [-0.5, 1.5] {
+            let mut p = DVec3::splat(0.5);
+            p[a] = s;
+            sites.push(p);
+        }
+    }
+    let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+    assert!(
+        (c.cells[0].volume - 1.0).abs() < 1e-14,
+        "{}",
+        c.cells[0].volume
+    );
+    for cell in &c.cells[1..] {
+        assert!(cell.volume.abs() < 1e-14, "{}", cell.volume);
+    }
+}
+
+#[test]
+fn duplicate_and_single_sites() {
+    let (v, t) = cube(DVec3::ZERO, DVec3::ONE);
+    let c = clip_mesh(&v, &t, &[DVec3::splat(0.3)], &ClipOptions::default()).unwrap();
+    assert!((c.cells[0].volume - 1.0).abs() < 1e-14);
+    let s = [DVec3::splat(0.3), DVec3::splat(0.7), DVec3::splat(0.3)];
+    let c = clip_mesh(&v, &t, &s, &ClipOptions::default()).unwrap();
+    assert_eq!(c.cells.len(), 3);
+    assert_eq!(c.stats.duplicate_sites, 1);
+    assert_eq!(c.cells[2].volume, 0.0);
+    assert!((c.cells[0].volume - 0.5).abs() < 1e-14);
+    assert!(clip_mesh(
+        &v,
+        &t,
+        &[DVec3::new(f64::NAN, 0.0, 0.0)],
+        &ClipOptions::default()
+    )
+    .is_err());
+}
