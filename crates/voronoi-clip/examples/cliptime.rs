@@ -37,7 +37,16 @@ fn main() {
     pool.install(|| {
         for _ in 0..3 {
             let t0 = std::time::Instant::now();
-            let c = clip_mesh(&v, &t, &sites, &ClipOptions { threads }).unwrap();
+            let c = clip_mesh(
+                &v,
+                &t,
+                &sites,
+                &ClipOptions {
+                    threads,
+                    meshes: false,
+                },
+            )
+            .unwrap();
             let dt = t0.elapsed().as_secs_f64();
             let vol: f64 = c.cells.iter().map(|c| c.volume).sum();
             println!(

@@ -5,4 +5,6 @@
 pub mod clip3;
 pub mod mesh;
 
-pub use clip3::{clip_mesh, Cell, ClipError, ClipOptions, ClipStats, Clipped};
+pub use clip3::{
+    clip_mesh, Cell, CellMesh, ClipError, ClipOptions, ClipStats, Clipped, ON_SURFACE,
+};

@@ -379,3 +379,70 @@ fn duplicate_and_single_sites() {
     )
     .is_err());
 }
+
+fn check_meshes(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3]) {
+    let c = clip_mesh(
+        v,
+        t,
+        sites,
+        &ClipOptions {
+            threads: 0,
+            meshes: true,
+        },
+    )
+    .unwrap();
+    assert_eq!(c.meshes.len(), sites.len());
+    for (cell, m) in c.cells.iter().zip(&c.meshes) {
+        if cell.volume == 0.0 {
+            continue;
+        }
+        if let Err(e) = m.check_closed() {
+            for (k, tr) in m.triangles.iter().enumerate() {
+                if tr.contains(&e[0]) || tr.contains(&e[1]) {
+                    eprintln!("tri {k} {:?} support {}", tr, m.support[k]);
+                }
+            }
+            eprintln!(
+                "{:?} {:?}",
+                m.vertices[e[0] as usize], m.vertices[e[1] as usize]
+            );
+            panic!(
+                "cell {}: boundary not closed at edge {:?} (boundary {})",
+                cell.site, e, cell.boundary
+            );
+        }
+        let mv = m.volume();
+        assert!(
+            (mv - cell.volume).abs() < 1e-11 * cell.volume.max(1e-3),
+            "cell {}: mesh volume {mv} vs moments {}",
+            cell.site,
+            cell.volume
+        );
+        // surface triangles iff boundary cell
+        let on_s = m.support.iter().any(|&s| s == voronoi_clip::ON_SURFACE);
+        assert_eq!(
+            on_s,
+            cell.boundary && cell.surface_area > 0.0,
+            "cell {}",
+            cell.site
+        );
+    }
+}
+
+#[test]
+fn triangulated_cells_are_closed_and_agree_with_moments() {
+    let mut r = Rng(2024);
+    let (v, t) = cube(DVec3::ZERO, DVec3::ONE);
+    let sites: Vec<DVec3> = (0..300).map(|_| DVec3::new(r.f(), r.f(), r.f())).collect();
+    check_meshes(&v, &t, &sites);
+    let (v, t) = l_prism();
+    let sites: Vec<DVec3> = (0..300)
+        .map(|_| DVec3::new(r.f() * 2.4 - 0.2, r.f() * 2.4 - 0.2, r.f() * 1.2 - 0.1))
+        .collect();
+    check_meshes(&v, &t, &sites);
+    let (v, t) = icosphere(2);
+    let sites: Vec<DVec3> = (0..400)
+        .map(|_| DVec3::new(r.f(), r.f(), r.f()) * 2.2 - DVec3::splat(1.1))
+        .collect();
+    check_meshes(&v, &t, &sites);
+}

@@ -30,10 +30,13 @@
 //! the bounding box of the mesh and the sites: a point of `V` is within `2r` of every site and
 //! more than `4 sqrt(3) r - r > 2r` from every ghost, so no ghost changes a cell inside `V`.
 
+pub mod output;
 pub mod pred;
 
 use delaunay3::{Adjacency, BuildError, BuildOptions, Triangulation};
 use glam::{DMat3, DVec3};
+use output::MeshBuilder;
+pub use output::{CellMesh, ON_SURFACE};
 use pred::{Ap, Exact, Kind, Plane};
 use rayon::prelude::*;
 use regularity::Moments3;
@@ -45,6 +48,8 @@ pub struct ClipOptions {
     /// Threads for the Delaunay triangulation (0 = all cores); the clipping itself runs on
     /// rayon's current pool. The result does not depend on it.
     pub threads: usize,
+    /// Also build each cell's closed boundary triangulation ([`Clipped::meshes`]).
+    pub meshes: bool,
 }
 
 /// One clipped cell `Omega_i ∩ V`.
@@ -88,6 +93,9 @@ pub struct ClipStats {
 pub struct Clipped {
     /// One cell per input site, in input order.
     pub cells: Vec<Cell>,
+    /// With [`ClipOptions::meshes`]: each cell's boundary triangulation, in input order (empty
+    /// meshes for empty cells); else empty.
+    pub meshes: Vec<CellMesh>,
     /// Counters.
     pub stats: ClipStats,
 }
@@ -191,11 +199,23 @@ impl CellCtx {
     }
 }
 
+/// A piece's polygon, kept for the triangulated output: the points, and for each edge
+/// `k -> k + 1` the bisector's site it lies on (`u32::MAX`: a triangle edge).
+#[derive(Clone, Debug)]
+struct PiecePoly {
+    cell: u32,
+    tri: u32,
+    pts: Vec<DVec3>,
+    out: Vec<u32>,
+}
+
 /// Scratch of one thread of the surface pass.
 #[derive(Default)]
 struct SurfOut {
     pieces: Vec<Piece>,
     crossings: Vec<Crossing>,
+    polys: Vec<PiecePoly>,
+    meshes: bool,
     exact: usize,
 }
 
@@ -517,6 +537,20 @@ fn emit_piece(t: u32, ctx: &CellCtx, poly: &[PV], out: &mut SurfOut) {
         m,
         area: 0.5 * area2.length(),
     });
+    if out.meshes {
+        out.polys.push(PiecePoly {
+            cell: ctx.site,
+            tri: t,
+            pts: poly.iter().map(|v| v.p).collect(),
+            out: poly
+                .iter()
+                .map(|v| match v.out {
+                    Sup::Bis(j) => ctx.planes[j as usize].site,
+                    Sup::Edge(_) => u32::MAX,
+                })
+                .collect(),
+        });
+    }
 }
 
 /// The Voronoi edges of cell `i`, one per (tetrahedron of the star, other vertex `j`):
@@ -646,7 +680,10 @@ pub fn clip_mesh(
         .par_chunks(chunk)
         .enumerate()
         .map(|(ci, tris)| {
-            let mut out = SurfOut::default();
+            let mut out = SurfOut {
+                meshes: opts.meshes,
+                ..SurfOut::default()
+            };
             let (mut visited, mut queue) = (Vec::new(), Vec::new());
             let (mut poly, mut tmp, mut sides) = (Vec::new(), Vec::new(), Vec::new());
             let mut hint = 0u32;
@@ -674,14 +711,18 @@ pub fn clip_mesh(
         .collect();
     let mut pieces = Vec::new();
     let mut crossings = Vec::new();
+    let mut polys = Vec::new();
     let mut exact = 0;
     for o in outs {
         let o = o?;
         pieces.extend(o.pieces);
         crossings.extend(o.crossings);
+        polys.extend(o.polys);
         exact += o.exact;
     }
     pieces.par_sort_unstable_by_key(|p| (p.cell, p.tri));
+    polys.par_sort_unstable_by_key(|p| (p.cell, p.tri));
+    let poly_range = ranges(n, polys.iter().map(|p| p.cell));
     crossings.par_sort_unstable_by(|a, b| {
         (a.cell, a.j, a.k)
             .cmp(&(b.cell, b.j, b.k))
@@ -759,6 +800,78 @@ pub fn clip_mesh(
     // --- 3. cells
     // cells in Hilbert order of their sites: the stars of consecutive cells then share cache
     // lines (input order can be spatially random, a cache miss per tetrahedron)
+    let meshes: Vec<CellMesh> = if opts.meshes {
+        (0..n_real)
+            .into_par_iter()
+            .map_init(Star::default, |star, i| {
+                let live = !is_dup[i as usize]
+                    && processed[i as usize]
+                    && (boundary[i as usize] || cell_chi[i as usize] == 1);
+                if !live {
+                    return CellMesh::default();
+                }
+                let mut b = MeshBuilder::default();
+                let xi = pts[i as usize];
+                let ext = |j: u32| {
+                    if j < n_real {
+                        order[j as usize]
+                    } else {
+                        u32::MAX - 1
+                    }
+                };
+                let mut segs: Vec<(u32, DVec3, DVec3)> = Vec::new();
+                for pp in &polys[poly_range[i as usize].clone()] {
+                    let m = pp.pts.len();
+                    for k in 1..m - 1 {
+                        b.triangle(pp.pts[0], pp.pts[k], pp.pts[k + 1], ON_SURFACE);
+                    }
+                    for k in 0..m {
+                        if pp.out[k] != u32::MAX {
+                            segs.push((pp.out[k], pp.pts[(k + 1) % m], pp.pts[k]));
+                        }
+                    }
+                }
+                let cr = &crossings[cross_range[i as usize].clone()];
+                let bnd = boundary[i as usize];
+                star.build(&tri, &stars, i);
+                let mut along: Vec<(f64, DVec3, i8)> = Vec::new();
+                for &(ta, tb, j, k) in &star.edges {
+                    let (a, bb) = (cc[ta as usize], cc[tb as usize]);
+                    if !bnd {
+                        segs.push((j, a, bb));
+                        continue;
+                    }
+                    along.clear();
+                    along.extend(crossings_on(cr, j, k).map(|(p, s)| ((p - a).dot(bb - a), p, s)));
+                    along.sort_by(|x, y| x.0.total_cmp(&y.0));
+                    let mut start = (chi[ta as usize] == 1).then_some(a);
+                    for &(_, p, s) in &along {
+                        if s > 0 {
+                            start = Some(p);
+                        } else if let Some(q) = start.take() {
+                            segs.push((j, q, p));
+                        }
+                    }
+                    if let Some(q) = start {
+                        segs.push((j, q, bb));
+                    }
+                }
+                segs.sort_by_key(|s| s.0);
+                let mut lo = 0;
+                while lo < segs.len() {
+                    let j = segs[lo].0;
+                    let hi = lo + segs[lo..].partition_point(|s| s.0 == j);
+                    let face: Vec<(DVec3, DVec3)> =
+                        segs[lo..hi].iter().map(|s| (s.1, s.2)).collect();
+                    b.planar_region(&face, pts[j as usize] - xi, ext(j));
+                    lo = hi;
+                }
+                b.finish()
+            })
+            .collect()
+    } else {
+        Vec::new()
+    };
     let cells: Vec<Cell> = (0..n_real)
         .into_par_iter()
         .map_init(Star::default, |star, i| {
@@ -859,6 +972,11 @@ pub fn clip_mesh(
             ..cells[k as usize].clone()
         })
         .collect();
+    let meshes: Vec<CellMesh> = if meshes.is_empty() {
+        meshes
+    } else {
+        slot.iter().map(|&k| meshes[k as usize].clone()).collect()
+    };
     let stats = ClipStats {
         boundary_cells: boundary.iter().filter(|&&b| b).count(),
         pieces: pieces.len(),
@@ -867,7 +985,11 @@ pub fn clip_mesh(
         duplicate_sites: tri.duplicates().len(),
     };
     EXACT_TESTS.fetch_add(exact, Ordering::Relaxed);
-    Ok(Clipped { cells, stats })
+    Ok(Clipped {
+        cells,
+        meshes,
+        stats,
+    })
 }
 
 /// Site indices sorted along a Hilbert curve over their bounding box.
