@@ -419,7 +419,7 @@ fn check_meshes(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3]) {
             cell.volume
         );
         // surface triangles iff boundary cell
-        let on_s = m.support.iter().any(|&s| s == voronoi_clip::ON_SURFACE);
+        let on_s = m.support.contains(&voronoi_clip::ON_SURFACE);
         assert_eq!(
             on_s,
             cell.boundary && cell.surface_area > 0.0,
