@@ -13,6 +13,24 @@
 //! [`G2_HEXAGON`] (regular hexagon, optimal in 2D) and [`G3_TRUNCATED_OCTAHEDRON`] (the BCC
 //! Voronoi cell, conjectured optimal in 3D).
 
+//!
+//! # Accuracy
+//!
+//! The cone decomposition is exact in exact arithmetic for *any* apex, but not in floating
+//! point: a cone over a boundary triangle of size `r` seen from an apex at distance `d` has a
+//! determinant `det[a, b, c]` of three nearly parallel vectors of length `~d`, whose rounding
+//! error is `~eps d^3` while the result is `~r^3`. The relative error of the volume therefore
+//! grows like `eps (d / r)^3`, cubically in the distance. Measured (test
+//! `accuracy_of_far_apex` in `tests/polyhedra.rs`) on a closed unit icosphere of 1280 triangles:
+//!
+//! | apex distance `d` | 0 (centre) | 10 | 1e2 | 1e3 | 1e4 | 1e5 | 1e6 |
+//! |---|---|---|---|---|---|---|---|
+//! | relative volume error | 4.9e-15 | 2.6e-14 | 8.0e-12 | 1.1e-8 | 1.0e-5 | 1.8e-2 | 1.2e1 |
+//!
+//! Callers should therefore take the apex inside or next to the region (the site of a Voronoi
+//! cell, a vertex of the clipped cell) and move the result with [`Moments3::shifted`], never use
+//! the global origin for a region far from it.
+
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
 /// G of the regular hexagon, `5 / (36 sqrt 3)` (thesis section 3.3, `G_2`).

@@ -2,6 +2,7 @@
 //! `x_i` intersected with the volume `V` bounded by a closed triangle mesh (module `clip3`), or
 //! with a simple polygon in 2D (module `clip2`).
 
+pub mod clip2;
 pub mod clip3;
 pub mod mesh;
 

@@ -35,8 +35,8 @@ pub mod pred;
 
 use delaunay3::{Adjacency, BuildError, BuildOptions, Triangulation};
 use glam::{DMat3, DVec3};
-use output::MeshBuilder;
 pub use output::{CellMesh, ON_SURFACE};
+use output::{MeshBuilder, VKey};
 use pred::{Ap, Exact, Kind, Plane};
 use rayon::prelude::*;
 use regularity::Moments3;
@@ -164,6 +164,8 @@ struct PV {
 #[derive(Copy, Clone, Debug)]
 struct Crossing {
     cell: u32,
+    /// The pierced triangle.
+    tri: u32,
     j: u32,
     k: u32,
     p: DVec3,
@@ -206,6 +208,7 @@ struct PiecePoly {
     cell: u32,
     tri: u32,
     pts: Vec<DVec3>,
+    keys: Vec<VKey>,
     out: Vec<u32>,
 }
 
@@ -479,7 +482,7 @@ fn flood_triangle(
             queue.push(c);
             head = 1;
         }
-        emit_piece(t, &ctx, poly, out);
+        emit_piece(t, &ids, &ctx, poly, out);
         for v in poly.iter() {
             if let Sup::Bis(j) = v.out {
                 let k = ctx.planes[j as usize].site;
@@ -495,7 +498,7 @@ fn flood_triangle(
 
 /// The moments of the surface piece and of its cut edges (reversed, as parts of the faces'
 /// boundaries), and the crossings.
-fn emit_piece(t: u32, ctx: &CellCtx, poly: &[PV], out: &mut SurfOut) {
+fn emit_piece(t: u32, ids: &[u32; 3], ctx: &CellCtx, poly: &[PV], out: &mut SurfOut) {
     let xi = ctx.xi;
     let mut m = Moments3::ZERO;
     let n = poly.len();
@@ -524,6 +527,7 @@ fn emit_piece(t: u32, ctx: &CellCtx, poly: &[PV], out: &mut SurfOut) {
             };
             out.crossings.push(Crossing {
                 cell: ctx.site,
+                tri: t,
                 j: a,
                 k: b,
                 p: poly[k].p,
@@ -542,6 +546,20 @@ fn emit_piece(t: u32, ctx: &CellCtx, poly: &[PV], out: &mut SurfOut) {
             cell: ctx.site,
             tri: t,
             pts: poly.iter().map(|v| v.p).collect(),
+            keys: poly
+                .iter()
+                .map(|v| match v.kind {
+                    Kind::Corner(m) => VKey::Mesh(ids[m as usize]),
+                    Kind::Edge { a, b, j } => {
+                        let (x, y) = (ids[a as usize], ids[b as usize]);
+                        VKey::EdgeX(x.min(y), x.max(y), ctx.planes[j as usize].site)
+                    }
+                    Kind::Interior { j, k, .. } => {
+                        let (x, y) = (ctx.planes[j as usize].site, ctx.planes[k as usize].site);
+                        VKey::Pierce(t, x.min(y), x.max(y))
+                    }
+                })
+                .collect(),
             out: poly
                 .iter()
                 .map(|v| match v.out {
@@ -819,41 +837,64 @@ pub fn clip_mesh(
                         u32::MAX - 1
                     }
                 };
-                let mut segs: Vec<(u32, DVec3, DVec3)> = Vec::new();
+                let mut segs: Vec<(u32, VKey, DVec3, VKey, DVec3)> = Vec::new();
                 for pp in &polys[poly_range[i as usize].clone()] {
                     let m = pp.pts.len();
                     for k in 1..m - 1 {
-                        b.triangle(pp.pts[0], pp.pts[k], pp.pts[k + 1], ON_SURFACE);
+                        b.triangle(
+                            [pp.keys[0], pp.keys[k], pp.keys[k + 1]],
+                            [pp.pts[0], pp.pts[k], pp.pts[k + 1]],
+                            ON_SURFACE,
+                        );
                     }
                     for k in 0..m {
                         if pp.out[k] != u32::MAX {
-                            segs.push((pp.out[k], pp.pts[(k + 1) % m], pp.pts[k]));
+                            let q = (k + 1) % m;
+                            segs.push((pp.out[k], pp.keys[q], pp.pts[q], pp.keys[k], pp.pts[k]));
                         }
                     }
                 }
                 let cr = &crossings[cross_range[i as usize].clone()];
                 let bnd = boundary[i as usize];
                 star.build(&tri, &stars, i);
-                let mut along: Vec<(f64, DVec3, i8)> = Vec::new();
+                let mut along: Vec<(f64, i8, VKey, DVec3)> = Vec::new();
                 for &(ta, tb, j, k) in &star.edges {
                     let (a, bb) = (cc[ta as usize], cc[tb as usize]);
+                    let (ka, kb) = (VKey::Tet(ta), VKey::Tet(tb));
                     if !bnd {
-                        segs.push((j, a, bb));
+                        segs.push((j, ka, a, kb, bb));
                         continue;
                     }
                     along.clear();
-                    along.extend(crossings_on(cr, j, k).map(|(p, s)| ((p - a).dot(bb - a), p, s)));
+                    let (lo, hi) = (j.min(k), j.max(k));
+                    along.extend(cr.iter().filter(|c| c.j == lo && c.k == hi).map(|c| {
+                        let s = if j < k { c.jump } else { -c.jump };
+                        ((c.p - a).dot(bb - a), s, VKey::Pierce(c.tri, lo, hi), c.p)
+                    }));
                     along.sort_by(|x, y| x.0.total_cmp(&y.0));
-                    let mut start = (chi[ta as usize] == 1).then_some(a);
-                    for &(_, p, s) in &along {
-                        if s > 0 {
-                            start = Some(p);
-                        } else if let Some(q) = start.take() {
-                            segs.push((j, q, p));
+                    let mut start = (chi[ta as usize] == 1).then_some((ka, a));
+                    let mut e = 0;
+                    while e < along.len() {
+                        // among events at the same position, take the one the state allows
+                        let want: i8 = if start.is_some() { -1 } else { 1 };
+                        if along[e].1 != want {
+                            if let Some(f) = (e + 1..along.len())
+                                .take_while(|&f| along[f].0 == along[e].0)
+                                .find(|&f| along[f].1 == want)
+                            {
+                                along.swap(e, f);
+                            }
                         }
+                        let (_, s, kc, p) = along[e];
+                        if s > 0 {
+                            start = Some((kc, p));
+                        } else if let Some((kq, q)) = start.take() {
+                            segs.push((j, kq, q, kc, p));
+                        }
+                        e += 1;
                     }
-                    if let Some(q) = start {
-                        segs.push((j, q, bb));
+                    if let Some((kq, q)) = start {
+                        segs.push((j, kq, q, kb, bb));
                     }
                 }
                 segs.sort_by_key(|s| s.0);
@@ -861,8 +902,8 @@ pub fn clip_mesh(
                 while lo < segs.len() {
                     let j = segs[lo].0;
                     let hi = lo + segs[lo..].partition_point(|s| s.0 == j);
-                    let face: Vec<(DVec3, DVec3)> =
-                        segs[lo..hi].iter().map(|s| (s.1, s.2)).collect();
+                    let face: Vec<(VKey, DVec3, VKey, DVec3)> =
+                        segs[lo..hi].iter().map(|s| (s.1, s.2, s.3, s.4)).collect();
                     b.planar_region(&face, pts[j as usize] - xi, ext(j));
                     lo = hi;
                 }

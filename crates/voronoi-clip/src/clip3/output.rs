@@ -4,7 +4,7 @@
 //! integrates, chained into loops by their end points and triangulated with spade's
 //! constrained Delaunay triangulation.
 
-use glam::{DVec2, DVec3};
+use glam::DVec3;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation as _};
 use std::collections::HashMap;
 
@@ -60,59 +60,74 @@ impl CellMesh {
     }
 }
 
-/// Collects triangles by position and deduplicates the vertices.
+/// The symbolic identity of a boundary vertex: coincident points with different identities
+/// (degenerate input) stay distinct vertices, so that the boundary is closed exactly.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) enum VKey {
+    /// A Voronoi vertex: the circumcentre of this tetrahedron.
+    Tet(u32),
+    /// A mesh vertex.
+    Mesh(u32),
+    /// Mesh edge `(lo, hi)` crossed by the bisector of this site.
+    EdgeX(u32, u32, u32),
+    /// Mesh triangle pierced by the Voronoi edge of these two sites (`j < k`).
+    Pierce(u32, u32, u32),
+}
+
+/// Collects triangles and numbers their vertices by identity.
 #[derive(Default)]
 pub(crate) struct MeshBuilder {
-    map: HashMap<[u64; 3], u32>,
+    map: HashMap<VKey, u32>,
     mesh: CellMesh,
 }
 
-fn key(p: DVec3) -> [u64; 3] {
-    // +0.0 and -0.0 are the same point
-    [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)
-}
-
 impl MeshBuilder {
-    fn vertex(&mut self, p: DVec3) -> u32 {
+    fn vertex(&mut self, k: VKey, p: DVec3) -> u32 {
         let n = self.mesh.vertices.len() as u32;
-        *self.map.entry(key(p)).or_insert_with(|| {
+        *self.map.entry(k).or_insert_with(|| {
             self.mesh.vertices.push(p);
             n
         })
     }
 
-    /// Adds triangle `(a, b, c)` (dropped when two corners coincide).
-    pub(crate) fn triangle(&mut self, a: DVec3, b: DVec3, c: DVec3, support: u32) {
-        let t = [self.vertex(a), self.vertex(b), self.vertex(c)];
-        if t[0] == t[1] || t[1] == t[2] || t[2] == t[0] {
-            return;
-        }
+    /// Adds a triangle.
+    pub(crate) fn triangle(&mut self, k: [VKey; 3], p: [DVec3; 3], support: u32) {
+        let t = [
+            self.vertex(k[0], p[0]),
+            self.vertex(k[1], p[1]),
+            self.vertex(k[2], p[2]),
+        ];
         self.mesh.triangles.push(t);
         self.mesh.support.push(support);
     }
 
     /// Adds the region of the plane with normal `n` bounded by the oriented segments `segs`
-    /// (counter-clockwise about `n` around the region), triangulated.
-    pub(crate) fn planar_region(&mut self, segs: &[(DVec3, DVec3)], n: DVec3, support: u32) {
-        // chain the segments into loops by their end points
-        let mut next: HashMap<[u64; 3], usize> = HashMap::with_capacity(segs.len());
+    /// (counter-clockwise about `n` around the region), triangulated: a convex loop by a fan,
+    /// other regions by a constrained Delaunay triangulation, and regions whose loops have
+    /// coincident points (degenerate input) by one fan per loop (exactly closed, signed areas
+    /// still right, but overlapping triangles).
+    pub(crate) fn planar_region(
+        &mut self,
+        segs: &[(VKey, DVec3, VKey, DVec3)],
+        n: DVec3,
+        support: u32,
+    ) {
+        let mut next: HashMap<VKey, usize> = HashMap::with_capacity(segs.len());
         for (k, s) in segs.iter().enumerate() {
-            if key(s.0) != key(s.1) {
-                next.insert(key(s.0), k);
-            }
+            next.insert(s.0, k);
         }
         let mut used = vec![false; segs.len()];
-        let mut loops: Vec<Vec<DVec3>> = Vec::new();
+        let mut loops: Vec<Vec<(VKey, DVec3)>> = Vec::new();
         for k0 in 0..segs.len() {
-            if used[k0] || key(segs[k0].0) == key(segs[k0].1) {
+            if used[k0] {
                 continue;
             }
             let mut lp = Vec::new();
             let mut k = k0;
             loop {
                 used[k] = true;
-                lp.push(segs[k].0);
-                match next.get(&key(segs[k].1)) {
+                lp.push((segs[k].0, segs[k].1));
+                match next.get(&segs[k].2) {
                     Some(&nk) if !used[nk] => k = nk,
                     _ => break,
                 }
@@ -124,43 +139,58 @@ impl MeshBuilder {
         if loops.is_empty() {
             return;
         }
-        // a single convex loop: fan
-        if loops.len() == 1 && convex(&loops[0], n) {
-            let lp = &loops[0];
+        let fan = |b: &mut Self, lp: &[(VKey, DVec3)]| {
             for k in 1..lp.len() - 1 {
-                self.triangle(lp[0], lp[k], lp[k + 1], support);
+                b.triangle(
+                    [lp[0].0, lp[k].0, lp[k + 1].0],
+                    [lp[0].1, lp[k].1, lp[k + 1].1],
+                    support,
+                );
             }
+        };
+        if loops.len() == 1 && convex(&loops[0], n) {
+            fan(self, &loops[0]);
             return;
         }
-        // else: constrained Delaunay triangulation in the plane, keeping the triangles of
-        // non-zero winding number
         let nn = n.normalize();
         let u = nn.any_orthonormal_vector();
         let v = nn.cross(u);
-        let o = loops[0][0];
-        let to2 = |p: DVec3| DVec2::new((p - o).dot(u), (p - o).dot(v));
+        let o = loops[0][0].1;
+        let to2 = |p: DVec3| Point2::new((p - o).dot(u), (p - o).dot(v));
         let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
             ConstrainedDelaunayTriangulation::new();
-        let mut back: HashMap<u64, DVec3> = HashMap::new();
-        for lp in &loops {
-            let hs: Vec<_> = lp
-                .iter()
-                .map(|&p| {
-                    let q = to2(p);
-                    let h = cdt.insert(Point2::new(q.x, q.y));
-                    if let Ok(h) = h {
-                        back.entry(h.index() as u64).or_insert(p);
+        let mut back: HashMap<usize, (VKey, DVec3)> = HashMap::new();
+        let mut ok = true;
+        'ins: for lp in &loops {
+            let mut hs = Vec::with_capacity(lp.len());
+            for &(k, p) in lp {
+                match cdt.insert(to2(p)) {
+                    Ok(h) => {
+                        if back.insert(h.index(), (k, p)).is_some() {
+                            ok = false; // two loop points at one position
+                            break 'ins;
+                        }
+                        hs.push(h);
                     }
-                    h
-                })
-                .collect();
-            for k in 0..hs.len() {
-                if let (Ok(a), Ok(b)) = (hs[k], hs[(k + 1) % hs.len()]) {
-                    if a != b {
-                        cdt.try_add_constraint(a, b);
+                    Err(_) => {
+                        ok = false;
+                        break 'ins;
                     }
                 }
             }
+            for k in 0..hs.len() {
+                let (a, b) = (hs[k], hs[(k + 1) % hs.len()]);
+                if cdt.try_add_constraint(a, b).is_empty() || cdt.num_vertices() != back.len() {
+                    ok = false; // a crossing or split constraint: numerically degenerate
+                    break 'ins;
+                }
+            }
+        }
+        if !ok {
+            for lp in &loops {
+                fan(self, lp);
+            }
+            return;
         }
         // inside = odd number of constraint edges crossed from the outer face (a flood over
         // the faces; robust where a centroid test would misjudge slivers along the loops)
@@ -176,18 +206,10 @@ impl MeshBuilder {
                 }
             }
         }
+        let mut tris = Vec::new();
         while let Some((f, s)) = queue.pop_front() {
             if s {
-                let p3 = f.vertices().map(|h| {
-                    back.get(&(h.fix().index() as u64))
-                        .copied()
-                        .unwrap_or_else(|| {
-                            let p = h.position();
-                            o + u * p.x + v * p.y
-                        })
-                });
-                // spade's faces are counter-clockwise in (u, v), and (u, v, n) is right-handed
-                self.triangle(p3[0], p3[1], p3[2], support);
+                tris.push(f.vertices().map(|h| back[&h.fix().index()]));
             }
             for e in f.adjacent_edges() {
                 if let Some(g) = e.rev().face().as_inner() {
@@ -201,6 +223,39 @@ impl MeshBuilder {
                 }
             }
         }
+        // spade's faces are counter-clockwise in (u, v), and (u, v, n) is right-handed.
+        // Accept the triangulation only if it is combinatorially the region: every loop edge
+        // used once in its direction, every other edge once in each direction (near-coincident
+        // points can make the floating-point CDT disagree with the exact loops).
+        let mut edges: Vec<(VKey, VKey)> = Vec::with_capacity(tris.len() * 3);
+        for t in &tris {
+            for k in 0..3 {
+                edges.push((t[k].0, t[(k + 1) % 3].0));
+            }
+        }
+        let mut boundary: Vec<(VKey, VKey)> = loops
+            .iter()
+            .flat_map(|lp| (0..lp.len()).map(move |k| (lp[k].0, lp[(k + 1) % lp.len()].0)))
+            .collect();
+        boundary.sort_unstable();
+        edges.sort_unstable();
+        let consistent = edges.windows(2).all(|w| w[0] != w[1])
+            && edges.iter().all(|&(a, b)| {
+                boundary.binary_search(&(a, b)).is_ok() || edges.binary_search(&(b, a)).is_ok()
+            })
+            && boundary.iter().all(|e| edges.binary_search(e).is_ok())
+            && boundary
+                .iter()
+                .all(|&(a, b)| edges.binary_search(&(b, a)).is_err());
+        if !consistent {
+            for lp in &loops {
+                fan(self, lp);
+            }
+            return;
+        }
+        for t in tris {
+            self.triangle([t[0].0, t[1].0, t[2].0], [t[0].1, t[1].1, t[2].1], support);
+        }
     }
 
     pub(crate) fn finish(self) -> CellMesh {
@@ -208,10 +263,10 @@ impl MeshBuilder {
     }
 }
 
-fn convex(lp: &[DVec3], n: DVec3) -> bool {
+fn convex(lp: &[(VKey, DVec3)], n: DVec3) -> bool {
     let m = lp.len();
     (0..m).all(|k| {
-        let (a, b, c) = (lp[k], lp[(k + 1) % m], lp[(k + 2) % m]);
+        let (a, b, c) = (lp[k].1, lp[(k + 1) % m].1, lp[(k + 2) % m].1);
         (b - a).cross(c - b).dot(n) >= 0.0
     })
 }
