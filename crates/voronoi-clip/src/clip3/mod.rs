@@ -183,6 +183,7 @@ struct Piece {
 }
 
 /// The cell's planes: one per Delaunay neighbour.
+#[derive(Clone)]
 struct CellCtx {
     site: u32,
     xi: DVec3,
@@ -210,6 +211,34 @@ struct PiecePoly {
     pts: Vec<DVec3>,
     keys: Vec<VKey>,
     out: Vec<u32>,
+}
+
+/// The planes of recently visited cells (consecutive triangles of a mesh are close, so they
+/// meet the same cells): a small round-robin cache.
+#[derive(Default)]
+struct CtxCache {
+    slots: Vec<CellCtx>,
+    next: usize,
+}
+
+impl CtxCache {
+    const SIZE: usize = 32;
+    fn get(&mut self, c: u32, pts: &[DVec3], adj: &Adjacency) -> &CellCtx {
+        if let Some(k) = self.slots.iter().position(|x| x.site == c) {
+            return &self.slots[k];
+        }
+        let ctx = CellCtx::new(c, pts, adj);
+        let k = if self.slots.len() < Self::SIZE {
+            self.slots.push(ctx);
+            self.slots.len() - 1
+        } else {
+            let k = self.next;
+            self.slots[k] = ctx;
+            self.next = (k + 1) % Self::SIZE;
+            k
+        };
+        &self.slots[k]
+    }
 }
 
 /// Scratch of one thread of the surface pass.
@@ -439,6 +468,7 @@ fn flood_triangle(
     poly: &mut Vec<PV>,
     tmp: &mut Vec<PV>,
     sides: &mut Vec<i8>,
+    cache: &mut CtxCache,
 ) -> Result<u32, ClipError> {
     let s0 = nearest_site(corners[0], hint, pts, adj);
     visited.clear();
@@ -455,8 +485,8 @@ fn flood_triangle(
         if c >= n_real {
             continue;
         }
-        let ctx = CellCtx::new(c, pts, adj);
-        clip_triangle(&ctx, &corners, &ids, poly, tmp, sides, &mut out.exact);
+        let ctx = cache.get(c, pts, adj);
+        clip_triangle(ctx, &corners, &ids, poly, tmp, sides, &mut out.exact);
         if poly.is_empty() {
             if !found {
                 if visited.len() > 256 {
@@ -482,7 +512,7 @@ fn flood_triangle(
             queue.push(c);
             head = 1;
         }
-        emit_piece(t, &ids, &ctx, poly, out);
+        emit_piece(t, &ids, ctx, poly, out);
         for v in poly.iter() {
             if let Sup::Bis(j) = v.out {
                 let k = ctx.planes[j as usize].site;
@@ -704,6 +734,7 @@ pub fn clip_mesh(
             };
             let (mut visited, mut queue) = (Vec::new(), Vec::new());
             let (mut poly, mut tmp, mut sides) = (Vec::new(), Vec::new(), Vec::new());
+            let mut cache = CtxCache::default();
             let mut hint = 0u32;
             for (k, tr) in tris.iter().enumerate() {
                 let t = (ci * chunk + k) as u32;
@@ -722,6 +753,7 @@ pub fn clip_mesh(
                     &mut poly,
                     &mut tmp,
                     &mut sides,
+                    &mut cache,
                 )?;
             }
             Ok(out)
