@@ -446,3 +446,52 @@ fn triangulated_cells_are_closed_and_agree_with_moments() {
         .collect();
     check_meshes(&v, &t, &sites);
 }
+
+#[test]
+fn result_does_not_depend_on_threads() {
+    let (v, t) = icosphere(3);
+    let mut r = Rng(8);
+    let sites: Vec<DVec3> = (0..3000)
+        .map(|_| DVec3::new(r.f(), r.f(), r.f()) * 2.2 - DVec3::splat(1.1))
+        .collect();
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                clip_mesh(
+                    &v,
+                    &t,
+                    &sites,
+                    &ClipOptions {
+                        threads,
+                        meshes: false,
+                    },
+                )
+                .unwrap()
+            })
+    };
+    let (a, b) = (run(1), run(3));
+    // bitwise (NaN G of empty cells included)
+    let bits = |c: &voronoi_clip::Clipped| -> Vec<u64> {
+        c.cells
+            .iter()
+            .flat_map(|c| {
+                [
+                    c.volume,
+                    c.centroid.x,
+                    c.centroid.y,
+                    c.centroid.z,
+                    c.g,
+                    c.surface_area,
+                ]
+                .map(f64::to_bits)
+            })
+            .collect()
+    };
+    assert!(
+        bits(&a) == bits(&b),
+        "results differ between 1 and 3 threads"
+    );
+}
