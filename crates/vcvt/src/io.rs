@@ -107,7 +107,7 @@ impl std::error::Error for InputError {
 }
 
 /// The operating system's message without the " (os error N)" suffix.
-fn io_reason(e: &std::io::Error) -> String {
+pub fn io_reason(e: &std::io::Error) -> String {
     let s = e.to_string();
     match s.rfind(" (os error ") {
         Some(k) if s.ends_with(')') => s[..k].to_string(),

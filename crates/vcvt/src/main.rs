@@ -2,6 +2,7 @@
 //!
 //! ```text
 //! vcvt delaunay POINTS.xyz [--threads N] [--seed S] [--quiet]
+//! vcvt sample --mesh MESH --n N [--seed S] [-o OUT.xyz] [--quiet]
 //! ```
 //!
 //! `delaunay` triangulates the points of a `.xyz` file (one `x y z` point a line, `#` starts a
@@ -12,6 +13,14 @@
 //! threads used. `--threads N` runs on N threads (default: all cores), `--seed S` seeds the
 //! insertion order (default 0; the triangulation itself does not depend on it). Logs go to
 //! stderr (none with `--quiet`).
+//!
+//! `sample` loads and validates a closed triangle mesh (OBJ, glTF/GLB, OFF, PLY; an inward
+//! mesh is flipped, with a warning) and draws N uniform random points inside it (exact inside
+//! test, reproducible for a seed, independent of the number of threads). The points are written
+//! as `x y z` lines with shortest round-trip `f64` formatting, to `-o OUT.xyz` (then the JSON
+//! line `{"points":N,"seconds":...,"seed":S,"volume":V}` goes to stdout) or, without `-o`, to
+//! stdout (then the JSON line goes to stderr, as its last line, so that stdout stays a valid
+//! points file). `seconds` is the sampling alone (loading and writing excluded).
 //!
 //! Exit status: 0 on success; 2 on bad input (unreadable file, malformed line, degenerate point
 //! set; the message names the file and, where it applies, the line); 1 on any other failure.
@@ -42,6 +51,14 @@ struct Cli {
 enum Command {
     /// Delaunay-triangulate a 3D points file and print a JSON summary.
     Delaunay(DelaunayArgs),
+    /// Draw N uniform random points inside a closed triangle mesh.
+    ///
+    /// The points are written as `x y z` lines (full f64 precision) to -o OUT.xyz, and the
+    /// one-line JSON summary {"points", "seconds", "seed", "volume"} to stdout. Without -o the
+    /// points go to stdout and the JSON summary to stderr (its last line, also with --quiet),
+    /// so that stdout stays a valid points file. Warnings (e.g. an inward mesh flipped) go to
+    /// stderr unless --quiet. Exit status 2 when the mesh cannot be read or bounds no volume.
+    Sample(SampleArgs),
 }
 
 #[derive(Args, Debug)]
@@ -54,6 +71,22 @@ struct DelaunayArgs {
     /// Seed of the random insertion order.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+}
+
+#[derive(Args, Debug)]
+struct SampleArgs {
+    /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
+    #[arg(long, value_name = "FILE")]
+    mesh: PathBuf,
+    /// Number of points.
+    #[arg(long = "n", short = 'n', value_name = "N")]
+    n: usize,
+    /// Seed of the random points (the same seed gives the same points).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output points file (default: stdout, with the JSON summary on stderr).
+    #[arg(long = "out", short = 'o', value_name = "OUT.xyz")]
+    out: Option<PathBuf>,
 }
 
 /// How a command failed.
@@ -77,6 +110,11 @@ impl Log {
     fn info(&self, msg: &str) {
         if !self.quiet {
             eprint_line(&format!("vcvt: {msg}"));
+        }
+    }
+    fn warn(&self, msg: &str) {
+        if !self.quiet {
+            eprint_line(&format!("vcvt: warning: {msg}"));
         }
     }
 }
@@ -168,6 +206,92 @@ fn delaunay(args: &DelaunayArgs, log: &Log) -> Result<(), Failure> {
     })
 }
 
+#[derive(Serialize)]
+struct SampleSummary {
+    points: usize,
+    seconds: f64,
+    seed: u64,
+    volume: f64,
+}
+
+/// Writes points as `x y z` lines (shortest round-trip formatting).
+fn write_points(out: impl Write, points: &[glam::DVec3]) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
+    for p in points {
+        writeln!(w, "{:?} {:?} {:?}", p.x, p.y, p.z)?;
+    }
+    w.flush()
+}
+
+fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
+    let t_load = Instant::now();
+    let (mesh, report) = voronoi_clip::mesh::load_validated(&args.mesh)
+        .map_err(|e| Failure::Input(e.to_string()))?;
+    log.info(&format!(
+        "read {}: {} vertices, {} triangles, {} component{}, volume {:e} in {:.3} s",
+        args.mesh.display(),
+        mesh.vertices.len(),
+        mesh.triangles.len(),
+        report.components,
+        if report.components == 1 { "" } else { "s" },
+        report.volume,
+        t_load.elapsed().as_secs_f64()
+    ));
+    for w in &report.warnings {
+        log.warn(&format!("{}: {w}", args.mesh.display()));
+    }
+    // Open the output before the work, so that a bad path fails at once.
+    let file = match &args.out {
+        Some(path) => Some(std::fs::File::create(path).map_err(|e| {
+            Failure::Other(format!(
+                "cannot write {}: {}",
+                path.display(),
+                io::io_reason(&e)
+            ))
+        })?),
+        None => None,
+    };
+    let t0 = Instant::now();
+    let points = voronoi_clip::mesh::sample_inside(&mesh, args.n, args.seed);
+    let seconds = t0.elapsed().as_secs_f64();
+    if points.len() < args.n {
+        return Err(Failure::Other(format!(
+            "{}: found only {} of {} points inside",
+            args.mesh.display(),
+            points.len(),
+            args.n
+        )));
+    }
+    log.info(&format!("{} points in {seconds:.3} s", points.len()));
+    let summary = SampleSummary {
+        points: points.len(),
+        seconds,
+        seed: args.seed,
+        volume: report.volume,
+    };
+    match (file, &args.out) {
+        (Some(f), Some(path)) => {
+            write_points(f, &points).map_err(|e| {
+                Failure::Other(format!(
+                    "cannot write {}: {}",
+                    path.display(),
+                    io::io_reason(&e)
+                ))
+            })?;
+            print_json(&summary)
+        }
+        _ => {
+            write_points(std::io::stdout().lock(), &points).map_err(|e| {
+                Failure::Other(format!("cannot write to stdout: {}", io::io_reason(&e)))
+            })?;
+            let line = serde_json::to_string(&summary)
+                .map_err(|e| Failure::Other(format!("cannot encode: {e}")))?;
+            eprint_line(&line);
+            Ok(())
+        }
+    }
+}
+
 fn run() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -180,6 +304,7 @@ fn run() -> ExitCode {
     let log = Log { quiet: cli.quiet };
     let result = match &cli.command {
         Command::Delaunay(args) => delaunay(args, &log),
+        Command::Sample(args) => sample(args, &log),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

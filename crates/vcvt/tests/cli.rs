@@ -265,3 +265,164 @@ fn usage_errors_exit_2() {
     assert_eq!(o.status.code(), Some(0));
     assert!(stdout(&o).contains("delaunay"));
 }
+
+/// The unit cube `[0, 1]^3` as an OBJ (outward, or inward with `flip`), optionally without
+/// its last triangle.
+fn cube_obj(flip: bool, open: bool) -> String {
+    let mut s = String::from("# unit cube\n");
+    for k in 0..8 {
+        s += &format!("v {} {} {}\n", k & 1, (k >> 1) & 1, (k >> 2) & 1);
+    }
+    let quads = [
+        [1, 5, 7, 3],
+        [2, 4, 8, 6],
+        [1, 2, 6, 5],
+        [3, 7, 8, 4],
+        [1, 3, 4, 2],
+        [5, 6, 8, 7],
+    ];
+    let mut tris = Vec::new();
+    for [a, b, c, d] in quads {
+        tris.push([a, b, c]);
+        tris.push([a, c, d]);
+    }
+    if open {
+        tris.pop();
+    }
+    for [a, b, c] in tris {
+        if flip {
+            s += &format!("f {a} {c} {b}\n");
+        } else {
+            s += &format!("f {a} {b} {c}\n");
+        }
+    }
+    s
+}
+
+/// Parses `x y z` lines; every point strictly inside or on the upper faces of the unit cube.
+fn cube_points(text: &str) -> Vec<[f64; 3]> {
+    text.lines()
+        .map(|l| {
+            let v: Vec<f64> = l
+                .split_whitespace()
+                .map(|f| f.parse().expect("a number"))
+                .collect();
+            assert_eq!(v.len(), 3, "{l}");
+            assert!(v.iter().all(|&x| x > 0.0 && x <= 1.0), "{l}");
+            [v[0], v[1], v[2]]
+        })
+        .collect()
+}
+
+#[test]
+fn sample_writes_points_file_and_json() {
+    let dir = TempDir::new("sample");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let out = dir.0.join("pts.xyz");
+    let run = |seed: &str| {
+        let o = vcvt(&[
+            "sample",
+            "--mesh",
+            mesh.to_str().unwrap(),
+            "--n",
+            "500",
+            "--seed",
+            seed,
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        let v = json(&o);
+        assert!(stderr(&o).is_empty(), "--quiet: {}", stderr(&o));
+        assert_eq!(count(&v, "points"), 500);
+        let secs = v["seconds"].as_f64().expect("seconds");
+        assert!((0.0..60.0).contains(&secs));
+        std::fs::read_to_string(&out).unwrap()
+    };
+    let a = run("3");
+    let pts = cube_points(&a);
+    assert_eq!(pts.len(), 500);
+    let mean = pts.iter().map(|p| p[0] + p[1] + p[2]).sum::<f64>() / 1500.0;
+    assert!((mean - 0.5).abs() < 0.05, "{mean}");
+    assert_eq!(run("3"), a, "same seed, same points");
+    assert_ne!(run("4"), a);
+    // the points file is a valid input of the other commands
+    let v = json(&delaunay(&out, &["-q"]));
+    assert_eq!(count(&v, "points"), 500);
+}
+
+#[test]
+fn sample_to_stdout_keeps_json_on_stderr() {
+    let dir = TempDir::new("sample-stdout");
+    let mesh = dir.file("inward.obj", &cube_obj(true, false));
+    let o = vcvt(&["sample", "--mesh", mesh.to_str().unwrap(), "-n", "40"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let pts = cube_points(&stdout(&o));
+    assert_eq!(pts.len(), 40);
+    let err = stderr(&o);
+    assert!(
+        err.contains("inward.obj") && err.contains("flipped"),
+        "warning expected: {err}"
+    );
+    let last = err.lines().last().expect("a JSON line");
+    let v: serde_json::Value = serde_json::from_str(last).expect("JSON");
+    assert_eq!(count(&v, "points"), 40);
+    assert_eq!(count(&v, "seed"), 0);
+    assert!((v["volume"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+    // default seed 0 == --seed 0, and --quiet keeps only the JSON line on stderr
+    let q = vcvt(&[
+        "sample",
+        "--mesh",
+        mesh.to_str().unwrap(),
+        "-n",
+        "40",
+        "--seed",
+        "0",
+        "-q",
+    ]);
+    assert_eq!(stdout(&q), stdout(&o));
+    assert_eq!(stderr(&q).lines().count(), 1, "{}", stderr(&q));
+}
+
+#[test]
+fn sample_bad_meshes_exit_2_naming_the_file() {
+    let dir = TempDir::new("sample-bad");
+    let open = dir.file("open.obj", &cube_obj(false, true));
+    let bad_line = dir.file("broken.obj", "v 0 0 0\nv 1 0 0\nv 0 1 zero\nf 1 2 3\n");
+    let missing = dir.0.join("missing.ply");
+    let unknown = dir.file("mesh.stl", "solid x\n");
+    for (path, words) in [
+        (&open, &["open.obj", "not closed", "3 boundary edges"][..]),
+        (&bad_line, &["broken.obj:3:", "'zero' is not a number"][..]),
+        (&missing, &["cannot read", "missing.ply"][..]),
+        (&unknown, &["mesh.stl", "unsupported"][..]),
+    ] {
+        let out = dir.0.join("never.xyz");
+        let o = vcvt(&[
+            "sample",
+            "--mesh",
+            path.to_str().unwrap(),
+            "--n",
+            "10",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}: {}",
+            path.display(),
+            stderr(&o)
+        );
+        assert!(stdout(&o).is_empty());
+        assert!(!out.exists(), "no output for bad input");
+        let err = stderr(&o);
+        for w in words {
+            assert!(err.contains(w), "{w:?} not in {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // a usage error: --n missing
+    let o = vcvt(&["sample", "--mesh", open.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -1,0 +1,355 @@
+//! glTF 2.0 (`.gltf` with external or embedded buffers, `.glb`), through the `gltf` crate.
+
+use super::text;
+use super::{MeshError, TriMesh};
+use glam::{DMat4, DQuat, DVec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::Mode;
+use std::path::Path;
+
+/// Parses a glTF document (see [`super::load`]).
+pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    let invalid = |element: &str, message: String| MeshError::Invalid {
+        path: path.to_path_buf(),
+        element: element.to_string(),
+        message,
+    };
+    let doc = gltf::Gltf::from_slice(bytes).map_err(|e| match e {
+        gltf::Error::Deserialize(j) => MeshError::Parse {
+            path: path.to_path_buf(),
+            line: j.line().max(1),
+            message: format!("invalid glTF JSON: {j}"),
+        },
+        gltf::Error::Binary(b) => invalid("GLB container", b.to_string()),
+        e => invalid("document", e.to_string()),
+    })?;
+    let gltf::Gltf { document, blob } = doc;
+    let buffers = gltf::import_buffers(&document, path.parent(), blob).map_err(|e| {
+        let uris: Vec<String> = document
+            .buffers()
+            .map(|b| match b.source() {
+                gltf::buffer::Source::Bin => format!("buffer {}: GLB chunk", b.index()),
+                gltf::buffer::Source::Uri(u) if u.starts_with("data:") => {
+                    format!("buffer {}: data URI", b.index())
+                }
+                gltf::buffer::Source::Uri(u) => format!("buffer {}: '{u}'", b.index()),
+            })
+            .collect();
+        invalid(
+            "buffers",
+            format!("cannot load the buffer data: {e} ({})", uris.join(", ")),
+        )
+    })?;
+
+    // The meshes to place, with their world transforms.
+    let mut placed: Vec<(usize, DMat4)> = Vec::new();
+    let node_count = document.nodes().len();
+    let roots: Vec<gltf::Node<'_>> = match document
+        .default_scene()
+        .or_else(|| document.scenes().next())
+    {
+        Some(scene) => scene.nodes().collect(),
+        None => {
+            let mut is_child = vec![false; node_count];
+            for n in document.nodes() {
+                for c in n.children() {
+                    is_child[c.index()] = true;
+                }
+            }
+            document.nodes().filter(|n| !is_child[n.index()]).collect()
+        }
+    };
+    if node_count == 0 {
+        placed.extend(document.meshes().map(|m| (m.index(), DMat4::IDENTITY)));
+    } else {
+        let mut stack: Vec<(gltf::Node<'_>, DMat4)> = roots
+            .into_iter()
+            .rev()
+            .map(|n| (n, DMat4::IDENTITY))
+            .collect();
+        let mut visits = 0usize;
+        while let Some((node, parent)) = stack.pop() {
+            visits += 1;
+            if visits > node_count {
+                return Err(invalid(
+                    &format!("node {}", node.index()),
+                    "the node hierarchy has a cycle or a shared child".to_string(),
+                ));
+            }
+            let m = parent * node_matrix(&node);
+            if let Some(mesh) = node.mesh() {
+                placed.push((mesh.index(), m));
+            }
+            let children: Vec<_> = node.children().collect();
+            stack.extend(children.into_iter().rev().map(|c| (c, m)));
+        }
+    }
+
+    let mut vertices: Vec<DVec3> = Vec::new();
+    let mut triangles: Vec<[u32; 3]> = Vec::new();
+    for (mi, m) in placed {
+        let Some(mesh) = document.meshes().nth(mi) else {
+            continue;
+        };
+        let mirror = m.determinant() < 0.0;
+        for prim in mesh.primitives() {
+            let element = format!("mesh {mi} primitive {}", prim.index());
+            let mode = prim.mode();
+            if !matches!(
+                mode,
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
+                continue; // points and lines bound no volume
+            }
+            let Some(pos) = prim.get(&gltf::Semantic::Positions) else {
+                return Err(invalid(&element, "no POSITION attribute".to_string()));
+            };
+            check_accessor(&pos, DataType::F32, Dimensions::Vec3)
+                .map_err(|msg| invalid(&element, format!("POSITION accessor: {msg}")))?;
+            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
+            let positions: Vec<[f32; 3]> = reader
+                .read_positions()
+                .ok_or_else(|| {
+                    invalid(
+                        &element,
+                        "the POSITION data lies outside its buffer".to_string(),
+                    )
+                })?
+                .collect();
+            if positions.len() != pos.count() {
+                return Err(invalid(
+                    &element,
+                    format!(
+                        "POSITION has {} of its {} values in the buffer",
+                        positions.len(),
+                        pos.count()
+                    ),
+                ));
+            }
+            let indices: Vec<u32> = match prim.indices() {
+                Some(acc) => {
+                    if !matches!(
+                        acc.data_type(),
+                        DataType::U8 | DataType::U16 | DataType::U32
+                    ) {
+                        return Err(invalid(
+                            &element,
+                            "indices must be unsigned byte, short or int".to_string(),
+                        ));
+                    }
+                    check_accessor(&acc, acc.data_type(), Dimensions::Scalar)
+                        .map_err(|msg| invalid(&element, format!("indices accessor: {msg}")))?;
+                    let idx: Vec<u32> = reader
+                        .read_indices()
+                        .ok_or_else(|| {
+                            invalid(
+                                &element,
+                                "the index data lies outside its buffer".to_string(),
+                            )
+                        })?
+                        .into_u32()
+                        .collect();
+                    if idx.len() != acc.count() {
+                        return Err(invalid(
+                            &element,
+                            format!(
+                                "indices: {} of {} values in the buffer",
+                                idx.len(),
+                                acc.count()
+                            ),
+                        ));
+                    }
+                    idx
+                }
+                None => (0..positions.len() as u32).collect(),
+            };
+            let base = vertices.len();
+            for (k, p) in positions.iter().enumerate() {
+                let p = m.transform_point3(DVec3::new(
+                    f64::from(p[0]),
+                    f64::from(p[1]),
+                    f64::from(p[2]),
+                ));
+                let p = text::point(p.x, p.y, p.z)
+                    .map_err(|msg| invalid(&format!("{element} vertex {k}"), msg))?;
+                vertices.push(p);
+            }
+            let n = positions.len();
+            if let Some(&bad) = indices.iter().find(|&&i| i as usize >= n) {
+                return Err(invalid(
+                    &element,
+                    format!("index {bad} is out of range: the primitive has {n} vertices"),
+                ));
+            }
+            let mut tri = |a: u32, b: u32, c: u32| {
+                let t = [a, b, c].map(|i| (base + i as usize) as u32);
+                triangles.push(if mirror { [t[0], t[2], t[1]] } else { t });
+            };
+            match mode {
+                Mode::Triangles => {
+                    if indices.len() % 3 != 0 {
+                        return Err(invalid(
+                            &element,
+                            format!(
+                                "{} indices: not a multiple of 3 for triangles",
+                                indices.len()
+                            ),
+                        ));
+                    }
+                    for c in indices.chunks_exact(3) {
+                        tri(c[0], c[1], c[2]);
+                    }
+                }
+                Mode::TriangleStrip => {
+                    for k in 0..indices.len().saturating_sub(2) {
+                        let (a, b, c) = (indices[k], indices[k + 1], indices[k + 2]);
+                        if k % 2 == 0 {
+                            tri(a, b, c);
+                        } else {
+                            tri(b, a, c);
+                        }
+                    }
+                }
+                _ => {
+                    for k in 1..indices.len().saturating_sub(1) {
+                        tri(indices[0], indices[k], indices[k + 1]);
+                    }
+                }
+            }
+        }
+    }
+    if vertices.len() > u32::MAX as usize {
+        return Err(MeshError::Unsupported {
+            path: path.to_path_buf(),
+            what: format!("{} vertices (at most 2^32 - 1)", vertices.len()),
+        });
+    }
+    Ok(weld(TriMesh {
+        vertices,
+        triangles,
+    }))
+}
+
+/// The node's local transform in `f64` (translation * rotation * scale).
+fn node_matrix(node: &gltf::Node<'_>) -> DMat4 {
+    match node.transform() {
+        gltf::scene::Transform::Matrix { matrix } => {
+            DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from)))
+        }
+        gltf::scene::Transform::Decomposed {
+            translation: t,
+            rotation: r,
+            scale: s,
+        } => {
+            let q = DQuat::from_xyzw(
+                f64::from(r[0]),
+                f64::from(r[1]),
+                f64::from(r[2]),
+                f64::from(r[3]),
+            );
+            let q = if q.length_squared() > 0.0 {
+                q.normalize()
+            } else {
+                DQuat::IDENTITY
+            };
+            DMat4::from_scale_rotation_translation(
+                DVec3::from_array(s.map(f64::from)),
+                q,
+                DVec3::from_array(t.map(f64::from)),
+            )
+        }
+    }
+}
+
+/// Checks what the `gltf` reader would otherwise trust: type, dimensions, a non-empty count,
+/// a stride of at least one element, a non-empty sparse part.
+fn check_accessor(acc: &gltf::Accessor<'_>, ty: DataType, dim: Dimensions) -> Result<(), String> {
+    if acc.data_type() != ty || acc.dimensions() != dim {
+        return Err(format!(
+            "expected {ty:?} {dim:?}, found {:?} {:?}",
+            acc.data_type(),
+            acc.dimensions()
+        ));
+    }
+    if acc.count() == 0 {
+        return Err("no elements".to_string());
+    }
+    if let Some(view) = acc.view() {
+        if view.stride().is_some_and(|s| s < acc.size()) {
+            return Err(format!(
+                "byte stride {} is smaller than an element ({} bytes)",
+                view.stride().unwrap_or(0),
+                acc.size()
+            ));
+        }
+    } else if acc.sparse().is_none() {
+        return Err("no buffer view".to_string());
+    }
+    if let Some(sp) = acc.sparse() {
+        if sp.count() == 0 {
+            return Err("empty sparse part".to_string());
+        }
+    }
+    Ok(())
+}
+
+/// Merges vertices with identical positions (`-0.0 == 0.0`), keeping the first occurrences in
+/// order.
+pub(crate) fn weld(mesh: TriMesh) -> TriMesh {
+    let key = |p: DVec3| [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits);
+    let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| (key(mesh.vertices[i as usize]), i));
+    // representative (first index) of each vertex
+    let mut rep = vec![0u32; mesh.vertices.len()];
+    let mut k = 0;
+    while k < order.len() {
+        let first = order[k];
+        let kf = key(mesh.vertices[first as usize]);
+        let mut j = k;
+        while j < order.len() && key(mesh.vertices[order[j] as usize]) == kf {
+            rep[order[j] as usize] = first;
+            j += 1;
+        }
+        k = j;
+    }
+    let mut new_index = vec![u32::MAX; mesh.vertices.len()];
+    let mut vertices = Vec::new();
+    for (i, &p) in mesh.vertices.iter().enumerate() {
+        if rep[i] as usize == i {
+            new_index[i] = vertices.len() as u32;
+            vertices.push(p);
+        }
+    }
+    let triangles = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|i| new_index[rep[i as usize] as usize]))
+        .collect();
+    TriMesh {
+        vertices,
+        triangles,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn weld_merges_equal_positions_in_first_occurrence_order() {
+        let m = TriMesh {
+            vertices: vec![
+                DVec3::new(1.0, 0.0, 0.0),
+                DVec3::new(0.0, -0.0, 0.0),
+                DVec3::new(1.0, 0.0, 0.0),
+                DVec3::new(0.0, 0.0, 0.0),
+                DVec3::new(0.0, 1.0, 0.0),
+            ],
+            triangles: vec![[0, 1, 4], [2, 3, 4]],
+        };
+        let w = weld(m);
+        assert_eq!(w.vertices.len(), 3);
+        assert_eq!(w.vertices[0], DVec3::new(1.0, 0.0, 0.0));
+        assert_eq!(w.triangles, vec![[0, 1, 2], [0, 1, 2]]);
+    }
+}

@@ -1,0 +1,255 @@
+//! [`Inside`]: exact point-in-volume queries.
+
+use super::bvh::Bvh;
+use super::TriMesh;
+use geom_predicates::{orient2d, orient3d, Sign};
+use glam::{DVec2, DVec3};
+
+/// Point-in-volume queries for a closed, consistently oriented mesh (a [`validate`]d one).
+///
+/// [`contains`](Inside::contains) is **exact**: it counts the crossings of the ray from `p`
+/// along `+x` with the triangles, each decided by exact predicates
+/// ([`geom_predicates::orient2d`] on the triangles projected onto the `yz` plane,
+/// [`geom_predicates::orient3d`] for the side of the plane). Degenerate cases (the ray through
+/// an edge or a vertex, along a face, `p` on the surface) are resolved by a symbolic
+/// perturbation: the answer is the one for the point `p - (e, e^2, e^3)` with `e -> 0+`
+/// (equivalently, for the mesh translated by `(e, e^2, e^3)`), for which the ray meets no edge
+/// or vertex and the point lies on no face. So a point *on* the surface is inside exactly when
+/// the points just below it along `-x` (then `-y`, then `-z`) are; for an axis-aligned box
+/// `[lo, hi]` the inside set is exactly the half-open box `lo < p <= hi` (componentwise).
+/// Every point gets an answer consistent with one closed set, so sampling, clipping and
+/// tests agree on boundaries.
+///
+/// Exactness holds for admissible coordinates ([`geom_predicates::check_point3`]); a point
+/// with a NaN coordinate is outside.
+///
+/// [`validate`]: super::validate
+#[derive(Clone, Debug)]
+pub struct Inside {
+    bvh: Bvh,
+    /// The triangles' corners in the hierarchy's leaf order.
+    tris: Vec<[DVec3; 3]>,
+    lo: DVec3,
+    hi: DVec3,
+}
+
+/// `(y, z)`: the projection along the ray.
+#[inline(always)]
+fn yz(p: DVec3) -> DVec2 {
+    DVec2::new(p.y, p.z)
+}
+
+/// Sign of `orient2d(a, b, q')` for `q' = q - (e^2, e^3)` (in `(y, z)`), `e -> 0+`:
+/// `det[b - a, q - a] + e^2 (b.z - a.z) - e^3 (b.y - a.y)`. Zero only when `a == b`.
+#[inline]
+fn orient2d_perturbed(a: DVec2, b: DVec2, q: DVec2) -> Sign {
+    match orient2d(a, b, q) {
+        Sign::Zero => {
+            if b.y != a.y {
+                Sign::of(b.y - a.y)
+            } else {
+                Sign::of(a.x - b.x)
+            }
+        }
+        s => s,
+    }
+}
+
+/// Does the ray from `p - (e, e^2, e^3)` along `+x` cross the triangle `(a, b, c)`?
+#[inline]
+fn crosses(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
+    let q = yz(p);
+    let (a2, b2, c2) = (yz(a), yz(b), yz(c));
+    let s = orient2d_perturbed(a2, b2, q);
+    if s == Sign::Zero || orient2d_perturbed(b2, c2, q) != s || orient2d_perturbed(c2, a2, q) != s {
+        return false;
+    }
+    // q' is strictly inside the projected triangle, whose orientation, the sign of the normal's
+    // x component, is `s`. The crossing lies ahead (x > p'.x) iff p' is on the negative side of
+    // the plane relative to that component: orient3d(a, b, c, p') = -s. With p on the plane
+    // the perturbation term -e n_x decides, and it is -s: the crossing counts.
+    orient3d(a, b, c, p) != s
+}
+
+/// Solid angle of the triangle `(a, b, c)` seen from the origin (Van Oosterom–Strackee):
+/// positive when the triangle is counter-clockwise seen from the origin.
+#[inline]
+fn solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let num = a.dot(b.cross(c));
+    let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    2.0 * num.atan2(den)
+}
+
+impl Inside {
+    /// Builds the bounding-volume hierarchy over the mesh's triangles (`O(T log T)`).
+    ///
+    /// The mesh should be closed and consistently oriented for the answers to mean
+    /// inside/outside.
+    ///
+    /// # Panics
+    /// If a triangle has an index out of range (see [`TriMesh::volume`]).
+    pub fn new(mesh: &TriMesh) -> Inside {
+        let corners: Vec<[DVec3; 3]> = mesh
+            .triangles
+            .iter()
+            .map(|t| t.map(|i| mesh.vertices[i as usize]))
+            .collect();
+        let boxes: Vec<(DVec3, DVec3)> = corners
+            .iter()
+            .map(|[a, b, c]| (a.min(*b).min(*c), a.max(*b).max(*c)))
+            .collect();
+        // Rays are parallel to x: split in y and z only, so that a query prunes by its (y, z).
+        let bvh = Bvh::build(&boxes, [false, true, true]);
+        let tris: Vec<[DVec3; 3]> = bvh.order.iter().map(|&i| corners[i as usize]).collect();
+        let (lo, hi) = match bvh.nodes.first() {
+            Some(root) => (root.lo, root.hi),
+            None => (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        };
+        Inside { bvh, tris, lo, hi }
+    }
+
+    /// Bounding box of the triangles `(min, max)`.
+    pub fn bbox(&self) -> (DVec3, DVec3) {
+        (self.lo, self.hi)
+    }
+
+    /// Number of triangles.
+    pub fn num_triangles(&self) -> usize {
+        self.tris.len()
+    }
+
+    /// Is `p` inside the volume? Exact, with points on the surface decided by the symbolic
+    /// perturbation described on [`Inside`]: `p` is classified as `p - (e, e^2, e^3)`.
+    pub fn contains(&self, p: DVec3) -> bool {
+        // The perturbed point lies in the closed box iff lo < p <= hi (false for NaN).
+        let (lo, hi) = (self.lo, self.hi);
+        if !(lo.x < p.x && p.x <= hi.x && lo.y < p.y && p.y <= hi.y && lo.z < p.z && p.z <= hi.z) {
+            return false;
+        }
+        let mut odd = false;
+        let tris = &self.tris;
+        // A box can hold a crossing of the perturbed ray only if lo.y < p.y <= hi.y,
+        // lo.z < p.z <= hi.z and p.x <= hi.x.
+        self.bvh.visit(
+            |lo, hi| lo.y < p.y && p.y <= hi.y && lo.z < p.z && p.z <= hi.z && p.x <= hi.x,
+            |range| {
+                for [a, b, c] in &tris[range] {
+                    let (ymin, ymax) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
+                    let (zmin, zmax) = (a.z.min(b.z).min(c.z), a.z.max(b.z).max(c.z));
+                    let xmax = a.x.max(b.x).max(c.x);
+                    if ymin < p.y
+                        && p.y <= ymax
+                        && zmin < p.z
+                        && p.z <= zmax
+                        && p.x <= xmax
+                        && crosses(p, *a, *b, *c)
+                    {
+                        odd = !odd;
+                    }
+                }
+            },
+        );
+        odd
+    }
+
+    /// The generalized winding number at `p`: the sum of the signed solid angles of the
+    /// triangles seen from `p`, over `4 pi` (Van Oosterom–Strackee formula). For a closed
+    /// outward mesh it is 1 inside, 0 outside (up to rounding), about 1/2 on a smooth part of
+    /// the surface (meaningless exactly on it); for an open or broken mesh it degrades
+    /// gracefully. `O(T)`, floating point: a cross-check for [`contains`](Inside::contains),
+    /// not a replacement.
+    pub fn winding_number(&self, p: DVec3) -> f64 {
+        let total: f64 = self
+            .tris
+            .iter()
+            .map(|[a, b, c]| solid_angle(*a - p, *b - p, *c - p))
+            .sum();
+        total / (4.0 * std::f64::consts::PI)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn d2(x: f64, y: f64) -> DVec2 {
+        DVec2::new(x, y)
+    }
+
+    #[test]
+    fn perturbed_orientation_is_never_zero_and_antisymmetric() {
+        let pts = [
+            d2(0.0, 0.0),
+            d2(1.0, 0.0),
+            d2(0.0, 1.0),
+            d2(1.0, 1.0),
+            d2(2.0, 2.0),
+        ];
+        for &a in &pts {
+            for &b in &pts {
+                for &q in &pts {
+                    let s = orient2d_perturbed(a, b, q);
+                    assert_eq!(s == Sign::Zero, a == b, "{a} {b} {q}");
+                    assert_eq!(orient2d_perturbed(b, a, q), s.reversed());
+                }
+            }
+        }
+        // q on the line: the e^2 term (the second coordinate, z) decides, then the first
+        assert_eq!(
+            orient2d_perturbed(d2(0.0, 0.0), d2(0.0, 1.0), d2(0.0, 0.5)),
+            Sign::Positive
+        );
+        assert_eq!(
+            orient2d_perturbed(d2(0.0, 0.0), d2(1.0, 0.0), d2(0.5, 0.0)),
+            Sign::Negative
+        );
+    }
+
+    #[test]
+    fn crossing_of_a_single_triangle() {
+        // triangle in the plane x = 1, normal +x (counter-clockwise in (y, z))
+        let (a, b, c) = (
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(1.0, 0.0, 1.0),
+        );
+        assert!(crosses(DVec3::new(0.0, 0.25, 0.25), a, b, c));
+        assert!(
+            !crosses(DVec3::new(2.0, 0.25, 0.25), a, b, c),
+            "behind the ray"
+        );
+        assert!(
+            crosses(DVec3::new(1.0, 0.25, 0.25), a, b, c),
+            "on the plane: counts"
+        );
+        assert!(
+            crosses(DVec3::new(0.0, 0.25, 0.25), a, c, b),
+            "either orientation"
+        );
+        assert!(!crosses(DVec3::new(0.0, 2.0, 0.25), a, b, c));
+        // through the vertex a = (y, z) = (0, 0): p' = (-e^2, -e^3) is outside
+        assert!(!crosses(DVec3::new(0.0, 0.0, 0.0), a, b, c));
+        // through the vertex b = (1, 0): p' lies just below z = 0: outside
+        assert!(!crosses(DVec3::new(0.0, 1.0, 0.0), a, b, c));
+        // through the vertex c = (0, 1): p'.y < 0: outside
+        assert!(!crosses(DVec3::new(0.0, 0.0, 1.0), a, b, c));
+        // on the hypotenuse y + z = 1: p' moves to y + z < 1: inside
+        assert!(crosses(DVec3::new(0.0, 0.5, 0.5), a, b, c));
+        // a triangle parallel to the ray is never crossed
+        let (d, e, f) = (
+            DVec3::new(0.0, 0.5, 0.0),
+            DVec3::new(2.0, 0.5, 0.0),
+            DVec3::new(0.0, 0.5, 1.0),
+        );
+        assert!(!crosses(DVec3::new(-1.0, 0.5, 0.5), d, e, f));
+    }
+
+    #[test]
+    fn solid_angle_of_an_octant() {
+        // the triangle (x, y, z unit points) covers an eighth of the sphere seen from 0
+        let w = solid_angle(DVec3::X, DVec3::Y, DVec3::Z);
+        assert!((w - std::f64::consts::PI / 2.0).abs() < 1e-14, "{w}");
+        assert!((solid_angle(DVec3::X, DVec3::Z, DVec3::Y) + w).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,202 @@
+//! Object File Format (OFF, Geomview / Princeton benchmark), ASCII.
+//!
+//! ```text
+//! OFF                 # header keyword (optional; COFF, NOFF, CNOFF, STOFF ... accepted)
+//! 8 6 0               # vertices, faces, edges (may follow the keyword on its line)
+//! x y z [extra ...]   # one vertex a line (colours, normals ... ignored)
+//! n i1 ... in [rgb]   # one face a line, 0-based indices (trailing colour ignored)
+//! ```
+//! `#` starts a comment, blank lines are ignored. Polygons are fan-triangulated.
+
+use super::text::{self, fields, lines, parse_i64, point_fields, show, strip_comment};
+use super::{MeshError, TriMesh};
+use std::path::Path;
+
+/// Parses OFF text (see [`super::load`]).
+pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    let err = |line: usize, message: String| MeshError::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut records = lines(bytes).filter_map(|(n, l)| {
+        let f: Vec<&[u8]> = fields(strip_comment(l)).collect();
+        (!f.is_empty()).then_some((n, f))
+    });
+    let mut last_line = 0;
+    let mut next = |last_line: &mut usize| {
+        let r = records.next();
+        if let Some((n, _)) = &r {
+            *last_line = *n;
+        }
+        r
+    };
+
+    // Header keyword, then the counts (on the same line or the next record).
+    let Some((first_line, first)) = next(&mut last_line) else {
+        return Err(err(1, "empty file: expected the OFF header".to_string()));
+    };
+    let keyword = first[0];
+    let (counts_line, counts): (usize, Vec<&[u8]>) = if keyword.ends_with(b"OFF") {
+        let prefix = &keyword[..keyword.len() - 3];
+        if !is_3d_prefix(prefix) {
+            return Err(MeshError::Unsupported {
+                path: path.to_path_buf(),
+                what: format!(
+                    "OFF variant '{}' (only 3D OFF, COFF, NOFF, CNOFF, STOFF ...)",
+                    show(keyword)
+                ),
+            });
+        }
+        if first
+            .get(1)
+            .is_some_and(|f| f.eq_ignore_ascii_case(b"BINARY"))
+        {
+            return Err(MeshError::Unsupported {
+                path: path.to_path_buf(),
+                what: "binary OFF".to_string(),
+            });
+        }
+        if first.len() > 1 {
+            (first_line, first[1..].to_vec())
+        } else {
+            match next(&mut last_line) {
+                Some((n, f)) => (n, f),
+                None => return Err(err(
+                    first_line,
+                    "the file ends after the header: expected the counts `vertices faces edges`"
+                        .to_string(),
+                )),
+            }
+        }
+    } else if parse_i64(keyword).is_ok() {
+        (first_line, first) // no keyword: the counts come first
+    } else {
+        return Err(err(
+            first_line,
+            format!("expected the OFF header, found '{}'", show(keyword)),
+        ));
+    };
+    if counts.len() < 2 || counts.len() > 3 {
+        return Err(err(
+            counts_line,
+            format!(
+                "expected the counts `vertices faces [edges]`, found {} fields",
+                counts.len()
+            ),
+        ));
+    }
+    let count = |f: &[u8], what: &str| -> Result<usize, MeshError> {
+        let k = parse_i64(f).map_err(|m| err(counts_line, format!("{what} count: {m}")))?;
+        usize::try_from(k)
+            .ok()
+            .filter(|&k| k <= u32::MAX as usize)
+            .ok_or_else(|| err(counts_line, format!("{what} count {k} is out of range")))
+    };
+    let nv = count(counts[0], "vertex")?;
+    let nf = count(counts[1], "face")?;
+    if let Some(&e) = counts.get(2) {
+        count(e, "edge")?;
+    }
+
+    let mut vertices = Vec::with_capacity(nv.min(1 << 24));
+    for k in 0..nv {
+        let Some((line, f)) = next(&mut last_line) else {
+            return Err(err(
+                last_line.max(counts_line),
+                format!(
+                    "the file ends after {k} of the {nv} vertices declared on line {counts_line}"
+                ),
+            ));
+        };
+        vertices.push(point_fields(&f).map_err(|m| err(line, m))?);
+    }
+    let mut triangles = Vec::with_capacity(nf.min(1 << 24) * 2);
+    let mut poly: Vec<u32> = Vec::with_capacity(8);
+    for k in 0..nf {
+        let Some((line, f)) = next(&mut last_line) else {
+            return Err(err(
+                last_line.max(counts_line),
+                format!("the file ends after {k} of the {nf} faces declared on line {counts_line}"),
+            ));
+        };
+        let n = parse_i64(f[0]).map_err(|m| err(line, format!("face size: {m}")))?;
+        if n < 3 {
+            return Err(err(
+                line,
+                format!("a face needs at least 3 vertices, found {n}"),
+            ));
+        }
+        let n = n as usize;
+        if f.len() < n + 1 {
+            return Err(err(
+                line,
+                format!(
+                    "a face of {n} vertices needs {n} indices, found {}",
+                    f.len() - 1
+                ),
+            ));
+        }
+        poly.clear();
+        for field in &f[1..=n] {
+            let i = parse_i64(field).map_err(|m| err(line, m))?;
+            if i < 0 || i as usize >= nv {
+                return Err(err(
+                    line,
+                    format!("vertex index {i} is out of range: the file has {nv} vertices (0-based indices)"),
+                ));
+            }
+            poly.push(i as u32);
+        }
+        text::fan(&poly, &mut triangles);
+    }
+    if let Some((line, f)) = next(&mut last_line) {
+        return Err(err(
+            line,
+            format!(
+                "unexpected data '{}' after the {nf} faces declared on line {counts_line}",
+                show(f[0])
+            ),
+        ));
+    }
+    Ok(TriMesh {
+        vertices,
+        triangles,
+    })
+}
+
+/// Is `prefix` (before `OFF`) one of the 3D variants: optional `ST`, `C`, `N` in this order
+/// (texture coordinates, colours, normals)?
+fn is_3d_prefix(prefix: &[u8]) -> bool {
+    let rest = prefix.strip_prefix(b"ST").unwrap_or(prefix);
+    let rest = rest.strip_prefix(b"C").unwrap_or(rest);
+    let rest = rest.strip_prefix(b"N").unwrap_or(rest);
+    rest.is_empty()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn header_variants() {
+        for ok in ["", "C", "N", "CN", "ST", "STC", "STCN"] {
+            assert!(is_3d_prefix(ok.as_bytes()), "{ok}");
+        }
+        for bad in ["4", "n", "NC", "X", "4C"] {
+            assert!(!is_3d_prefix(bad.as_bytes()), "{bad}");
+        }
+        let m = parse(
+            Path::new("t.off"),
+            b"COFF 3 1 0\n0 0 0 1 1 1 1\n1 0 0 1 1 1 1\n0 1 0 1 1 1 1\n3 0 1 2\n",
+        )
+        .unwrap();
+        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        let m = parse(Path::new("t.off"), b"3 1\n0 0 0\n1 0 0\n0 1 0\n3 0 2 1\n").unwrap();
+        assert_eq!(m.triangles, vec![[0, 2, 1]], "no keyword");
+        assert!(matches!(
+            parse(Path::new("t.off"), b"4OFF\n"),
+            Err(MeshError::Unsupported { .. })
+        ));
+    }
+}

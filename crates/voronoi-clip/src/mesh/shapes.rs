@@ -1,0 +1,185 @@
+//! Generated closed, outward-oriented shapes (tests and examples need no files).
+
+use super::TriMesh;
+use glam::DVec3;
+use std::collections::HashMap;
+
+impl TriMesh {
+    /// The axis-aligned box `[lo, hi]`: 8 vertices, 12 outward triangles (two per face).
+    ///
+    /// Vertex `k` is the corner whose coordinate on axis `a` is `hi` if bit `a` of `k` is set,
+    /// `lo` otherwise. Each face is split along the diagonal through its corners with the
+    /// lowest and the highest index.
+    pub fn cube(lo: DVec3, hi: DVec3) -> TriMesh {
+        let vertices = (0..8)
+            .map(|k: u32| {
+                DVec3::new(
+                    if k & 1 != 0 { hi.x } else { lo.x },
+                    if k & 2 != 0 { hi.y } else { lo.y },
+                    if k & 4 != 0 { hi.z } else { lo.z },
+                )
+            })
+            .collect();
+        // Faces as quads (counter-clockwise seen from outside), split along their
+        // min-index/max-index diagonal.
+        let quads: [[u32; 4]; 6] = [
+            [0, 4, 6, 2], // x = lo
+            [1, 3, 7, 5], // x = hi
+            [0, 1, 5, 4], // y = lo
+            [2, 6, 7, 3], // y = hi
+            [0, 2, 3, 1], // z = lo
+            [4, 5, 7, 6], // z = hi
+        ];
+        let mut triangles = Vec::with_capacity(12);
+        for [a, b, c, d] in quads {
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+        TriMesh {
+            vertices,
+            triangles,
+        }
+    }
+
+    /// A geodesic sphere of radius `radius` centred at the origin: the regular icosahedron
+    /// with each triangle split into four `subdivisions` times, vertices projected onto the
+    /// sphere (`10 * 4^s + 2` vertices, `20 * 4^s` triangles, outward). Its volume tends to
+    /// `4/3 pi r^3` from below, the error shrinking by about 4 per subdivision.
+    pub fn icosphere(subdivisions: u32, radius: f64) -> TriMesh {
+        let t = (1.0 + 5f64.sqrt()) / 2.0;
+        let mut vertices: Vec<DVec3> = [
+            [-1.0, t, 0.0],
+            [1.0, t, 0.0],
+            [-1.0, -t, 0.0],
+            [1.0, -t, 0.0],
+            [0.0, -1.0, t],
+            [0.0, 1.0, t],
+            [0.0, -1.0, -t],
+            [0.0, 1.0, -t],
+            [t, 0.0, -1.0],
+            [t, 0.0, 1.0],
+            [-t, 0.0, -1.0],
+            [-t, 0.0, 1.0],
+        ]
+        .iter()
+        .map(|&p| DVec3::from_array(p).normalize())
+        .collect();
+        let mut triangles: Vec<[u32; 3]> = vec![
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ];
+        for _ in 0..subdivisions {
+            let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(triangles.len() * 2);
+            let mut midpoint = |a: u32, b: u32, vertices: &mut Vec<DVec3>| -> u32 {
+                let key = (a.min(b), a.max(b));
+                *mid.entry(key).or_insert_with(|| {
+                    let p = (vertices[a as usize] + vertices[b as usize]).normalize();
+                    vertices.push(p);
+                    (vertices.len() - 1) as u32
+                })
+            };
+            let mut next = Vec::with_capacity(triangles.len() * 4);
+            for [a, b, c] in triangles {
+                let ab = midpoint(a, b, &mut vertices);
+                let bc = midpoint(b, c, &mut vertices);
+                let ca = midpoint(c, a, &mut vertices);
+                next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+            }
+            triangles = next;
+        }
+        for v in &mut vertices {
+            *v *= radius;
+        }
+        TriMesh {
+            vertices,
+            triangles,
+        }
+    }
+
+    /// A torus around the z axis: tube centre circle of radius `major` in the plane `z = 0`,
+    /// tube radius `minor`; `nu` segments around the axis and `nv` around the tube (each at
+    /// least 3; smaller values are raised to 3). `nu * nv` vertices, `2 nu nv` outward
+    /// triangles. Its volume tends to `2 pi^2 major minor^2`.
+    pub fn torus(major: f64, minor: f64, nu: u32, nv: u32) -> TriMesh {
+        let (nu, nv) = (nu.max(3), nv.max(3));
+        let tau = std::f64::consts::TAU;
+        let mut vertices = Vec::with_capacity((nu * nv) as usize);
+        for i in 0..nu {
+            let u = tau * f64::from(i) / f64::from(nu);
+            for j in 0..nv {
+                let v = tau * f64::from(j) / f64::from(nv);
+                let rho = major + minor * v.cos();
+                vertices.push(DVec3::new(rho * u.cos(), rho * u.sin(), minor * v.sin()));
+            }
+        }
+        let id = |i: u32, j: u32| (i % nu) * nv + (j % nv);
+        let mut triangles = Vec::with_capacity((2 * nu * nv) as usize);
+        for i in 0..nu {
+            for j in 0..nv {
+                let (v00, v10, v11, v01) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                triangles.push([v00, v10, v11]);
+                triangles.push([v00, v11, v01]);
+            }
+        }
+        TriMesh {
+            vertices,
+            triangles,
+        }
+    }
+
+    /// A non-convex closed polyhedron with exact coordinates: the L-shaped prism
+    /// `([0,2] x [0,1] u [0,1] x [0,2]) x [0,1]` (12 vertices, 20 outward triangles, volume
+    /// exactly 3). The reflex edge is the segment `x = y = 1`, `0 <= z <= 1`.
+    pub fn l_shape() -> TriMesh {
+        // The L outline, counter-clockwise in the xy plane; vertex 3 = (1, 1) is the reflex one.
+        let outline = [
+            [0.0, 0.0],
+            [2.0, 0.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [1.0, 2.0],
+            [0.0, 2.0],
+        ];
+        let n = outline.len() as u32;
+        let mut vertices = Vec::with_capacity(12);
+        for z in [0.0, 1.0] {
+            for [x, y] in outline {
+                vertices.push(DVec3::new(x, y, z));
+            }
+        }
+        let (b, t) = (|i: u32| i % n, |i: u32| n + i % n);
+        let mut triangles = Vec::with_capacity(20);
+        // Caps: the L is star-shaped from its reflex vertex 3: fan from there.
+        for (i, j) in [(4, 5), (5, 0), (0, 1), (1, 2)] {
+            triangles.push([t(3), t(i), t(j)]); // top, normal +z
+            triangles.push([b(3), b(j), b(i)]); // bottom, normal -z
+        }
+        // Sides: edge i -> i+1 of the counter-clockwise outline has its outside on the right.
+        for i in 0..n {
+            triangles.push([b(i), b(i + 1), t(i + 1)]);
+            triangles.push([b(i), t(i + 1), t(i)]);
+        }
+        TriMesh {
+            vertices,
+            triangles,
+        }
+    }
+}

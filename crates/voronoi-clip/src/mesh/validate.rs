@@ -1,0 +1,267 @@
+//! [`validate`]: is the mesh the boundary of a volume?
+
+use super::{MeshError, MeshReport, TriMesh, ERROR_EXAMPLES};
+use rayon::prelude::*;
+
+/// Checks that `mesh` bounds a volume and returns it cleaned, with a report.
+///
+/// In order:
+/// 1. indices in range and coordinates admissible (as [`TriMesh::new`]); no triangles is
+///    [`MeshError::Empty`];
+/// 2. zero-area triangles (exactly collinear corners, [`geom_predicates::collinear3`]) are kept
+///    but listed in [`MeshReport::degenerate_triangles`], with a warning;
+/// 3. every edge must be used by exactly two triangles, in opposite directions:
+///    [`MeshError::OpenBoundary`] (an edge used once), else [`MeshError::NonManifold`] (more
+///    than twice), else [`MeshError::InconsistentOrientation`] (twice in the same direction),
+///    each with the number of such edges and the first few (vertex indices of the input);
+/// 4. the signed volume: negative, all triangles are reversed (`flipped`, warning
+///    `"inward orientation: flipped"`); zero within rounding (below `1e-12` of the sum of the
+///    absolute cone volumes, or `1e-14` of the bounding-box diagonal cubed) is
+///    [`MeshError::ZeroVolume`];
+/// 5. edge-connected components are counted (several are fine; one with negative volume, an
+///    inner shell, gets a warning);
+/// 6. vertices used by no triangle are dropped and the rest renumbered in order (a warning
+///    with the count; not an error).
+///
+/// The triangles keep their order (and, unless flipped, their corner order). Runs in
+/// `O(T log T)` (a parallel sort of the edge keys).
+pub fn validate(mesh: TriMesh) -> Result<(TriMesh, MeshReport), MeshError> {
+    let TriMesh {
+        vertices,
+        triangles,
+    } = mesh;
+    let mut mesh = TriMesh::new(vertices, triangles)?;
+    if mesh.triangles.is_empty() {
+        return Err(MeshError::Empty { path: None });
+    }
+    let mut report = MeshReport::default();
+
+    // 2. zero-area triangles
+    let v = &mesh.vertices;
+    report.degenerate_triangles = mesh
+        .triangles
+        .par_iter()
+        .enumerate()
+        .filter(|(_, t)| {
+            let [a, b, c] = t.map(|i| v[i as usize]);
+            geom_predicates::collinear3(a, b, c)
+        })
+        .map(|(i, _)| i as u32)
+        .collect();
+    if !report.degenerate_triangles.is_empty() {
+        let d = &report.degenerate_triangles;
+        report.warnings.push(format!(
+            "{} zero-area triangle{} (kept): {}{}",
+            d.len(),
+            if d.len() == 1 { "" } else { "s" },
+            d.iter()
+                .take(ERROR_EXAMPLES)
+                .map(u32::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+            if d.len() > ERROR_EXAMPLES {
+                ", ..."
+            } else {
+                ""
+            }
+        ));
+    }
+
+    // 3. edges: key (min, max) and payload (triangle, direction); sorted, equal keys adjacent.
+    let mut edges: Vec<(u64, u64)> = mesh
+        .triangles
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(t, tri)| {
+            (0..3).filter_map(move |k| {
+                let (u, w) = (tri[k], tri[(k + 1) % 3]);
+                (u != w).then(|| {
+                    let key = (u64::from(u.min(w)) << 32) | u64::from(u.max(w));
+                    (key, ((t as u64) << 1) | u64::from(u > w))
+                })
+            })
+        })
+        .collect();
+    edges.par_sort_unstable();
+    let split = |key: u64| [(key >> 32) as u32, key as u32];
+    let directed = |key: u64, payload: u64| {
+        let [a, b] = split(key);
+        if payload & 1 == 1 {
+            [b, a]
+        } else {
+            [a, b]
+        }
+    };
+    let mut open = (0usize, Vec::new());
+    let mut nonmanifold = (0usize, Vec::new());
+    let mut inconsistent = (0usize, Vec::new());
+    let mut uf = UnionFind::new(mesh.triangles.len());
+    let note = |list: &mut (usize, Vec<[u32; 2]>), e: [u32; 2]| {
+        list.0 += 1;
+        if list.1.len() < ERROR_EXAMPLES {
+            list.1.push(e);
+        }
+    };
+    let mut i = 0;
+    while i < edges.len() {
+        let key = edges[i].0;
+        let mut j = i + 1;
+        while j < edges.len() && edges[j].0 == key {
+            j += 1;
+        }
+        match j - i {
+            1 => note(&mut open, directed(key, edges[i].1)),
+            2 => {
+                let (p, q) = (edges[i].1, edges[i + 1].1);
+                if (p & 1) == (q & 1) {
+                    note(&mut inconsistent, directed(key, p));
+                }
+                uf.union((p >> 1) as u32, (q >> 1) as u32);
+            }
+            _ => note(&mut nonmanifold, split(key)),
+        }
+        i = j;
+    }
+    drop(edges);
+    if open.0 > 0 {
+        return Err(MeshError::OpenBoundary {
+            path: None,
+            count: open.0,
+            first: open.1,
+        });
+    }
+    if nonmanifold.0 > 0 {
+        return Err(MeshError::NonManifold {
+            path: None,
+            count: nonmanifold.0,
+            first: nonmanifold.1,
+        });
+    }
+    if inconsistent.0 > 0 {
+        return Err(MeshError::InconsistentOrientation {
+            path: None,
+            count: inconsistent.0,
+            first: inconsistent.1,
+        });
+    }
+
+    // 4. + 5. volume, orientation, components
+    let (lo, hi) = mesh.bbox();
+    let centre = (lo + hi) * 0.5;
+    let cones: Vec<f64> = mesh
+        .triangles
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| v[i as usize] - centre);
+            a.dot(b.cross(c)) / 6.0
+        })
+        .collect();
+    let volume = mesh.volume();
+    let abs_sum: f64 = cones.iter().map(|x| x.abs()).sum();
+    let diag = (hi - lo).length();
+    if !(volume.abs() > 1e-12 * abs_sum && volume.abs() > 1e-14 * diag * diag * diag) {
+        return Err(MeshError::ZeroVolume { path: None, volume });
+    }
+    let sign = if volume < 0.0 { -1.0 } else { 1.0 };
+    if volume < 0.0 {
+        for t in &mut mesh.triangles {
+            t.swap(1, 2);
+        }
+        report.flipped = true;
+        report
+            .warnings
+            .push("inward orientation: flipped".to_string());
+    }
+    report.volume = volume.abs();
+    let mut component_of = vec![u32::MAX; mesh.triangles.len()];
+    let mut comp_volume: Vec<f64> = Vec::new();
+    let mut comp_size: Vec<usize> = Vec::new();
+    for t in 0..mesh.triangles.len() {
+        let r = uf.find(t as u32) as usize;
+        if component_of[r] == u32::MAX {
+            component_of[r] = comp_volume.len() as u32;
+            comp_volume.push(0.0);
+            comp_size.push(0);
+        }
+        let c = component_of[r] as usize;
+        comp_volume[c] += sign * cones[t];
+        comp_size[c] += 1;
+    }
+    report.components = comp_volume.len();
+    if report.components > 1 {
+        for (c, (&vol, &size)) in comp_volume.iter().zip(&comp_size).enumerate() {
+            if vol < 0.0 {
+                report.warnings.push(format!(
+                    "component {c} ({size} triangles) has negative volume {vol:e}: an inner shell (cavity), valid only inside another component"
+                ));
+            }
+        }
+    }
+
+    // 6. unreferenced vertices
+    let mut new_index = vec![u32::MAX; mesh.vertices.len()];
+    for t in &mesh.triangles {
+        for &i in t {
+            new_index[i as usize] = 0;
+        }
+    }
+    let mut kept = 0u32;
+    for slot in &mut new_index {
+        if *slot == 0 {
+            *slot = kept;
+            kept += 1;
+        }
+    }
+    let unused = mesh.vertices.len() - kept as usize;
+    if unused > 0 {
+        let mut k = 0;
+        mesh.vertices.retain(|_| {
+            let keep = new_index[k] != u32::MAX;
+            k += 1;
+            keep
+        });
+        for t in &mut mesh.triangles {
+            *t = t.map(|i| new_index[i as usize]);
+        }
+        report.unreferenced_vertices = unused;
+        report.warnings.push(format!(
+            "{unused} unreferenced vertex{} dropped",
+            if unused == 1 { "" } else { "es" }
+        ));
+    }
+    Ok((mesh, report))
+}
+
+/// Disjoint sets over `0..n` (union by size, path halving).
+struct UnionFind {
+    parent: Vec<u32>,
+    size: Vec<u32>,
+}
+
+impl UnionFind {
+    fn new(n: usize) -> Self {
+        UnionFind {
+            parent: (0..n as u32).collect(),
+            size: vec![1; n],
+        }
+    }
+    fn find(&mut self, mut x: u32) -> u32 {
+        while self.parent[x as usize] != x {
+            let p = self.parent[x as usize];
+            self.parent[x as usize] = self.parent[p as usize];
+            x = p;
+        }
+        x
+    }
+    fn union(&mut self, a: u32, b: u32) {
+        let (mut a, mut b) = (self.find(a), self.find(b));
+        if a == b {
+            return;
+        }
+        if self.size[a as usize] < self.size[b as usize] {
+            std::mem::swap(&mut a, &mut b);
+        }
+        self.parent[b as usize] = a;
+        self.size[a as usize] += self.size[b as usize];
+    }
+}
