@@ -9,3 +9,12 @@ pub mod mesh;
 pub use clip3::{
     clip_mesh, Cell, CellMesh, ClipError, ClipOptions, ClipStats, Clipped, ON_SURFACE,
 };
+
+/// [`clip_mesh`] for a [`mesh::TriMesh`] (validate it first: [`mesh::validate`]).
+pub fn clip(
+    mesh: &mesh::TriMesh,
+    sites: &[glam::DVec3],
+    opts: &ClipOptions,
+) -> Result<Clipped, ClipError> {
+    clip_mesh(&mesh.vertices, &mesh.triangles, sites, opts)
+}
