@@ -1,32 +1,12 @@
 //! The clipped tessellation of closed meshes: conservation, known answers, degenerate contacts.
 use glam::DVec3;
+use voronoi_clip::mesh::TriMesh;
 use voronoi_clip::{clip_mesh, ClipOptions};
 
 /// 12-triangle box, outward.
 fn cube(lo: DVec3, hi: DVec3) -> (Vec<DVec3>, Vec<[u32; 3]>) {
-    let v: Vec<DVec3> = (0..8)
-        .map(|i| {
-            DVec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            )
-        })
-        .collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let mut t = Vec::new();
-    for q in quads {
-        t.push([q[0], q[1], q[2]]);
-        t.push([q[0], q[2], q[3]]);
-    }
-    (v, t)
+    let m = TriMesh::cube(lo, hi);
+    (m.vertices, m.triangles)
 }
 
 struct Rng(u64);
@@ -110,103 +90,20 @@ fn cubic_lattice_gives_unit_cubes() {
     }
 }
 
-/// An L-shaped prism (non-convex), volume 3: the polygon (0,0) (2,0) (2,1) (1,1) (1,2) (0,2)
-/// extruded over z in [0, 1].
+/// An L-shaped prism (non-convex), volume 3: ([0,2]x[0,1] ∪ [0,1]x[0,2]) x [0,1].
 fn l_prism() -> (Vec<DVec3>, Vec<[u32; 3]>) {
-    let poly = [
-        (0.0, 0.0),
-        (2.0, 0.0),
-        (2.0, 1.0),
-        (1.0, 1.0),
-        (1.0, 2.0),
-        (0.0, 2.0),
-    ];
-    let mut v = Vec::new();
-    for z in [0.0, 1.0] {
-        for &(x, y) in &poly {
-            v.push(DVec3::new(x, y, z));
-        }
-    }
-    // cap triangulation of the CCW polygon (fan from vertex 0 is invalid: use 0-1-3, 1-2-3,
-    // 0-3-5, 3-4-5)
-    let cap = [[0, 1, 3], [1, 2, 3], [0, 3, 5], [3, 4, 5]];
-    let mut t = Vec::new();
-    for c in cap {
-        t.push([c[0] + 6, c[1] + 6, c[2] + 6]); // top, CCW seen from +z
-        t.push([c[0], c[2], c[1]]); // bottom, reversed
-    }
-    for i in 0..6u32 {
-        let j = (i + 1) % 6;
-        t.push([i, j, j + 6]);
-        t.push([i, j + 6, i + 6]);
-    }
-    (v, t)
+    let m = TriMesh::l_shape();
+    (m.vertices, m.triangles)
 }
 
 /// Icosphere of radius 1 (outward).
 fn icosphere(sub: u32) -> (Vec<DVec3>, Vec<[u32; 3]>) {
-    let g = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut v: Vec<DVec3> = [
-        (-1.0, g, 0.0),
-        (1.0, g, 0.0),
-        (-1.0, -g, 0.0),
-        (1.0, -g, 0.0),
-        (0.0, -1.0, g),
-        (0.0, 1.0, g),
-        (0.0, -1.0, -g),
-        (0.0, 1.0, -g),
-        (g, 0.0, -1.0),
-        (g, 0.0, 1.0),
-        (-g, 0.0, -1.0),
-        (-g, 0.0, 1.0),
-    ]
-    .iter()
-    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
-    .collect();
-    let mut t: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..sub {
-        let mut mid = std::collections::HashMap::new();
-        let mut nt = Vec::new();
-        let mut m = |a: u32, b: u32, v: &mut Vec<DVec3>| -> u32 {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                v.push(((v[a as usize] + v[b as usize]) * 0.5).normalize());
-                v.len() as u32 - 1
-            })
-        };
-        for [a, b, c] in t {
-            let (ab, bc, ca) = (m(a, b, &mut v), m(b, c, &mut v), m(c, a, &mut v));
-            nt.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        t = nt;
-    }
-    (v, t)
+    let m = TriMesh::icosphere(sub, 1.0);
+    (m.vertices, m.triangles)
 }
 
 fn mesh_volume(v: &[DVec3], t: &[[u32; 3]]) -> f64 {
-    t.iter()
-        .map(|&[a, b, c]| v[a as usize].dot(v[b as usize].cross(v[c as usize])) / 6.0)
-        .sum()
+    regularity::mesh_moments(v, t, DVec3::ZERO).volume
 }
 
 #[test]

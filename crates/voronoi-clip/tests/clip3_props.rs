@@ -5,9 +5,7 @@ use proptest::prelude::*;
 use voronoi_clip::{clip_mesh, ClipOptions};
 
 fn mesh_volume(v: &[DVec3], t: &[[u32; 3]]) -> f64 {
-    t.iter()
-        .map(|&[a, b, c]| v[a as usize].dot(v[b as usize].cross(v[c as usize])) / 6.0)
-        .sum()
+    regularity::mesh_moments(v, t, DVec3::ZERO).volume
 }
 
 /// The convex hull of `pts` as an outward triangle mesh (hull facets of the Delaunay
