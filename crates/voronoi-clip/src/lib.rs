@@ -7,7 +7,7 @@ pub mod clip3;
 pub mod mesh;
 
 pub use clip3::{
-    clip_mesh, Cell, CellMesh, ClipError, ClipOptions, ClipStats, Clipped, ON_SURFACE,
+    clip_mesh, Cell, CellMesh, ClipError, ClipOptions, ClipStats, ClipTimes, Clipped, ON_SURFACE,
 };
 
 /// [`clip_mesh`] for a [`mesh::TriMesh`] (validate it first: [`mesh::validate`]).

@@ -98,6 +98,21 @@ pub struct Clipped {
     pub meshes: Vec<CellMesh>,
     /// Counters.
     pub stats: ClipStats,
+    /// Wall time of the phases.
+    pub times: ClipTimes,
+}
+
+/// Wall seconds of the phases of one clip.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ClipTimes {
+    /// Delaunay triangulation (with the ghost sites), stars and adjacency.
+    pub delaunay: f64,
+    /// Surface pass (triangle floods, sorting the pieces) and circumcentres.
+    pub surface: f64,
+    /// Inside flags of the Voronoi vertices.
+    pub flags: f64,
+    /// Cell moments (and the triangulated cells when asked for) and the reordering.
+    pub cells: f64,
 }
 
 /// Why a clip failed.
@@ -310,7 +325,22 @@ fn clip_triangle(
         corners: *corners,
         planes: &ctx.planes,
     };
+    // a ball around the triangle for the planes' cheap pre-test
+    let centre = (corners[0] + corners[1] + corners[2]) / 3.0;
+    let rho = corners
+        .iter()
+        .map(|&m| m.distance(centre))
+        .fold(0.0, f64::max)
+        * (1.0 + 1e-12);
     for (l, pl) in ctx.planes.iter().enumerate() {
+        match pl.ball_side(centre, rho) {
+            Some(-1) => continue,
+            Some(_) => {
+                poly.clear();
+                return;
+            }
+            None => {}
+        }
         let fl = corners.map(|m| pl.f(m));
         let mut cs = [0i8; 3];
         for m in 0..3 {
@@ -683,7 +713,8 @@ pub fn clip_mesh(
     // Internally the sites are numbered along a Hilbert curve: input order can be spatially
     // random, and then every access to a neighbour's point or a star's tetrahedra would be a
     // cache miss. Results are mapped back to input order at the end.
-    let order = spatial_order(sites);
+    let hilbert = Hilbert::new(sites);
+    let (order, site_keys) = spatial_order(&hilbert, sites);
     let mut pts: Vec<DVec3> = order.iter().map(|&i| sites[i as usize]).collect();
     for g in 0..8 {
         let s = DVec3::new(
@@ -693,6 +724,7 @@ pub fn clip_mesh(
         );
         pts.push(c + s * (4.0 * r));
     }
+    let t_start = std::time::Instant::now();
     let tri = Triangulation::build(
         pts,
         &BuildOptions {
@@ -721,10 +753,21 @@ pub fn clip_mesh(
         d
     };
 
+    let t_delaunay = t_start.elapsed().as_secs_f64();
     // --- 1. surface pass
+    // Triangles in Hilbert order of their centroids (the order of the pieces does not matter:
+    // they are sorted by (cell, triangle) below): consecutive triangles then meet the same
+    // cells, and each chunk starts its nearest-site walk at a site with a nearby key.
+    let centroids: Vec<DVec3> = triangles
+        .par_iter()
+        .map(|t| {
+            (vertices[t[0] as usize] + vertices[t[1] as usize] + vertices[t[2] as usize]) / 3.0
+        })
+        .collect();
+    let (tri_order, tri_keys) = spatial_order(&hilbert, &centroids);
     // small chunks: a few large triangles (a box) may each meet thousands of cells
     let chunk = (triangles.len() / (64 * rayon::current_num_threads())).clamp(1, 256);
-    let outs: Vec<Result<SurfOut, ClipError>> = triangles
+    let outs: Vec<Result<SurfOut, ClipError>> = tri_order
         .par_chunks(chunk)
         .enumerate()
         .map(|(ci, tris)| {
@@ -735,14 +778,15 @@ pub fn clip_mesh(
             let (mut visited, mut queue) = (Vec::new(), Vec::new());
             let (mut poly, mut tmp, mut sides) = (Vec::new(), Vec::new(), Vec::new());
             let mut cache = CtxCache::default();
-            let mut hint = 0u32;
-            for (k, tr) in tris.iter().enumerate() {
-                let t = (ci * chunk + k) as u32;
+            let key = tri_keys[ci * chunk];
+            let mut hint = (site_keys.partition_point(|&k| k < key) as u32).min(n_real - 1);
+            for &t in tris {
+                let tr = triangles[t as usize];
                 let corners = tr.map(|v| vertices[v as usize]);
                 hint = flood_triangle(
                     t,
                     corners,
-                    *tr,
+                    tr,
                     hint,
                     n_real,
                     pts,
@@ -797,6 +841,7 @@ pub fn clip_mesh(
         })
         .collect();
 
+    let t_surface = t_start.elapsed().as_secs_f64();
     // --- 2. inside flags of the Voronoi vertices. Breadth-first over the cells from the
     // ghosts (outside V): a cell that meets no triangle has one flag for all its vertices (its
     // neighbours' if they also meet none, else read off a shared vertex); a boundary cell
@@ -847,6 +892,7 @@ pub fn clip_mesh(
         }
     }
 
+    let t_flags = t_start.elapsed().as_secs_f64();
     // --- 3. cells
     // cells in Hilbert order of their sites: the stars of consecutive cells then share cache
     // lines (input order can be spatially random, a cache miss per tetrahedron)
@@ -1050,6 +1096,13 @@ pub fn clip_mesh(
     } else {
         slot.iter().map(|&k| meshes[k as usize].clone()).collect()
     };
+    let t_end = t_start.elapsed().as_secs_f64();
+    let times = ClipTimes {
+        delaunay: t_delaunay,
+        surface: t_surface - t_delaunay,
+        flags: t_flags - t_surface,
+        cells: t_end - t_flags,
+    };
     let stats = ClipStats {
         boundary_cells: boundary.iter().filter(|&&b| b).count(),
         pieces: pieces.len(),
@@ -1062,32 +1115,48 @@ pub fn clip_mesh(
         cells,
         meshes,
         stats,
+        times,
     })
 }
 
-/// Site indices sorted along a Hilbert curve over their bounding box.
-fn spatial_order(sites: &[DVec3]) -> Vec<u32> {
-    let (mut lo, mut hi) = (sites[0], sites[0]);
-    for &p in sites {
-        lo = lo.min(p);
-        hi = hi.max(p);
+/// A Hilbert curve over a box (2^10 cells an axis), for spatial orders and start hints.
+#[derive(Copy, Clone, Debug)]
+struct Hilbert {
+    lo: DVec3,
+    scale: DVec3,
+}
+
+impl Hilbert {
+    fn new(pts: &[DVec3]) -> Hilbert {
+        let (mut lo, mut hi) = (pts[0], pts[0]);
+        for &p in pts {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        let ext = (hi - lo).max(DVec3::splat(1e-300));
+        Hilbert {
+            lo,
+            scale: DVec3::splat(1023.0) / ext,
+        }
     }
-    let ext = (hi - lo).max(DVec3::splat(1e-300));
-    let scale = 1023.0;
-    let mut keyed: Vec<u64> = sites
+    fn key(&self, p: DVec3) -> u32 {
+        let q = ((p - self.lo) * self.scale).clamp(DVec3::ZERO, DVec3::splat(1023.0));
+        delaunay3::sort::hilbert3([q.x as u32, q.y as u32, q.z as u32], 10) as u32
+    }
+}
+
+/// Indices of `pts` sorted by Hilbert key, and the sorted keys.
+fn spatial_order(h: &Hilbert, pts: &[DVec3]) -> (Vec<u32>, Vec<u32>) {
+    let mut keyed: Vec<u64> = pts
         .par_iter()
         .enumerate()
-        .map(|(i, &p)| {
-            let q = (p - lo) / ext * scale;
-            let k = delaunay3::sort::hilbert3(
-                [q.x as u32, q.y as u32, q.z as u32].map(|x| x.min(1023)),
-                10,
-            );
-            (k << 32) | i as u64
-        })
+        .map(|(i, &p)| ((h.key(p) as u64) << 32) | i as u64)
         .collect();
     keyed.par_sort_unstable();
-    keyed.into_iter().map(|k| k as u32).collect()
+    (
+        keyed.iter().map(|&k| k as u32).collect(),
+        keyed.iter().map(|&k| (k >> 32) as u32).collect(),
+    )
 }
 
 /// Total exact side tests since the start of the process (for benchmarks).

@@ -122,6 +122,13 @@ pub struct Plane {
     pub x: DVec3,
     d: [Ap; 3],
     s: [Ap; 3],
+    /// `f64` copies for the sphere pre-test: `d`, `s`, `|d|` (rounded up), `|d_c|`, and
+    /// `|x_i| + |x_k|` per component.
+    df: DVec3,
+    sf: DVec3,
+    dn: f64,
+    dabs: DVec3,
+    sabs: DVec3,
 }
 
 impl Plane {
@@ -129,7 +136,37 @@ impl Plane {
     pub fn new(xi: DVec3, site: u32, x: DVec3) -> Plane {
         let d = [0, 1, 2].map(|c| Ap::exact(x[c]).minus(Ap::exact(xi[c])));
         let s = [0, 1, 2].map(|c| Ap::exact(x[c]).plus(Ap::exact(xi[c])));
-        Plane { site, x, d, s }
+        let df = x - xi;
+        Plane {
+            site,
+            x,
+            d,
+            s,
+            df,
+            sf: x + xi,
+            dn: df.length() * (1.0 + 1e-12) + 1e-300,
+            dabs: df.abs(),
+            sabs: x.abs() + xi.abs(),
+        }
+    }
+
+    /// The pre-test of a clip: `Some(-1)` when every point within `rho` of `c` is certainly
+    /// strictly inside the half-space (`F_k < 0`), `Some(1)` when certainly strictly outside,
+    /// `None` otherwise. `rho` must bound the distance from `c` to the points. `F_k` is affine
+    /// with gradient `2 (x_k - x_i)`, so over the ball it lies within `2 |d| rho` of `F_k(c)`;
+    /// the rounding of `F_k(c)` is below `6u sum_c |d_c| (2|c_c| + |x_ic| + |x_kc|)` (bounded
+    /// here by `1e-15` instead of `6u = 6.7e-16`).
+    #[inline(always)]
+    pub fn ball_side(&self, c: DVec3, rho: f64) -> Option<i8> {
+        let v = self.df.dot(2.0 * c - self.sf);
+        let e = 1e-15 * self.dabs.dot(2.0 * c.abs() + self.sabs) + 2.0 * self.dn * rho;
+        if v + e < 0.0 {
+            Some(-1)
+        } else if v - e > 0.0 {
+            Some(1)
+        } else {
+            None
+        }
     }
 
     /// `F_k(m)` with its error bound.
