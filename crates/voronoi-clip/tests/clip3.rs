@@ -392,3 +392,23 @@ fn result_does_not_depend_on_threads() {
         "results differ between 1 and 3 threads"
     );
 }
+
+#[test]
+fn many_interleaved_duplicates() {
+    let (v, t) = icosphere(2);
+    let mut r = Rng(77);
+    let base: Vec<DVec3> = (0..300)
+        .map(|_| DVec3::new(r.f(), r.f(), r.f()) * 2.0 - DVec3::ONE)
+        .collect();
+    // every site three times, the copies spread through the input
+    let mut sites = base.clone();
+    sites.extend(base.iter().rev());
+    sites.extend(base.iter().step_by(2));
+    let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+    let vol0 = mesh_volume(&v, &t);
+    assert!((total(&c) - vol0).abs() < 1e-12 * vol0);
+    assert_eq!(c.stats.duplicate_sites, 300 + 150);
+    for k in 300..sites.len() {
+        assert_eq!(c.cells[k].volume, 0.0, "copy {k} must be empty");
+    }
+}

@@ -752,6 +752,15 @@ pub fn clip_mesh(
         }
         d
     };
+    // the vertex each site is (itself, or the site it duplicates): walks never start at a
+    // duplicate, which has no neighbours
+    let canon: Vec<u32> = {
+        let mut c: Vec<u32> = (0..pts.len() as u32).collect();
+        for x in tri.duplicates() {
+            c[x.index as usize] = x.of;
+        }
+        c
+    };
 
     let t_delaunay = t_start.elapsed().as_secs_f64();
     // --- 1. surface pass
@@ -779,7 +788,8 @@ pub fn clip_mesh(
             let (mut poly, mut tmp, mut sides) = (Vec::new(), Vec::new(), Vec::new());
             let mut cache = CtxCache::default();
             let key = tri_keys[ci * chunk];
-            let mut hint = (site_keys.partition_point(|&k| k < key) as u32).min(n_real - 1);
+            let mut hint =
+                canon[(site_keys.partition_point(|&k| k < key) as u32).min(n_real - 1) as usize];
             for &t in tris {
                 let tr = triangles[t as usize];
                 let corners = tr.map(|v| vertices[v as usize]);
