@@ -412,3 +412,35 @@ fn many_interleaved_duplicates() {
         assert_eq!(c.cells[k].volume, 0.0, "copy {k} must be empty");
     }
 }
+
+#[test]
+fn thin_sliver_meshes() {
+    // a box 1e-6 thick, and a nearly flat tetrahedron, with sites inside, around and far away
+    let mut r = Rng(4242);
+    for h in [1e-6, 1e-9] {
+        let (v, t) = cube(DVec3::ZERO, DVec3::new(1.0, 1.0, h));
+        let sites: Vec<DVec3> = (0..400)
+            .map(|_| DVec3::new(r.f(), r.f(), (r.f() - 0.5) * 4.0 * h))
+            .collect();
+        let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+        assert!((total(&c) - h).abs() < 1e-10 * h, "h={h}: {}", total(&c));
+    }
+    let v = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.3, 0.3, 1e-7),
+    ];
+    let t = vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]];
+    let vol0 = mesh_volume(&v, &t);
+    assert!(vol0 > 0.0);
+    let sites: Vec<DVec3> = (0..200)
+        .map(|_| DVec3::new(r.f(), r.f(), (r.f() - 0.5) * 1e-6))
+        .collect();
+    let c = clip_mesh(&v, &t, &sites, &ClipOptions::default()).unwrap();
+    assert!(
+        (total(&c) - vol0).abs() < 1e-9 * vol0,
+        "{} vs {vol0}",
+        total(&c)
+    );
+}
