@@ -26,9 +26,11 @@
 //!    bisector) complete the closed boundary. A cell that meets no triangle is the whole
 //!    Voronoi cell or empty.
 //!
-//! The ghost sites sit at `c + 4 r (±1, ±1, ±1)`, `c` and `r` the centre and half-diagonal of
-//! the bounding box of the mesh and the sites: a point of `V` is within `2r` of every site and
-//! more than `4 sqrt(3) r - r > 2r` from every ghost, so no ghost changes a cell inside `V`.
+//! The ghost sites sit at `c' + e (±1, ±1, ±1)`, with `c` and `r` the centre and half-diagonal
+//! of the bounding box of the mesh and the sites, `e >= 8r` a power of two and `c'` the centre
+//! rounded to a multiple of `e`: every axis offset from `c` is at least `e/2 >= 4r`, so a point
+//! of `V` (within `2r` of every site, within `r` of `c`) is more than `4 sqrt(3) r - r > 2r` from
+//! every ghost, and no ghost changes a cell inside `V`.
 
 pub mod output;
 pub mod pred;
@@ -288,12 +290,7 @@ fn side_of(
         Some(s) => s * norm,
         None => {
             *exact += 1;
-            Exact {
-                xi: ctx.xi,
-                corners: *corners,
-                planes: &ctx.planes,
-            }
-            .side(v.kind, l)
+            Exact::new(ctx.xi, *corners, &ctx.planes).side(v.kind, l)
         }
     }
 }
@@ -320,11 +317,7 @@ fn clip_triangle(
             out: Sup::Edge(m),
         });
     }
-    let ex = || Exact {
-        xi: ctx.xi,
-        corners: *corners,
-        planes: &ctx.planes,
-    };
+    let ex = || Exact::new(ctx.xi, *corners, &ctx.planes);
     // a ball around the triangle for the planes' cheap pre-test
     let centre = (corners[0] + corners[1] + corners[2]) / 3.0;
     let rho = corners
@@ -716,13 +709,19 @@ pub fn clip_mesh(
     let hilbert = Hilbert::new(sites);
     let (order, site_keys) = spatial_order(&hilbert, sites);
     let mut pts: Vec<DVec3> = order.iter().map(|&i| sites[i as usize]).collect();
+    // The ghosts sit on the grid of multiples of a power of two `e >= 8r`: centre rounded to
+    // that grid, plus or minus `e` on each axis. Each axis offset from `c` is then at least
+    // `e/2 >= 4r`, and lattice input stays a lattice (the triangulation keeps its exact
+    // integer fast path instead of falling back to expansions on every co-spherical test).
+    let e = 2f64.powi((8.0 * r).log2().ceil() as i32);
+    let cg = (c / e).round() * e;
     for g in 0..8 {
         let s = DVec3::new(
             if g & 1 == 0 { -1.0 } else { 1.0 },
             if g & 2 == 0 { -1.0 } else { 1.0 },
             if g & 4 == 0 { -1.0 } else { 1.0 },
         );
-        pts.push(c + s * (4.0 * r));
+        pts.push(cg + s * e);
     }
     let t_start = std::time::Instant::now();
     let tri = Triangulation::build(

@@ -35,7 +35,6 @@
 use geom_predicates::lex_less;
 use glam::DVec3;
 use num_bigint::BigInt;
-use num_rational::BigRational;
 use num_traits::{Signed, Zero};
 
 /// Unit round-off bound used by [`Ap`] (slightly above 2^-53 so that bounds computed in
@@ -210,7 +209,9 @@ pub enum Kind {
 }
 
 /// The exact side of a clipped-polygon vertex with respect to a plane, when the filter failed;
-/// also the exact `det[1; F_j; F_k]` sign. All inputs are `f64`, converted to rationals exactly.
+/// also the exact `det[1; F_j; F_k]` sign. All inputs are `f64`: they are scaled by one common
+/// power of two to integers (`BigInt`, exact), which multiplies every determinant of a test by
+/// the same positive factor, so the signs are those of the rational values.
 pub struct Exact<'a> {
     /// The cell's site.
     pub xi: DVec3,
@@ -218,19 +219,28 @@ pub struct Exact<'a> {
     pub corners: [DVec3; 3],
     /// The cell's planes.
     pub planes: &'a [Plane],
+    /// The common exponent: every input is an integer multiple of `2^scale`.
+    scale: i32,
 }
 
-fn q(x: f64) -> BigRational {
-    BigRational::from_float(x).expect("finite input (checked at entry)")
+type Int = BigInt;
+
+fn exponent(x: f64) -> i32 {
+    if x == 0.0 {
+        i32::MAX
+    } else {
+        let (_, e, _) = num_traits::float::FloatCore::integer_decode(x);
+        e as i32
+    }
 }
 
-fn det3(m: &[[BigRational; 3]; 3]) -> BigRational {
+fn det3(m: &[[Int; 3]; 3]) -> Int {
     &m[0][0] * (&m[1][1] * &m[2][2] - &m[1][2] * &m[2][1])
         - &m[0][1] * (&m[1][0] * &m[2][2] - &m[1][2] * &m[2][0])
         + &m[0][2] * (&m[1][0] * &m[2][1] - &m[1][1] * &m[2][0])
 }
 
-fn sgn(x: &BigRational) -> i8 {
+fn sgn(x: &Int) -> i8 {
     if x.is_zero() {
         0
     } else if x.is_positive() {
@@ -240,20 +250,54 @@ fn sgn(x: &BigRational) -> i8 {
     }
 }
 
-impl Exact<'_> {
-    fn d(&self, k: usize) -> [BigRational; 3] {
-        let x = self.planes[k].x;
-        [0, 1, 2].map(|c| q(x[c]) - q(self.xi[c]))
+impl<'a> Exact<'a> {
+    /// The exact evaluator of one (triangle, cell) pair.
+    pub fn new(xi: DVec3, corners: [DVec3; 3], planes: &'a [Plane]) -> Exact<'a> {
+        let mut e = i32::MAX;
+        for p in std::iter::once(xi)
+            .chain(corners.iter().copied())
+            .chain(planes.iter().map(|p| p.x))
+        {
+            for c in 0..3 {
+                e = e.min(exponent(p[c]));
+            }
+        }
+        Exact {
+            xi,
+            corners,
+            planes,
+            scale: if e == i32::MAX { 0 } else { e },
+        }
     }
-    /// The exact row `F_k` over the three corners.
-    fn row(&self, k: usize) -> [BigRational; 3] {
+
+    /// `x / 2^scale` as an exact integer.
+    fn q(&self, x: f64) -> Int {
+        if x == 0.0 {
+            return Int::zero();
+        }
+        let (m, e, s) = num_traits::float::FloatCore::integer_decode(x);
+        let v = Int::from(m) << ((e as i32 - self.scale) as usize);
+        if s < 0 {
+            -v
+        } else {
+            v
+        }
+    }
+}
+
+impl Exact<'_> {
+    fn d(&self, k: usize) -> [Int; 3] {
+        let x = self.planes[k].x;
+        [0, 1, 2].map(|c| self.q(x[c]) - self.q(self.xi[c]))
+    }
+    /// The exact row `F_k` over the three corners (times `2^(-2 scale)`).
+    fn row(&self, k: usize) -> [Int; 3] {
         let d = self.d(k);
         let x = self.planes[k].x;
         self.corners.map(|m| {
-            let mut acc = BigRational::zero();
+            let mut acc = Int::zero();
             for c in 0..3 {
-                let two = BigRational::from_integer(BigInt::from(2));
-                let w = two * q(m[c]) - q(self.xi[c]) - q(x[c]);
+                let w = (self.q(m[c]) << 1usize) - self.q(self.xi[c]) - self.q(x[c]);
                 acc += &d[c] * w;
             }
             acc
@@ -263,7 +307,7 @@ impl Exact<'_> {
     /// Exact sign of `det[1; F_j; F_k]` (perturbation-invariant; zero when the line of the
     /// two bisectors is parallel to the triangle).
     pub fn norm(&self, j: usize, k: usize) -> i8 {
-        let one = BigRational::from_integer(BigInt::from(1));
+        let one = Int::from(1);
         let m = [[one.clone(), one.clone(), one], self.row(j), self.row(k)];
         sgn(&det3(&m))
     }
@@ -271,10 +315,10 @@ impl Exact<'_> {
     /// The perturbed sign of `F_l` at the vertex `kind` (never zero).
     pub fn side(&self, kind: Kind, l: usize) -> i8 {
         let fl = self.row(l);
-        let one = || BigRational::from_integer(BigInt::from(1));
+        let one = || Int::from(1);
         // the determinant, and the coefficients c_k of the rows' perturbation (plane index,
         // coefficient), and the normalisation sign
-        let (v, coefs, norm): (BigRational, Vec<(usize, BigRational)>, i8) = match kind {
+        let (v, coefs, norm): (Int, Vec<(usize, Int)>, i8) = match kind {
             Kind::Corner(m) => (fl[m as usize].clone(), vec![(l, one())], 1),
             Kind::Edge { a, b, j } => {
                 let fj = self.row(j as usize);
@@ -300,11 +344,7 @@ impl Exact<'_> {
             return s * norm;
         }
         // translation of the mesh: sum_k c_k (x_k - x_i), first non-zero component
-        let mut dsum = [
-            BigRational::zero(),
-            BigRational::zero(),
-            BigRational::zero(),
-        ];
+        let mut dsum = [Int::zero(), Int::zero(), Int::zero()];
         for (k, c) in &coefs {
             let d = self.d(*k);
             for t in 0..3 {
@@ -319,8 +359,8 @@ impl Exact<'_> {
         }
         // weights: g_k contains w_i - w_k: site i has coefficient sum_k c_k, site k has -c_k;
         // the lexicographically largest site with a non-zero coefficient decides
-        let mut terms: Vec<(DVec3, BigRational)> = Vec::with_capacity(4);
-        let mut ci = BigRational::zero();
+        let mut terms: Vec<(DVec3, Int)> = Vec::with_capacity(4);
+        let mut ci = Int::zero();
         for (k, c) in &coefs {
             ci += c;
             terms.push((self.planes[*k].x, -c.clone()));
@@ -373,21 +413,17 @@ mod tests {
             DVec3::new(0.0, 0.0, 1.0),
         ];
         assert_eq!(planes[0].f(corners[0]).sign(), None);
-        let ex = Exact {
-            xi,
-            corners,
-            planes: &planes,
-        };
+        let ex = Exact::new(xi, corners, &planes);
         // moving the mesh by +e in x moves the corner towards k: outside (positive)
         assert_eq!(ex.side(Kind::Corner(0), 0), 1);
         assert_eq!(ex.side(Kind::Corner(1), 0), -1);
         // a neighbour at (-2, 0, 0): the corner (-1, 0, 0) moved by +e is inside
         let planes = [Plane::new(xi, 1, DVec3::new(-2.0, 0.0, 0.0))];
-        let ex = Exact {
+        let ex = Exact::new(
             xi,
-            corners: [DVec3::new(-1.0, 0.0, 0.0), corners[1], corners[2]],
-            planes: &planes,
-        };
+            [DVec3::new(-1.0, 0.0, 0.0), corners[1], corners[2]],
+            &planes,
+        );
         assert_eq!(ex.side(Kind::Corner(0), 0), -1);
     }
 }
