@@ -846,25 +846,49 @@ impl Triangulation {
                 let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
                 let mut nbrs = Vec::with_capacity((hi - lo) * 15);
                 let mut lens = Vec::with_capacity(hi - lo);
+                // each neighbour appears in several tetrahedra of the star: deduplicate with a
+                // small open-addressing set (cleared through the list of what was inserted),
+                // then sort the ~15 survivors
+                const CAP: usize = 256;
+                let mut set = [u32::MAX; CAP];
                 for v in lo as u32..hi as u32 {
                     let s = nbrs.len();
                     for &t in stars.of(v) {
                         for &w in &self.tets[t as usize].v {
-                            if w != v && w != INF {
-                                nbrs.push(w);
+                            if w == v || w == INF {
+                                continue;
+                            }
+                            if nbrs.len() - s >= CAP / 2 {
+                                // huge star: plain scan
+                                if !nbrs[s..].contains(&w) {
+                                    nbrs.push(w);
+                                }
+                                continue;
+                            }
+                            let mut h = (w.wrapping_mul(0x9E37_79B9) >> 24) as usize;
+                            loop {
+                                if set[h] == w {
+                                    break;
+                                }
+                                if set[h] == u32::MAX {
+                                    set[h] = w;
+                                    nbrs.push(w);
+                                    break;
+                                }
+                                h = (h + 1) & (CAP - 1);
                             }
                         }
                     }
-                    nbrs[s..].sort_unstable();
-                    let mut k = s;
-                    for r in s..nbrs.len() {
-                        if r == s || nbrs[r] != nbrs[k - 1] {
-                            nbrs[k] = nbrs[r];
-                            k += 1;
+                    for &w in &nbrs[s..] {
+                        // clear by probing again (entries inserted by this vertex only)
+                        let mut h = (w.wrapping_mul(0x9E37_79B9) >> 24) as usize;
+                        while set[h] != u32::MAX {
+                            set[h] = u32::MAX;
+                            h = (h + 1) & (CAP - 1);
                         }
                     }
-                    nbrs.truncate(k);
-                    lens.push((k - s) as u32);
+                    nbrs[s..].sort_unstable();
+                    lens.push((nbrs.len() - s) as u32);
                 }
                 (nbrs, lens)
             })

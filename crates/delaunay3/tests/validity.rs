@@ -1126,3 +1126,30 @@ fn duplicates_degenerate_order_independent() {
         );
     }
 }
+
+#[test]
+fn stars_adjacency_and_around_edges_agree_with_the_direct_queries() {
+    let mut r = delaunay3::sort::Rng::new(99);
+    let mut f = || (r.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    let pts: Vec<glam::DVec3> = (0..3000).map(|_| glam::DVec3::new(f(), f(), f())).collect();
+    let tri = delaunay3::Triangulation::from_slice(&pts, &Default::default()).unwrap();
+    let stars = tri.stars();
+    let a1 = tri.adjacency();
+    let a2 = tri.adjacency_from_stars(&stars);
+    assert_eq!(a1.offsets, a2.offsets);
+    assert_eq!(a1.neighbors, a2.neighbors);
+    let mut inc = Vec::new();
+    for v in 0..pts.len() as u32 {
+        inc.clear();
+        tri.incident_tets(v, &mut inc);
+        inc.sort_unstable();
+        assert_eq!(inc.as_slice(), stars.of(v));
+        for &t in stars.of(v) {
+            for (w, next, k) in tri.around_edges(t, v) {
+                assert_eq!(next, tri.next_around_edge(t, v, w));
+                let (a, b) = (tri.tet(t), tri.tet(next));
+                assert!(a.contains(&k) && b.contains(&k) && k != v && k != w);
+            }
+        }
+    }
+}
