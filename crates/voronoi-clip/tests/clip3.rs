@@ -346,9 +346,10 @@ fn triangulated_cells_are_closed_and_agree_with_moments() {
 
 #[test]
 fn result_does_not_depend_on_threads() {
+    // enough sites for delaunay3's parallel insertion rounds (4096 points a thread)
     let (v, t) = icosphere(3);
     let mut r = Rng(8);
-    let sites: Vec<DVec3> = (0..3000)
+    let sites: Vec<DVec3> = (0..40_000)
         .map(|_| DVec3::new(r.f(), r.f(), r.f()) * 2.2 - DVec3::splat(1.1))
         .collect();
     let run = |threads: usize| {

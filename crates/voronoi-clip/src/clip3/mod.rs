@@ -641,6 +641,9 @@ impl Star {
                 self.edges.push((t, nt, j, k));
             }
         }
+        // (j, k) names the edge; tetrahedron ids depend on the parallel insertion's schedule,
+        // so sorting by them keeps the summation order, and the result, bitwise reproducible
+        self.edges.sort_unstable_by_key(|e| (e.2, e.3));
     }
 }
 
@@ -844,7 +847,11 @@ pub fn clip_mesh(
             if tri.is_infinite(t) {
                 DVec3::NAN
             } else {
-                let [a, b, c, d] = tri.tet(t).map(|v| pts[v as usize]);
+                // from the vertices in id order: a tetrahedron's vertex rotation depends on the
+                // insertion schedule, and the rounding of the formula on the rotation
+                let mut v = tri.tet(t);
+                v.sort_unstable();
+                let [a, b, c, d] = v.map(|v| pts[v as usize]);
                 delaunay3::circumcenter(a, b, c, d)
             }
         })

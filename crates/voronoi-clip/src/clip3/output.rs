@@ -11,7 +11,9 @@ use std::collections::HashMap;
 /// The closed, outward-oriented boundary triangulation of one clipped cell.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CellMesh {
-    /// Vertex positions (each distinct position once).
+    /// Vertex positions, one per symbolic vertex (a Voronoi vertex, a mesh vertex, an edge or
+    /// triangle crossing): in degenerate input two of them can coincide geometrically and still
+    /// be distinct vertices, which keeps the boundary exactly closed.
     pub vertices: Vec<DVec3>,
     /// Triangles, counter-clockwise seen from outside the cell.
     pub triangles: Vec<[u32; 3]>,
