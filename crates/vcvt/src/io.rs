@@ -1,15 +1,16 @@
 //! Reading points files (`.xyz`).
 //!
-//! Format: one point per line, whitespace-separated coordinates (`x y z` in 3D), `#` starts a
-//! comment (a whole line or the end of one), blank lines are ignored, `\r\n` line ends and a
-//! leading UTF-8 byte-order mark are accepted. Every error names the file and the line.
+//! Format: one point per line, whitespace-separated coordinates (`x y z` in 3D, `x y` in 2D),
+//! `#` starts a comment (a whole line or the end of one), blank lines are ignored, `\r\n` line
+//! ends and a leading UTF-8 byte-order mark are accepted. Every error names the file and the
+//! line.
 //!
 //! The parser works on bytes (a non-UTF-8 byte in a comment is harmless). It counts the points
 //! first, so that the output is allocated once and exactly: reading `n` points costs the file
 //! text plus `24 n` bytes, and the text is freed before the caller goes on. Files of 1 MiB or more
 //! are parsed in parallel (rayon's current pool), in chunks of whole lines.
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use std::fmt;
 use std::path::Path;
@@ -71,6 +72,9 @@ impl fmt::Display for LineProblem {
                 if *found == 2 && *expected == 3 {
                     write!(f, " (this command needs 3D points `x y z`)")?;
                 }
+                if *found == 3 && *expected == 2 {
+                    write!(f, " (this command needs 2D points `x y`)")?;
+                }
                 Ok(())
             }
             LineProblem::NotANumber(s) => write!(f, "'{s}' is not a number"),
@@ -117,13 +121,24 @@ pub fn io_reason(e: &std::io::Error) -> String {
 
 /// Reads a 3D points file (`x y z` a line). See the module documentation for the format.
 pub fn read_points3(path: impl AsRef<Path>) -> Result<Vec<DVec3>, InputError> {
-    let path = path.as_ref();
+    read_points(path.as_ref(), DVec3::from_array)
+}
+
+/// Reads a 2D points file (`x y` a line). See the module documentation for the format.
+pub fn read_points2(path: impl AsRef<Path>) -> Result<Vec<DVec2>, InputError> {
+    read_points(path.as_ref(), DVec2::from_array)
+}
+
+fn read_points<const D: usize, P: Copy + Default + Send>(
+    path: &Path,
+    make: fn([f64; D]) -> P,
+) -> Result<Vec<P>, InputError> {
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|error| InputError::Read {
         file: name.clone(),
         error,
     })?;
-    let points = parse_bytes3(&bytes, &name)?;
+    let points = parse_bytes(&bytes, &name, make)?;
     drop(bytes);
     Ok(points)
 }
@@ -131,13 +146,29 @@ pub fn read_points3(path: impl AsRef<Path>) -> Result<Vec<DVec3>, InputError> {
 /// Parses the text of a 3D points file; `name` is the file name used in error messages.
 #[cfg_attr(not(test), allow(dead_code))] // API for the commands to come (and the tests)
 pub fn parse_points3(text: &str, name: &str) -> Result<Vec<DVec3>, InputError> {
-    parse_bytes3(text.as_bytes(), name)
+    parse_bytes(text.as_bytes(), name, DVec3::from_array)
+}
+
+/// Parses the text of a 2D points file; `name` is the file name used in error messages.
+#[cfg_attr(not(test), allow(dead_code))] // API for the commands to come (and the tests)
+pub fn parse_points2(text: &str, name: &str) -> Result<Vec<DVec2>, InputError> {
+    parse_bytes(text.as_bytes(), name, DVec2::from_array)
 }
 
 /// Files smaller than this are parsed on one thread.
 const PARALLEL_MIN_BYTES: usize = 1 << 20;
 
+#[cfg(test)]
 fn parse_bytes3(bytes: &[u8], name: &str) -> Result<Vec<DVec3>, InputError> {
+    parse_bytes(bytes, name, DVec3::from_array)
+}
+
+/// Parses rows of `D` coordinates into points made by `make`.
+fn parse_bytes<const D: usize, P: Copy + Default + Send>(
+    bytes: &[u8],
+    name: &str,
+    make: fn([f64; D]) -> P,
+) -> Result<Vec<P>, InputError> {
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let threads = rayon::current_num_threads();
     let parallel = threads > 1 && bytes.len() >= PARALLEL_MIN_BYTES;
@@ -149,7 +180,7 @@ fn parse_bytes3(bytes: &[u8], name: &str) -> Result<Vec<DVec3>, InputError> {
         chunks.iter().map(|c| count_rows(c)).collect()
     };
     let total = counts.iter().map(|&(_, rows)| rows).sum();
-    let mut points = vec![DVec3::ZERO; total];
+    let mut points = vec![P::default(); total];
     // Pass 2: each chunk parses into its own part of the output.
     let mut jobs = Vec::with_capacity(chunks.len());
     let mut rest = points.as_mut_slice();
@@ -160,12 +191,12 @@ fn parse_bytes3(bytes: &[u8], name: &str) -> Result<Vec<DVec3>, InputError> {
         jobs.push((chunk, first_line, out));
         first_line += lines;
     }
-    let parse = |(chunk, first_line, out): (&[u8], usize, &mut [DVec3])| {
+    let parse = |(chunk, first_line, out): (&[u8], usize, &mut [P])| {
         let mut k = 0;
-        parse_rows::<3>(chunk, first_line, name, |_, p| {
+        parse_rows::<D>(chunk, first_line, name, |_, p| {
             // Pass 1 counted exactly these rows; `get_mut` only guards against a bug.
             if let Some(slot) = out.get_mut(k) {
-                *slot = DVec3::from_array(p);
+                *slot = make(p);
             }
             k += 1;
         })
@@ -222,20 +253,22 @@ fn count_rows(bytes: &[u8]) -> (usize, usize) {
 }
 
 /// The line number (1-based) of the point `index` (0-based, in file order) of a points file
-/// that parsed, to name it in a message; `None` if the file cannot be read again or is shorter.
+/// that parsed (in any dimension), to name it in a message; `None` if the file cannot be read
+/// again or is shorter.
 pub fn point_line(path: impl AsRef<Path>, index: usize) -> Option<usize> {
     let bytes = std::fs::read(path).ok()?;
-    let mut seen = 0usize;
-    let mut found = None;
-    // Count lines that hold a point, whatever their arity: the file parsed before.
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes);
-    let _ = parse_rows::<3>(bytes, 0, "", |line, _| {
-        if seen == index {
-            found = Some(line);
-        }
-        seen += 1;
-    });
-    found
+    // The rule of `count_rows`: a line holds a point when a field comes before any `#`.
+    bytes
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .filter(|(_, line)| {
+            line.iter()
+                .find(|&&b| !is_blank(b))
+                .is_some_and(|&b| b != b'#')
+        })
+        .nth(index)
+        .map(|(k, _)| k + 1)
 }
 
 #[inline]
@@ -571,6 +604,29 @@ mod tests {
     }
 
     #[test]
+    fn two_dimensional_points() {
+        let p = parse_points2("# xy\n1 2\n\n-3.5 4e1 # c\n", "s.xy").unwrap();
+        assert_eq!(p, vec![DVec2::new(1.0, 2.0), DVec2::new(-3.5, 40.0)]);
+        let e = parse_points2("1 2\n1 2 3\n", "s.xy").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.xy:2: expected 2 coordinates, found 3 (this command needs 2D points `x y`)"
+        );
+        let e = parse_points2("1 2\n7\n", "s.xy").unwrap_err();
+        assert_eq!(e.to_string(), "s.xy:2: expected 2 coordinates, found 1");
+        let e = parse_points2("1 nan\n", "s.xy").unwrap_err();
+        assert_eq!(e.to_string(), "s.xy:1: y coordinate is NaN");
+        // The parallel path gives the same points.
+        let text: String = (0..100_000).map(|i| format!("{i} {}.5\n", 2 * i)).collect();
+        assert!(text.len() > PARALLEL_MIN_BYTES);
+        let seq = in_pool(1, || parse_points2(&text, "s.xy").unwrap());
+        let par = in_pool(4, || parse_points2(&text, "s.xy").unwrap());
+        assert_eq!(seq.len(), 100_000);
+        assert_eq!(seq, par);
+        assert_eq!(par[99_999], DVec2::new(99_999.0, 199_998.5));
+    }
+
+    #[test]
     fn point_lines() {
         let dir = std::env::temp_dir().join(format!("vcvt-io-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -580,6 +636,11 @@ mod tests {
         assert_eq!(point_line(&f, 1), Some(4));
         assert_eq!(point_line(&f, 2), Some(5));
         assert_eq!(point_line(&f, 3), None);
+        // any dimension
+        std::fs::write(&f, "\u{feff}# c\n1 2\n  \t\n  # 4 5\n4 5\n").unwrap();
+        assert_eq!(point_line(&f, 0), Some(2));
+        assert_eq!(point_line(&f, 1), Some(5));
+        assert_eq!(point_line(&f, 2), None);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -3,6 +3,8 @@
 //! ```text
 //! vcvt delaunay POINTS.xyz [--threads N] [--seed S] [--quiet]
 //! vcvt sample --mesh MESH --n N [--seed S] [-o OUT.xyz] [--quiet]
+//! vcvt clip (--mesh MESH | --polygon POLY) --sites S.xyz [--out cells.csv] [--vtu F.vtu]
+//!           [--obj F.obj [--shrink f]] [--threads N] [--quiet]
 //! ```
 //!
 //! `delaunay` triangulates the points of a `.xyz` file (one `x y z` point a line, `#` starts a
@@ -22,19 +24,44 @@
 //! stdout (then the JSON line goes to stderr, as its last line, so that stdout stays a valid
 //! points file). `seconds` is the sampling alone (loading and writing excluded).
 //!
+//! `clip` computes the clipped Voronoi tessellation of the sites (`x y z` lines; `x y` with
+//! `--polygon`) in the volume bounded by a closed triangle mesh, or in a simple polygon, and
+//! prints one JSON line, e.g. `{"cells":64,"boundary_cells":56,"volume":1.0,
+//! "domain_volume":1.0,"g_mean":0.0833,"seconds":0.002,"dimension":3,"empty_cells":0,
+//! "duplicate_sites":0,"g_max":0.0833,"exact_tests":0,"threads":16}`: `cells` one per input
+//! site (empty ones included), `boundary_cells` those that meet the shape's boundary, `volume`
+//! the sum of the cell volumes (areas in 2D), `domain_volume` the volume of the shape itself
+//! (the mesh's, or the polygon's area), `g_mean` / `g_max` the mean / largest G (eq. 3.4,
+//! m = 3 or 2) over the non-empty cells (`null` when all are empty), `seconds` the clipping
+//! alone (reading and writing excluded; it includes building the cell boundaries that `--vtu`
+//! and `--obj` need), `empty_cells` the cells of zero volume (sites outside the shape whose
+//! cell misses it, duplicates), `duplicate_sites` sites equal to an earlier one,
+//! `exact_tests` (3D only) side tests decided by exact arithmetic, `threads` the threads used.
+//! `--out` writes the per-cell CSV (`index,volume,cx,cy,cz,boundary,g`, one row per site in
+//! input order, round-trip floats, `nan` for the G of an empty cell), `--vtu` the cells as VTK
+//! polyhedra (polygons in 2D) for ParaView, `--obj` the cells as OBJ groups shrunk towards
+//! their centroids by `--shrink f` (default 0.9, in `(0, 1]`); see module `output`. A spinner
+//! on stderr shows the phases when stderr is a terminal (not with `--quiet`).
+//!
 //! Exit status: 0 on success; 2 on bad input (unreadable file, malformed line, degenerate point
 //! set; the message names the file and, where it applies, the line); 1 on any other failure.
 //! The full interface is documented in `docs/vcvt-cli.md`.
 
 mod io;
+mod output;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{ArgGroup, Args, Parser, Subcommand};
 use delaunay3::{BuildError, BuildOptions, Triangulation};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use output::CellRow;
 use serde::Serialize;
-use std::io::Write;
+use std::fs::File;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
+use voronoi_clip::clip2::{Clip2Error, Polygon};
+use voronoi_clip::{ClipError, ClipOptions};
 
 /// Volumetric centroidal Voronoi tessellations.
 #[derive(Parser, Debug)]
@@ -59,6 +86,15 @@ enum Command {
     /// so that stdout stays a valid points file. Warnings (e.g. an inward mesh flipped) go to
     /// stderr unless --quiet. Exit status 2 when the mesh cannot be read or bounds no volume.
     Sample(SampleArgs),
+    /// Clip the Voronoi cells of sites to a closed mesh (or a polygon) and print a JSON summary.
+    ///
+    /// One cell per site: the part of its Voronoi cell inside the shape (empty for a site
+    /// outside whose cell misses the shape, and for a repeated site). The one-line JSON summary
+    /// {"cells", "boundary_cells", "volume", "domain_volume", "g_mean", "seconds",
+    /// "dimension", "empty_cells", "duplicate_sites", "g_max", "exact_tests" (3D), "threads"}
+    /// goes to stdout; "seconds" is the clipping alone. Exit status 2 when the shape or the
+    /// sites cannot be read or are invalid (the message names the file and line).
+    Clip(ClipArgs),
 }
 
 #[derive(Args, Debug)]
@@ -87,6 +123,49 @@ struct SampleArgs {
     /// Output points file (default: stdout, with the JSON summary on stderr).
     #[arg(long = "out", short = 'o', value_name = "OUT.xyz")]
     out: Option<PathBuf>,
+}
+
+#[derive(Args, Debug)]
+#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon"])))]
+struct ClipArgs {
+    /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
+    #[arg(long, value_name = "FILE")]
+    mesh: Option<PathBuf>,
+    /// Simple polygon (2D): one `x y` vertex a line, either orientation; the sites are then
+    /// `x y` lines too.
+    #[arg(long, value_name = "FILE")]
+    polygon: Option<PathBuf>,
+    /// Sites: one `x y z` point a line (`x y` with --polygon), `#` comments.
+    #[arg(long, value_name = "S.xyz")]
+    sites: PathBuf,
+    /// Per-cell CSV `index,volume,cx,cy,cz,boundary,g`, one row per site in input order.
+    #[arg(long = "out", short = 'o', value_name = "cells.csv")]
+    out: Option<PathBuf>,
+    /// The cells as VTK polyhedra (polygons in 2D), ASCII VTK XML, for ParaView.
+    #[arg(long, value_name = "F.vtu")]
+    vtu: Option<PathBuf>,
+    /// The cells as Wavefront OBJ, one group `cell_<site>` each, shrunk by --shrink.
+    #[arg(long, value_name = "F.obj")]
+    obj: Option<PathBuf>,
+    /// Shrink factor of the OBJ cells towards their centroids, in (0, 1]; 1 = no shrink.
+    #[arg(long, value_name = "f", default_value_t = 0.9, requires = "obj", value_parser = parse_shrink)]
+    shrink: f64,
+    /// Threads (default: all cores; 0 = all cores). The result does not depend on it (bitwise).
+    #[arg(long, short = 'j', value_parser = clap::value_parser!(u32).range(0..=4096))]
+    threads: Option<u32>,
+}
+
+/// `--shrink`: a number in `(0, 1]`.
+fn parse_shrink(s: &str) -> Result<f64, String> {
+    let f: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if f > 0.0 && f <= 1.0 {
+        Ok(f)
+    } else {
+        Err(format!("{s} is not in (0, 1] (1 = no shrink)"))
+    }
 }
 
 /// How a command failed.
@@ -292,6 +371,372 @@ fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
     }
 }
 
+/// A spinner on stderr naming the phase of a long command; only when stderr is a terminal
+/// and without `--quiet` (else it does nothing). Cleared when dropped.
+struct Progress {
+    bar: Option<ProgressBar>,
+}
+
+impl Progress {
+    fn new(quiet: bool) -> Progress {
+        if quiet || !std::io::stderr().is_terminal() {
+            return Progress { bar: None };
+        }
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+        if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} [{elapsed}]") {
+            bar.set_style(style);
+        }
+        bar.enable_steady_tick(Duration::from_millis(120));
+        Progress { bar: Some(bar) }
+    }
+
+    /// Shows `msg` as the current phase.
+    fn phase(&self, msg: String) {
+        if let Some(bar) = &self.bar {
+            bar.set_message(msg);
+        }
+    }
+
+    /// Runs `f` (which prints to stderr) with the spinner hidden.
+    fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
+        match &self.bar {
+            Some(bar) => bar.suspend(f),
+            None => f(),
+        }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct ClipSummary {
+    cells: usize,
+    boundary_cells: usize,
+    volume: f64,
+    domain_volume: f64,
+    g_mean: Option<f64>,
+    seconds: f64,
+    dimension: u8,
+    empty_cells: usize,
+    duplicate_sites: usize,
+    g_max: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    exact_tests: Option<usize>,
+    threads: usize,
+}
+
+impl ClipSummary {
+    /// The cell counts and statistics of `rows`; the other fields are zero.
+    fn of(rows: impl Iterator<Item = CellRow>, dimension: u8) -> ClipSummary {
+        let (mut cells, mut boundary_cells, mut empty_cells) = (0, 0, 0);
+        let mut volume = regularity::CompensatedSum::ZERO;
+        let (mut g_sum, mut g_count, mut g_max) = (0.0, 0usize, f64::NEG_INFINITY);
+        for r in rows {
+            cells += 1;
+            boundary_cells += usize::from(r.boundary);
+            volume.add(r.volume);
+            // Empty: volume 0 (the library's empty cells have G NaN).
+            if r.volume > 0.0 {
+                if r.g.is_finite() {
+                    g_sum += r.g;
+                    g_count += 1;
+                    g_max = g_max.max(r.g);
+                }
+            } else {
+                empty_cells += 1;
+            }
+        }
+        ClipSummary {
+            cells,
+            boundary_cells,
+            volume: volume.value(),
+            domain_volume: 0.0,
+            g_mean: (g_count > 0).then(|| g_sum / g_count as f64),
+            seconds: 0.0,
+            dimension,
+            empty_cells,
+            duplicate_sites: 0,
+            g_max: (g_count > 0).then_some(g_max),
+            exact_tests: None,
+            threads: rayon::current_num_threads(),
+        }
+    }
+}
+
+/// The output files of `clip`, created before the clipping (so that a bad path fails early).
+struct ClipOutputs {
+    csv: Option<(File, PathBuf)>,
+    vtu: Option<(File, PathBuf)>,
+    obj: Option<(File, PathBuf)>,
+}
+
+fn write_failure(path: &Path, e: &std::io::Error) -> Failure {
+    Failure::Other(format!(
+        "cannot write {}: {}",
+        path.display(),
+        io::io_reason(e)
+    ))
+}
+
+impl ClipOutputs {
+    fn create(args: &ClipArgs) -> Result<ClipOutputs, Failure> {
+        let open = |p: &Option<PathBuf>| -> Result<Option<(File, PathBuf)>, Failure> {
+            match p {
+                Some(path) => File::create(path)
+                    .map(|f| Some((f, path.clone())))
+                    .map_err(|e| write_failure(path, &e)),
+                None => Ok(None),
+            }
+        };
+        Ok(ClipOutputs {
+            csv: open(&args.out)?,
+            vtu: open(&args.vtu)?,
+            obj: open(&args.obj)?,
+        })
+    }
+
+    /// Do the outputs need the cells' boundaries?
+    fn need_geometry(&self) -> bool {
+        self.vtu.is_some() || self.obj.is_some()
+    }
+}
+
+/// Writes one output file with `write`, showing the phase and logging the count it returns.
+fn write_output(
+    out: Option<(File, PathBuf)>,
+    what: &str,
+    progress: &Progress,
+    log: &Log,
+    write: impl FnOnce(File) -> std::io::Result<usize>,
+) -> Result<(), Failure> {
+    let Some((file, path)) = out else {
+        return Ok(());
+    };
+    progress.phase(format!("writing {}", path.display()));
+    let t = Instant::now();
+    let n = write(file).map_err(|e| write_failure(&path, &e))?;
+    progress.suspend(|| {
+        log.info(&format!(
+            "wrote {n} {what} to {} in {:.3} s",
+            path.display(),
+            t.elapsed().as_secs_f64()
+        ))
+    });
+    Ok(())
+}
+
+/// Checks that every site is admissible for the exact predicates, naming the line of the
+/// first that is not.
+fn check_sites<P: Copy>(
+    path: &Path,
+    sites: &[P],
+    check: impl Fn(P) -> Result<(), (usize, geom_predicates::InputError)>,
+) -> Result<(), Failure> {
+    if sites.is_empty() {
+        return Err(Failure::Input(format!(
+            "{}: no sites (the file holds no point)",
+            path.display()
+        )));
+    }
+    for (index, &p) in sites.iter().enumerate() {
+        if let Err((axis, e)) = check(p) {
+            return Err(Failure::Input(site_message(
+                path,
+                index,
+                &format!("{} {e}", ["x", "y", "z"].get(axis).copied().unwrap_or("a")),
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// `file:line: message` for the site `index` of a sites file (`file: site index: message`
+/// when the line cannot be found).
+fn site_message(path: &Path, index: usize, message: &str) -> String {
+    match io::point_line(path, index) {
+        Some(line) => format!("{}:{line}: {message}", path.display()),
+        None => format!("{}: site {index}: {message}", path.display()),
+    }
+}
+
+fn clip(args: &ClipArgs, log: &Log) -> Result<(), Failure> {
+    // Everything runs in the pool of the requested size (the parallel parse, the clipping).
+    let work = |threads: usize| {
+        let progress = Progress::new(log.quiet);
+        match (&args.mesh, &args.polygon) {
+            (Some(mesh), None) => clip3(args, mesh, threads, &progress, log),
+            (None, Some(polygon)) => clip2(args, polygon, &progress, log),
+            // clap's argument group makes this unreachable.
+            _ => Err(Failure::Input(
+                "give exactly one shape: --mesh FILE or --polygon FILE".to_string(),
+            )),
+        }
+    };
+    let summary = match args.threads {
+        None | Some(0) => work(0)?,
+        Some(k) => rayon::ThreadPoolBuilder::new()
+            .num_threads(k as usize)
+            .thread_name(|i| format!("vcvt-{i}"))
+            .build()
+            .map_err(|e| Failure::Other(format!("cannot start {k} threads: {e}")))?
+            .install(|| work(k as usize))?,
+    };
+    print_json(&summary)
+}
+
+fn clip3(
+    args: &ClipArgs,
+    mesh_path: &Path,
+    threads: usize,
+    progress: &Progress,
+    log: &Log,
+) -> Result<ClipSummary, Failure> {
+    let info = |msg: String| progress.suspend(|| log.info(&msg));
+    progress.phase(format!("loading {}", mesh_path.display()));
+    let t_load = Instant::now();
+    let (mesh, report) =
+        voronoi_clip::mesh::load_validated(mesh_path).map_err(|e| Failure::Input(e.to_string()))?;
+    info(format!(
+        "read {}: {} vertices, {} triangles, volume {:e} in {:.3} s",
+        mesh_path.display(),
+        mesh.vertices.len(),
+        mesh.triangles.len(),
+        report.volume,
+        t_load.elapsed().as_secs_f64()
+    ));
+    for w in &report.warnings {
+        progress.suspend(|| log.warn(&format!("{}: {w}", mesh_path.display())));
+    }
+    progress.phase(format!("reading {}", args.sites.display()));
+    let sites = io::read_points3(&args.sites).map_err(|e| Failure::Input(e.to_string()))?;
+    check_sites(&args.sites, &sites, geom_predicates::check_point3)?;
+    let outputs = ClipOutputs::create(args)?;
+    let opts = ClipOptions {
+        threads,
+        meshes: outputs.need_geometry(),
+    };
+    progress.phase(format!("clipping {} cells", sites.len()));
+    let t0 = Instant::now();
+    let clipped = voronoi_clip::clip(&mesh, &sites, &opts).map_err(|e| {
+        let msg = e.to_string();
+        Failure::Input(match e {
+            ClipError::InvalidSite { index, message } => site_message(&args.sites, index, &message),
+            ClipError::NoSites => format!("{}: {msg}", args.sites.display()),
+            ClipError::InvalidMesh { .. } | ClipError::NotClosed { .. } => {
+                format!("{}: {msg}", mesh_path.display())
+            }
+        })
+    })?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let mut summary = ClipSummary::of(clipped.cells.iter().map(CellRow::from), 3);
+    summary.domain_volume = report.volume;
+    summary.seconds = seconds;
+    summary.duplicate_sites = clipped.stats.duplicate_sites;
+    summary.exact_tests = Some(clipped.stats.exact_tests);
+    info(format!(
+        "{} cells ({} on the boundary, {} empty) in {seconds:.3} s on {} threads",
+        summary.cells, summary.boundary_cells, summary.empty_cells, summary.threads
+    ));
+    let ClipOutputs { csv, vtu, obj } = outputs;
+    let cells = &clipped.cells;
+    let meshes = &clipped.meshes;
+    write_output(csv, "cells", progress, log, |f| {
+        output::write_csv(f, cells.iter().map(CellRow::from)).map(|()| cells.len())
+    })?;
+    write_output(vtu, "polyhedra", progress, log, |f| {
+        output::write_vtu3(f, cells, meshes)
+    })?;
+    write_output(obj, "cells", progress, log, |f| {
+        output::write_obj3(f, cells, meshes, args.shrink)
+    })?;
+    Ok(summary)
+}
+
+/// Sites equal to an earlier one (`-0.0 == 0.0`).
+fn duplicates2(sites: &[glam::DVec2]) -> usize {
+    let mut keys: Vec<(u64, u64)> = sites
+        .iter()
+        .map(|p| ((p.x + 0.0).to_bits(), (p.y + 0.0).to_bits()))
+        .collect();
+    keys.sort_unstable();
+    keys.windows(2).filter(|w| w[0] == w[1]).count()
+}
+
+fn clip2(
+    args: &ClipArgs,
+    polygon_path: &Path,
+    progress: &Progress,
+    log: &Log,
+) -> Result<ClipSummary, Failure> {
+    let info = |msg: String| progress.suspend(|| log.info(&msg));
+    progress.phase(format!("loading {}", polygon_path.display()));
+    let polygon = Polygon::load(polygon_path).map_err(|e| {
+        Failure::Input(match e {
+            Clip2Error::Io { path, message } => {
+                let reason = match message.rfind(" (os error ") {
+                    Some(k) if message.ends_with(')') => &message[..k],
+                    _ => &message,
+                };
+                format!("cannot read {}: {reason}", path.display())
+            }
+            e => e.to_string(),
+        })
+    })?;
+    let area = polygon.area();
+    info(format!(
+        "read {}: {} vertices, area {area:e}",
+        polygon_path.display(),
+        polygon.vertices.len()
+    ));
+    progress.phase(format!("reading {}", args.sites.display()));
+    let sites = io::read_points2(&args.sites).map_err(|e| Failure::Input(e.to_string()))?;
+    check_sites(&args.sites, &sites, geom_predicates::check_point2)?;
+    let outputs = ClipOutputs::create(args)?;
+    progress.phase(format!("clipping {} cells", sites.len()));
+    let t0 = Instant::now();
+    let cells = voronoi_clip::clip2::clip_voronoi_2d(&polygon, &sites).map_err(|e| match e {
+        Clip2Error::BadSite {
+            index,
+            axis,
+            problem,
+        } => Failure::Input(site_message(
+            &args.sites,
+            index,
+            &format!("{} {problem}", ["x", "y"].get(axis).copied().unwrap_or("a")),
+        )),
+        Clip2Error::Internal { .. } => Failure::Other(e.to_string()),
+        Clip2Error::BadParameter { .. } => Failure::Input(format!("{}: {e}", args.sites.display())),
+        e => Failure::Input(format!("{}: {e}", polygon_path.display())),
+    })?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let mut summary = ClipSummary::of(cells.iter().map(CellRow::from), 2);
+    summary.domain_volume = area;
+    summary.seconds = seconds;
+    summary.duplicate_sites = duplicates2(&sites);
+    info(format!(
+        "{} cells ({} on the boundary, {} empty) in {seconds:.3} s on {} threads",
+        summary.cells, summary.boundary_cells, summary.empty_cells, summary.threads
+    ));
+    let ClipOutputs { csv, vtu, obj } = outputs;
+    let cells = &cells;
+    write_output(csv, "cells", progress, log, |f| {
+        output::write_csv(f, cells.iter().map(CellRow::from)).map(|()| cells.len())
+    })?;
+    write_output(vtu, "polygons", progress, log, |f| {
+        output::write_vtu2(f, cells)
+    })?;
+    write_output(obj, "cells", progress, log, |f| {
+        output::write_obj2(f, cells, args.shrink)
+    })?;
+    Ok(summary)
+}
+
 fn run() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -305,6 +750,7 @@ fn run() -> ExitCode {
     let result = match &cli.command {
         Command::Delaunay(args) => delaunay(args, &log),
         Command::Sample(args) => sample(args, &log),
+        Command::Clip(args) => clip(args, &log),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -426,3 +426,574 @@ fn sample_bad_meshes_exit_2_naming_the_file() {
     let o = vcvt(&["sample", "--mesh", open.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// The 64 sites `((i + 0.5) / 4, (j + 0.5) / 4, (k + 0.5) / 4)`, in `i, j, k` order.
+fn lattice_sites() -> (String, Vec<[f64; 3]>) {
+    let mut text = String::from("# 4 x 4 x 4 lattice\n");
+    let mut sites = Vec::new();
+    for i in 0..4 {
+        for j in 0..4 {
+            for k in 0..4 {
+                let p = [i, j, k].map(|a| (a as f64 + 0.5) / 4.0);
+                text += &format!("{} {} {}\n", p[0], p[1], p[2]);
+                sites.push(p);
+            }
+        }
+    }
+    (text, sites)
+}
+
+fn clip(args: &[&str]) -> Output {
+    let mut all = vec!["clip"];
+    all.extend_from_slice(args);
+    vcvt(&all)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn float(v: &serde_json::Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing or not a number in {v}"))
+}
+
+/// The rows of a per-cell CSV after its header (checked): index, volume, cx, cy, cz,
+/// boundary, g.
+fn csv_rows(path: &Path) -> Vec<(usize, f64, [f64; 3], u8, f64)> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("index,volume,cx,cy,cz,boundary,g"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), 7, "{l}");
+            let x = |k: usize| f[k].parse::<f64>().unwrap_or_else(|_| panic!("{l}"));
+            (
+                f[0].parse().unwrap(),
+                x(1),
+                [x(2), x(3), x(4)],
+                f[5].parse().unwrap(),
+                x(6),
+            )
+        })
+        .collect()
+}
+
+/// The values of the VTU DataArray `name`.
+fn vtu_array(xml: &str, name: &str) -> Vec<f64> {
+    let tag = format!(r#"Name="{name}""#);
+    let body = &xml[xml.find(&tag).unwrap_or_else(|| panic!("no {name}"))..];
+    let body = &body[body.find('>').unwrap() + 1..];
+    let body = &body[..body.find("</DataArray>").unwrap()];
+    body.split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn clip_cube_lattice_json_and_csv() {
+    let dir = TempDir::new("clip-cube");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let (text, sites) = lattice_sites();
+    let sites_file = dir.file("lattice.xyz", &text);
+    let csv = dir.0.join("cells.csv");
+    let o = clip(&[
+        "--mesh",
+        s(&mesh),
+        "--sites",
+        s(&sites_file),
+        "--out",
+        s(&csv),
+        "--quiet",
+    ]);
+    let v = json(&o);
+    assert!(stderr(&o).is_empty(), "--quiet: {}", stderr(&o));
+    assert_eq!(count(&v, "cells"), 64);
+    assert_eq!(count(&v, "boundary_cells"), 64 - 8);
+    assert_eq!(count(&v, "empty_cells"), 0);
+    assert_eq!(count(&v, "duplicate_sites"), 0);
+    assert_eq!(count(&v, "dimension"), 3);
+    assert!((float(&v, "volume") - 1.0).abs() < 1e-12, "{v}");
+    assert!((float(&v, "domain_volume") - 1.0).abs() < 1e-12, "{v}");
+    assert!((float(&v, "g_mean") - 1.0 / 12.0).abs() < 1e-12, "{v}");
+    assert!((float(&v, "g_max") - 1.0 / 12.0).abs() < 1e-12, "{v}");
+    assert!((0.0..60.0).contains(&float(&v, "seconds")));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 65);
+    let rows = csv_rows(&csv);
+    for (k, (index, volume, c, boundary, g)) in rows.iter().enumerate() {
+        assert_eq!(*index, k);
+        assert!((volume - 1.0 / 64.0).abs() < 1e-12, "row {k}: {volume}");
+        for a in 0..3 {
+            assert!((c[a] - sites[k][a]).abs() < 1e-12, "row {k}: {c:?}");
+        }
+        let interior = sites[k].iter().all(|&x| x > 0.25 && x < 0.75);
+        assert_eq!(*boundary, u8::from(!interior), "row {k}");
+        assert!((g - 1.0 / 12.0).abs() < 1e-12, "row {k}: {g}");
+    }
+}
+
+#[test]
+fn clip_writes_vtu_and_obj() {
+    let dir = TempDir::new("clip-vtu");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let (text, _) = lattice_sites();
+    let sites_file = dir.file("lattice.xyz", &text);
+    let (vtu, obj, obj1) = (
+        dir.0.join("cells.vtu"),
+        dir.0.join("cells.obj"),
+        dir.0.join("full.obj"),
+    );
+    let o = clip(&[
+        "--mesh",
+        s(&mesh),
+        "--sites",
+        s(&sites_file),
+        "--vtu",
+        s(&vtu),
+        "--obj",
+        s(&obj),
+    ]);
+    let v = json(&o);
+    assert_eq!(count(&v, "cells"), 64);
+    // Logs (not --quiet) name the outputs.
+    assert!(stderr(&o).contains("cells.vtu"), "{}", stderr(&o));
+    let xml = std::fs::read_to_string(&vtu).unwrap();
+    assert!(xml.contains(r#"NumberOfCells="64""#));
+    let types = vtu_array(&xml, "types");
+    assert_eq!(types, vec![42.0; 64]);
+    let points = vtu_array(&xml, "Points");
+    let offsets = vtu_array(&xml, "offsets");
+    assert_eq!(offsets.len(), 64);
+    assert_eq!(*offsets.last().unwrap() as usize * 3, points.len());
+    let faces = vtu_array(&xml, "faces");
+    let face_offsets = vtu_array(&xml, "faceoffsets");
+    assert_eq!(face_offsets.len(), 64);
+    assert_eq!(*face_offsets.last().unwrap() as usize, faces.len());
+    let mut site: Vec<f64> = vtu_array(&xml, "site");
+    site.sort_by(f64::total_cmp);
+    assert_eq!(site, (0..64).map(f64::from).collect::<Vec<_>>());
+    // Volume of the polyhedra by the divergence theorem: the cube.
+    let pt = |i: f64| {
+        let i = i as usize * 3;
+        [points[i], points[i + 1], points[i + 2]]
+    };
+    let (mut k, mut total) = (0usize, 0.0);
+    for &end in &face_offsets {
+        let nf = faces[k] as usize;
+        k += 1;
+        for _ in 0..nf {
+            assert_eq!(faces[k], 3.0);
+            let [a, b, c] = [pt(faces[k + 1]), pt(faces[k + 2]), pt(faces[k + 3])];
+            total += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0]))
+                / 6.0;
+            k += 4;
+        }
+        assert_eq!(k, end as usize);
+    }
+    assert!((total - 1.0).abs() < 1e-12, "{total}");
+
+    // OBJ: 64 groups, shrunk (default 0.9) strictly inside the cube.
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("g cell_")).count(),
+        64
+    );
+    let coords = |text: &str| -> Vec<[f64; 3]> {
+        text.lines()
+            .filter_map(|l| l.strip_prefix("v "))
+            .map(|l| {
+                let c: Vec<f64> = l.split(' ').map(|x| x.parse().unwrap()).collect();
+                [c[0], c[1], c[2]]
+            })
+            .collect()
+    };
+    let shrunk = coords(&text);
+    assert!(shrunk.iter().flatten().all(|&x| x > 0.0 && x < 1.0));
+    // --shrink 1: the cells themselves, faces 1-based and outward (total volume 1).
+    let o = clip(&[
+        "--mesh",
+        s(&mesh),
+        "--sites",
+        s(&sites_file),
+        "--obj",
+        s(&obj1),
+        "--shrink",
+        "1",
+        "-q",
+    ]);
+    json(&o);
+    let text = std::fs::read_to_string(&obj1).unwrap();
+    let vs = coords(&text);
+    assert_eq!(vs.len(), shrunk.len());
+    assert!(vs.iter().flatten().any(|&x| x == 0.0 || x == 1.0));
+    let mut total = 0.0;
+    for l in text.lines().filter_map(|l| l.strip_prefix("f ")) {
+        let ids: Vec<usize> = l.split(' ').map(|x| x.parse().unwrap()).collect();
+        assert_eq!(ids.len(), 3);
+        assert!(ids.iter().all(|&i| (1..=vs.len()).contains(&i)), "{l}");
+        let [a, b, c] = [vs[ids[0] - 1], vs[ids[1] - 1], vs[ids[2] - 1]];
+        total += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
+            / 6.0;
+    }
+    assert!((total - 1.0).abs() < 1e-12, "{total}");
+}
+
+/// `n` pseudo-random 2D points in `[lo, hi]^2`.
+fn random_sites2(n: usize, lo: f64, hi: f64) -> String {
+    let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut next = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        lo + (hi - lo) * (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n).map(|_| format!("{} {}\n", next(), next())).collect()
+}
+
+#[test]
+fn clip_polygon_areas_sum_to_the_polygon() {
+    let dir = TempDir::new("clip-2d");
+    // The square [0, 2] x [0, 1], clockwise (either orientation is accepted).
+    let poly = dir.file("square.txt", "# square\n0 0\n0 1\n2 1\n2 0\n");
+    // Some sites outside: their cells may be empty.
+    let sites = dir.file("sites.xy", &random_sites2(300, -0.3, 2.3));
+    let (csv, vtu, obj) = (
+        dir.0.join("c.csv"),
+        dir.0.join("c.vtu"),
+        dir.0.join("c.obj"),
+    );
+    let o = clip(&[
+        "--polygon",
+        s(&poly),
+        "--sites",
+        s(&sites),
+        "--out",
+        s(&csv),
+        "--vtu",
+        s(&vtu),
+        "--obj",
+        s(&obj),
+        "-q",
+    ]);
+    let v = json(&o);
+    assert_eq!(count(&v, "cells"), 300);
+    assert_eq!(count(&v, "dimension"), 2);
+    assert!((float(&v, "domain_volume") - 2.0).abs() < 1e-12, "{v}");
+    assert!((float(&v, "volume") - 2.0).abs() < 1e-12, "{v}");
+    let g_mean = float(&v, "g_mean");
+    assert!(g_mean > 0.08 && g_mean < 0.2, "{v}");
+    let rows = csv_rows(&csv);
+    assert_eq!(rows.len(), 300);
+    let total: f64 = rows.iter().map(|r| r.1).sum();
+    assert!((total - 2.0).abs() < 1e-12, "{total}");
+    let empty: Vec<_> = rows.iter().filter(|r| r.1 == 0.0).collect();
+    assert!(!empty.is_empty(), "some sites are far outside");
+    assert_eq!(empty.len() as u64, count(&v, "empty_cells"));
+    assert!(empty.iter().all(|r| r.4.is_nan()));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.contains(",nan\n"));
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r.0, k);
+        assert_eq!(r.2[2], 0.0);
+        if r.1 > 0.0 {
+            assert!(r.2[0] >= 0.0 && r.2[0] <= 2.0 && r.2[1] >= 0.0 && r.2[1] <= 1.0);
+        }
+    }
+    // One polygon per non-empty cell (a rectangle's cells are convex: one loop each).
+    let nonempty = 300 - empty.len();
+    let xml = std::fs::read_to_string(&vtu).unwrap();
+    assert_eq!(vtu_array(&xml, "types"), vec![7.0; nonempty]);
+    assert!(vtu_array(&xml, "Points").chunks(3).all(|p| p[2] == 0.0));
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("g cell_")).count(),
+        nonempty
+    );
+    assert_eq!(
+        text.lines().filter(|l| l.starts_with("f ")).count(),
+        nonempty
+    );
+}
+
+#[test]
+fn clip_does_not_depend_on_threads_and_flips_an_inward_mesh() {
+    let dir = TempDir::new("clip-threads");
+    let mesh = dir.file("inward.obj", &cube_obj(true, false));
+    // Small input: the Delaunay triangulation inside runs sequentially; with its parallel
+    // insertion (rounds of 4096 points per thread and more) the last bits of the moments can
+    // differ between runs.
+    let pts = cube_and_interior(300);
+    let sites = dir.file("pts.xyz", &pts);
+    let (a, b) = (dir.0.join("a.csv"), dir.0.join("b.csv"));
+    let o = clip(&[
+        "--mesh",
+        s(&mesh),
+        "--sites",
+        s(&sites),
+        "-o",
+        s(&a),
+        "--threads",
+        "1",
+    ]);
+    let v = json(&o);
+    assert_eq!(count(&v, "threads"), 1);
+    let err = stderr(&o);
+    assert!(
+        err.contains("inward.obj") && err.contains("flipped"),
+        "{err}"
+    );
+    assert!((float(&v, "volume") - 1.0).abs() < 1e-12, "{v}");
+    let w = json(&clip(&[
+        "--mesh",
+        s(&mesh),
+        "--sites",
+        s(&sites),
+        "-o",
+        s(&b),
+        "-j",
+        "2",
+        "-q",
+    ]));
+    assert_eq!(count(&w, "threads"), 2);
+    assert_eq!(
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap()
+    );
+    assert_eq!(v["g_mean"], w["g_mean"]);
+}
+
+#[test]
+fn clip_bad_sites_exit_2_naming_the_line() {
+    let dir = TempDir::new("clip-bad-sites");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let poly = dir.file("square.txt", "0 0\n1 0\n1 1\n0 1\n");
+    let good3 = "# sites\n0.5 0.5 0.5\n\n0.25 0.25 0.25\n";
+    let good2 = "# sites\n0.5 0.5\n\n0.25 0.25\n";
+    for (shape, name, text, words) in [
+        (
+            &mesh,
+            "word.xyz",
+            format!("{good3}0.1 0.x 0.3\n"),
+            &["word.xyz:5:", "'0.x' is not a number"][..],
+        ),
+        (
+            &mesh,
+            "flat.xyz",
+            format!("{good3}0.1 0.2\n"),
+            &["flat.xyz:5:", "expected 3 coordinates, found 2"][..],
+        ),
+        (
+            &mesh,
+            "big.xyz",
+            format!("{good3}0.1 0.2 1e300\n"),
+            &["big.xyz:5:", "z coordinate", "range"][..],
+        ),
+        (
+            &mesh,
+            "none.xyz",
+            "# nothing\n\n".to_string(),
+            &["none.xyz", "no sites"][..],
+        ),
+        (
+            &poly,
+            "three.xy",
+            format!("{good2}0.1 0.2 0.3\n"),
+            &["three.xy:5:", "expected 2 coordinates, found 3"][..],
+        ),
+        (
+            &poly,
+            "nan.xy",
+            format!("{good2}\n0.1 nan\n"),
+            &["nan.xy:6:", "y coordinate is NaN"][..],
+        ),
+        (
+            &poly,
+            "tiny.xy",
+            format!("{good2}1e-300 0.5\n"),
+            &["tiny.xy:5:", "x coordinate"][..],
+        ),
+    ] {
+        let sites = dir.file(name, &text);
+        let out = dir.0.join(format!("{name}.csv"));
+        let flag = if shape == &mesh {
+            "--mesh"
+        } else {
+            "--polygon"
+        };
+        let o = clip(&[flag, s(shape), "--sites", s(&sites), "--out", s(&out)]);
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert!(stdout(&o).is_empty());
+        assert!(!out.exists(), "{name}: no output for bad input");
+        let err = stderr(&o);
+        for w in words {
+            assert!(err.contains(w), "{name}: {w:?} not in {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn clip_bad_shapes_exit_2_naming_the_file() {
+    let dir = TempDir::new("clip-bad-shape");
+    let sites3 = dir.file("s.xyz", "0.5 0.5 0.5\n");
+    let sites2 = dir.file("s.xy", "0.5 0.5\n");
+    let missing = dir.0.join("missing.obj");
+    let open = dir.file("open.obj", &cube_obj(false, true));
+    let missing_poly = dir.0.join("missing.txt");
+    let bowtie = dir.file("bowtie.txt", "0 0\n1 1\n1 0\n0 1\n");
+    let bad_line = dir.file("bad.txt", "0 0\n1 0\n1 one\n");
+    for (flag, shape, sites, words) in [
+        (
+            "--mesh",
+            &missing,
+            &sites3,
+            &["cannot read", "missing.obj"][..],
+        ),
+        ("--mesh", &open, &sites3, &["open.obj", "not closed"][..]),
+        (
+            "--polygon",
+            &missing_poly,
+            &sites2,
+            &["cannot read", "missing.txt"][..],
+        ),
+        (
+            "--polygon",
+            &bowtie,
+            &sites2,
+            &["bowtie.txt", "intersect"][..],
+        ),
+        ("--polygon", &bad_line, &sites2, &["bad.txt:3:"][..]),
+    ] {
+        let o = clip(&[flag, s(shape), "--sites", s(sites)]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}: {}",
+            shape.display(),
+            stderr(&o)
+        );
+        assert!(stdout(&o).is_empty());
+        let err = stderr(&o);
+        for w in words {
+            assert!(err.contains(w), "{w:?} not in {err}");
+        }
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
+fn clip_usage_errors_exit_2_and_write_failure_exits_1() {
+    let dir = TempDir::new("clip-usage");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let poly = dir.file("square.txt", "0 0\n1 0\n1 1\n0 1\n");
+    let sites = dir.file("s.xyz", "0.5 0.5 0.5\n");
+    let obj = dir.0.join("c.obj");
+    let (m, p, st, o) = (s(&mesh), s(&poly), s(&sites), s(&obj));
+    for args in [
+        &["clip"][..],
+        &["clip", "--sites", st][..],
+        &["clip", "--mesh", m, "--polygon", p, "--sites", st][..],
+        &["clip", "--mesh", m][..],
+        &[
+            "clip", "--mesh", m, "--sites", st, "--obj", o, "--shrink", "0",
+        ][..],
+        &[
+            "clip", "--mesh", m, "--sites", st, "--obj", o, "--shrink", "1.5",
+        ][..],
+        &[
+            "clip", "--mesh", m, "--sites", st, "--obj", o, "--shrink", "-0.5",
+        ][..],
+        &[
+            "clip", "--mesh", m, "--sites", st, "--obj", o, "--shrink", "nan",
+        ][..],
+        &["clip", "--mesh", m, "--sites", st, "--shrink", "0.5"][..],
+        &["clip", "--mesh", m, "--sites", st, "--threads", "x"][..],
+    ] {
+        let out = vcvt(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(stdout(&out).is_empty());
+        assert!(!obj.exists(), "{args:?}");
+    }
+    let out = vcvt(&[
+        "clip", "--mesh", m, "--sites", st, "--obj", o, "--shrink", "0",
+    ]);
+    assert!(stderr(&out).contains("--shrink"), "{}", stderr(&out));
+    // An output that cannot be written: status 1, naming it.
+    let bad = dir.0.join("no-such-dir").join("c.vtu");
+    let out = clip(&["--mesh", m, "--sites", st, "--vtu", s(&bad)]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stdout(&out).is_empty());
+    assert!(stderr(&out).contains("cannot write") && stderr(&out).contains("c.vtu"));
+    // A site outside the cube whose cell misses it and a repeated site: empty cells; the
+    // site inside owns the whole cube. --shrink 1 is accepted.
+    let far = dir.file("far.xyz", "5 5 5\n0.5 0.5 0.5\n5 5 5\n");
+    let v = json(&clip(&[
+        "--mesh",
+        m,
+        "--sites",
+        s(&far),
+        "--obj",
+        o,
+        "--shrink",
+        "1",
+        "-q",
+    ]));
+    assert_eq!(count(&v, "cells"), 3);
+    assert_eq!(count(&v, "duplicate_sites"), 1);
+    assert_eq!(count(&v, "empty_cells"), 2);
+    assert!((float(&v, "volume") - 1.0).abs() < 1e-12);
+    assert!((float(&v, "g_mean") - 1.0 / 12.0).abs() < 1e-12);
+    let text = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(
+        text.lines()
+            .filter(|l| l.starts_with("g "))
+            .collect::<Vec<_>>(),
+        ["g cell_1"]
+    );
+}
+
+#[test]
+fn readme_sample_then_clip_on_the_fixture_cube() {
+    // The README's "main job" commands, on the shipped fixture.
+    let cube = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/cube.obj");
+    let dir = TempDir::new("readme");
+    let sites = dir.0.join("sites.xyz");
+    let csv = dir.0.join("cells.csv");
+    let vtu = dir.0.join("cells.vtu");
+    let v = json(&vcvt(&[
+        "sample",
+        "--mesh",
+        s(&cube),
+        "--n",
+        "1000",
+        "-o",
+        s(&sites),
+        "-q",
+    ]));
+    assert_eq!(count(&v, "points"), 1000);
+    let v = json(&clip(&[
+        "--mesh",
+        s(&cube),
+        "--sites",
+        s(&sites),
+        "--out",
+        s(&csv),
+        "--vtu",
+        s(&vtu),
+        "-q",
+    ]));
+    assert_eq!(count(&v, "cells"), 1000);
+    assert_eq!(count(&v, "empty_cells"), 0);
+    assert!((float(&v, "volume") - 1.0).abs() < 1e-12, "{v}");
+    assert_eq!(float(&v, "domain_volume"), 1.0);
+    let b = count(&v, "boundary_cells");
+    assert!(b > 100 && b < 1000, "{v}");
+    assert_eq!(csv_rows(&csv).len(), 1000);
+    let xml = std::fs::read_to_string(&vtu).unwrap();
+    assert!(xml.contains(r#"NumberOfCells="1000""#));
+}
