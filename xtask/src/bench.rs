@@ -1,6 +1,5 @@
 //! `cargo xtask bench delaunay`: our 3D Delaunay against CGAL's, side by side, same inputs.
 
-use std::error::Error;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -9,10 +8,12 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 use xshell::{cmd, Shell};
 
+use crate::harness::{
+    self, failure_note, fmt_ratio, fmt_s, human, median, num_after, ratio, target, workspace_root,
+    QuietWait, Result, TargetResult,
+};
 use crate::measure::{self, Measured};
 use crate::points;
-
-type Result<T> = std::result::Result<T, Box<dyn Error>>;
 
 /// Options of `cargo xtask bench delaunay`.
 #[derive(Debug, Clone, clap::Args)]
@@ -68,16 +69,6 @@ struct SetSpec {
     stem: String,
     role: Role,
     kind: Kind,
-}
-
-fn human(n: usize) -> String {
-    if n % 1_000_000 == 0 {
-        format!("{}M", n / 1_000_000)
-    } else if n % 1000 == 0 {
-        format!("{}k", n / 1000)
-    } else {
-        n.to_string()
-    }
 }
 
 fn specs(quick: bool) -> Vec<SetSpec> {
@@ -151,15 +142,6 @@ pub struct CgalOut {
     pub invalid: bool,
 }
 
-fn num_after<T: std::str::FromStr>(s: &str, key: &str) -> Option<T> {
-    let i = s.find(key)? + key.len();
-    let rest = &s[i..];
-    let end = rest
-        .find(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))
-        .unwrap_or(rest.len());
-    rest[..end].parse().ok()
-}
-
 /// Parses the stdout of `cgal_delaunay3`.
 pub fn parse_cgal(stdout: &str) -> CgalOut {
     let mut o = CgalOut::default();
@@ -209,16 +191,6 @@ pub fn parse_ours(stdout: &str) -> Option<OursLine> {
         .find_map(|l| serde_json::from_str::<OursLine>(l.trim()).ok())
 }
 
-/// Median (upper median for even counts, as the CGAL program does).
-pub fn median(v: &[f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    Some(s[s.len() / 2])
-}
-
 /// One configuration's result (`None` fields are "n/a").
 #[derive(Debug, Default, Clone, Serialize)]
 struct Timing {
@@ -252,14 +224,6 @@ struct SetResult {
 }
 
 #[derive(Debug, Clone, Serialize)]
-struct TargetResult {
-    target: String,
-    value: Option<f64>,
-    limit: f64,
-    status: &'static str,
-}
-
-#[derive(Debug, Clone, Serialize)]
 struct Report {
     quick: bool,
     runs: usize,
@@ -277,13 +241,6 @@ struct Bins {
     cgal_seq: Option<PathBuf>,
     cgal_tbb: Option<PathBuf>,
     ours: Option<PathBuf>,
-}
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask lives one level below the workspace root")
-        .to_path_buf()
 }
 
 fn newer(src: &Path, bin: &Path) -> bool {
@@ -414,7 +371,7 @@ fn ensure_cgal(sh: &Shell, root: &Path, out: &Path, notes: &mut Vec<String>) -> 
 }
 
 fn build_ours(sh: &Shell, root: &Path, notes: &mut Vec<String>) -> Option<PathBuf> {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let cargo = harness::cargo();
     eprintln!("building vcvt (release) ...");
     if let Err(e) = cmd!(sh, "{cargo} build --release -p vcvt").run() {
         let msg = format!("`cargo build --release -p vcvt` failed ({e}): our columns are n/a");
@@ -422,11 +379,7 @@ fn build_ours(sh: &Shell, root: &Path, notes: &mut Vec<String>) -> Option<PathBu
         notes.push(msg);
         return None;
     }
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .map(|p| if p.is_absolute() { p } else { root.join(p) })
-        .unwrap_or_else(|| root.join("target"));
-    let bin = target.join("release").join("vcvt");
+    let bin = harness::target_dir(root).join("release").join("vcvt");
     if bin.exists() {
         Some(bin)
     } else {
@@ -435,61 +388,10 @@ fn build_ours(sh: &Shell, root: &Path, notes: &mut Vec<String>) -> Option<PathBu
     }
 }
 
-fn first_line(s: &str) -> String {
-    let l = s
-        .lines()
-        .find(|l| !l.trim().is_empty())
-        .unwrap_or("")
-        .trim();
-    if l.chars().count() > 160 {
-        format!("{}...", l.chars().take(160).collect::<String>())
-    } else {
-        l.to_string()
-    }
-}
-
-fn failure_note(m: &Measured, what: &str) -> String {
-    let why = first_line(&m.stderr);
-    if why.is_empty() {
-        format!("{what}: {}", m.describe_exit())
-    } else {
-        format!("{what}: {} ({why})", m.describe_exit())
-    }
-}
-
 struct Ctx<'a> {
     root: &'a Path,
     timeout: Duration,
-    wait: bool,
-    /// Quiet-checks that gave up on a busy machine since the last drain.
-    busy: std::cell::RefCell<Vec<String>>,
-}
-
-impl Ctx<'_> {
-    /// Waits (up to 60 s) for an idle machine before a timed program, when the script exists;
-    /// remembers it when the machine stayed busy.
-    fn wait_quiet(&self, before: &str) {
-        if !self.wait {
-            return;
-        }
-        let script = self.root.join("../shared/anchors/waitquiet.sh");
-        if !script.exists() {
-            return;
-        }
-        let Ok(out) = Command::new("bash").arg(&script).arg("60").output() else {
-            return;
-        };
-        let text = String::from_utf8_lossy(&out.stdout);
-        let line = text.trim();
-        eprintln!("  {line}");
-        if let Some(idle) = num_after::<u32>(line, "idle=") {
-            if idle < 90 {
-                self.busy
-                    .borrow_mut()
-                    .push(format!("machine busy before {before}: {line}"));
-            }
-        }
-    }
+    quiet: QuietWait,
 }
 
 fn run_cgal(
@@ -504,7 +406,7 @@ fn run_cgal(
         runs.to_string(),
         threads.to_string(),
     ];
-    ctx.wait_quiet(&format!("CGAL (threads {threads})"));
+    ctx.quiet.wait(&format!("CGAL (threads {threads})"));
     eprintln!("  $ {} {}", bin.display(), args.join(" "));
     match measure::run(bin, &args, ctx.root, ctx.timeout, true) {
         Ok(m) => {
@@ -528,7 +430,7 @@ fn run_ours(ctx: &Ctx<'_>, bin: &Path, file: &Path, runs: usize, threads: usize)
         threads.to_string(),
     ];
     let mut t = Timing::default();
-    ctx.wait_quiet(&format!("ours (threads {threads})"));
+    ctx.quiet.wait(&format!("ours (threads {threads})"));
     for r in 0..runs {
         eprintln!(
             "  $ {} {}   (run {}/{runs})",
@@ -573,46 +475,13 @@ fn run_ours(ctx: &Ctx<'_>, bin: &Path, file: &Path, runs: usize, threads: usize)
     t
 }
 
-fn fmt_s(v: Option<f64>) -> String {
-    v.map_or_else(|| "n/a".to_string(), |x| format!("{x:.3}"))
-}
-
-fn fmt_ratio(v: Option<f64>) -> String {
-    v.map_or_else(|| "n/a".to_string(), |x| format!("{x:.2}x"))
-}
-
-fn ratio(a: Option<f64>, b: Option<f64>) -> Option<f64> {
-    match (a, b) {
-        (Some(a), Some(b)) if b > 0.0 => Some(a / b),
-        _ => None,
-    }
-}
-
-fn target(name: String, value: Option<f64>, limit: f64) -> TargetResult {
-    let status = match value {
-        None => "n/a",
-        Some(v) if v <= limit => "PASS",
-        Some(_) => "FAIL",
-    };
-    TargetResult {
-        target: name,
-        value,
-        limit,
-        status,
-    }
-}
-
 /// Runs the benchmark; prints the table and writes `OUT/delaunay.json`.
 pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
     if args.runs == 0 {
         return Err("--runs must be at least 1".into());
     }
     let root = workspace_root();
-    let out = if args.out.is_absolute() {
-        args.out.clone()
-    } else {
-        root.join(&args.out)
-    };
+    let out = harness::under_root(&root, &args.out);
     let pts_dir = out.join("points");
     std::fs::create_dir_all(&pts_dir)?;
     let sh = Shell::new()?;
@@ -624,11 +493,7 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
 
     let mut bins = ensure_cgal(&sh, &root, &out, &mut notes);
     bins.ours = match &args.ours_bin {
-        Some(b) => Some(if b.is_absolute() {
-            b.clone()
-        } else {
-            root.join(b)
-        }),
+        Some(b) => Some(harness::under_root(&root, b)),
         None => build_ours(&sh, &root, &mut notes),
     };
 
@@ -643,8 +508,7 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
     let ctx = Ctx {
         root: &root,
         timeout: Duration::from_secs(args.timeout_s),
-        wait: !args.no_wait,
-        busy: Default::default(),
+        quiet: QuietWait::new(&root, !args.no_wait),
     };
     let mut results = Vec::new();
     let mut cgal_version = None;
@@ -761,7 +625,7 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
                 }
             }
         }
-        checks.append(&mut ctx.busy.borrow_mut());
+        checks.extend(ctx.quiet.take_busy());
         for c in &checks {
             eprintln!("  check: {c}");
         }
@@ -857,10 +721,10 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
         "ours-seq/CGAL-seq".to_string(),
         "ours-par/CGAL-seq".to_string(),
     ];
-    let rows: Vec<[String; 8]> = results
+    let rows: Vec<Vec<String>> = results
         .iter()
         .map(|r| {
-            [
+            vec![
                 r.name.clone(),
                 r.n.to_string(),
                 fmt_s(r.cgal_seq.median_s),
@@ -872,43 +736,7 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
             ]
         })
         .collect();
-    let mut w = [0usize; 8];
-    for row in std::iter::once(&header).chain(rows.iter()) {
-        for (i, c) in row.iter().enumerate() {
-            w[i] = w[i].max(c.len());
-        }
-    }
-    let line = |s: &mut String, row: &[String; 8]| {
-        let cells: Vec<String> = row
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                if i == 0 {
-                    format!("{c:<width$}", width = w[i])
-                } else {
-                    format!("{c:>width$}", width = w[i])
-                }
-            })
-            .collect();
-        let _ = writeln!(s, "| {} |", cells.join(" | "));
-    };
-    line(&mut s, &header);
-    let _ = writeln!(
-        s,
-        "|{}|",
-        w.iter()
-            .enumerate()
-            .map(|(i, &x)| if i == 0 {
-                format!(":{}", "-".repeat(x + 1))
-            } else {
-                format!("{}:", "-".repeat(x + 1))
-            })
-            .collect::<Vec<_>>()
-            .join("|")
-    );
-    for r in &rows {
-        line(&mut s, r);
-    }
+    s.push_str(&harness::markdown_table(&header, &rows));
     let _ = writeln!(s);
     for r in &results {
         let cs = |t: &Timing| t.tets.map_or("n/a".to_string(), |x| x.to_string());
@@ -955,18 +783,7 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
             let _ = writeln!(s, "  {what:<9} {v}");
         }
     }
-    let _ = writeln!(s, "\ntargets:");
-    for t in &targets {
-        let v = match t.value {
-            Some(v) => format!("{v:.2}"),
-            None => "n/a".to_string(),
-        };
-        let _ = writeln!(
-            s,
-            "  {:<4}  {}  (value {v}, limit {})",
-            t.status, t.target, t.limit
-        );
-    }
+    s.push_str(&harness::format_targets(&targets));
     for n in &notes {
         let _ = writeln!(s, "note: {n}");
     }
@@ -1027,18 +844,6 @@ RESULT cgal_par2 N=100000 median=0.4681
         assert!(parse_ours("").is_none());
         assert!(parse_ours("{\"points\": 3}\n").is_none());
         assert!(parse_ours("not json\n").is_none());
-    }
-
-    #[test]
-    fn medians_and_targets() {
-        assert_eq!(median(&[3.0, 1.0, 2.0]), Some(2.0));
-        assert_eq!(median(&[1.0, 2.0]), Some(2.0));
-        assert_eq!(median(&[]), None);
-        assert_eq!(target("t".into(), Some(0.5), 0.6).status, "PASS");
-        assert_eq!(target("t".into(), Some(0.7), 0.6).status, "FAIL");
-        assert_eq!(target("t".into(), None, 0.6).status, "n/a");
-        assert_eq!(ratio(Some(1.0), None), None);
-        assert_eq!(ratio(Some(1.0), Some(2.0)), Some(0.5));
     }
 
     #[test]

@@ -1,7 +1,10 @@
-//! Workspace automation: `cargo xtask bench delaunay` (ours against CGAL, side by side) and
-//! `cargo xtask reproduce <chapter>` (the thesis experiments, to come).
+//! Workspace automation: `cargo xtask bench delaunay` (ours against CGAL, side by side),
+//! `cargo xtask bench clip` (clipped Voronoi cells against the thesis, geogram and
+//! meshless_voronoi) and `cargo xtask reproduce <chapter>` (the thesis experiments, to come).
 
 mod bench;
+mod bench_clip;
+mod harness;
 mod measure;
 mod points;
 
@@ -35,6 +38,9 @@ enum Cmd {
 enum BenchWhat {
     /// 3D Delaunay: `vcvt delaunay` against CGAL's Delaunay_triangulation_3 (seq and TBB).
     Delaunay(bench::DelaunayArgs),
+    /// Clipped Voronoi cells: `voronoi_clip::clip` on the thesis's Table 6.1 models (target:
+    /// 100x its C++/CGAL times), against one geogram Lloyd iteration and meshless_voronoi.
+    Clip(bench_clip::ClipArgs),
 }
 
 /// Chapters whose experiments are planned (they arrive with later issues).
@@ -54,18 +60,25 @@ fn reproduce(chapter: &str) -> ExitCode {
     ExitCode::from(2)
 }
 
+fn exit(r: harness::Result<()>) -> ExitCode {
+    match r {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.cmd {
         Cmd::Bench {
             what: BenchWhat::Delaunay(args),
-        } => match bench::delaunay(&args) {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
-            }
-        },
+        } => exit(bench::delaunay(&args)),
+        Cmd::Bench {
+            what: BenchWhat::Clip(args),
+        } => exit(bench_clip::clip(&args)),
         Cmd::Reproduce { chapter } => reproduce(&chapter),
     }
 }
@@ -86,6 +99,29 @@ mod tests {
             } => {
                 assert!(a.quick);
                 assert_eq!(a.runs, 1);
+                assert_eq!(a.out, std::path::PathBuf::from("bench-out"));
+            }
+            other => panic!("parsed {other:?}"),
+        }
+        let c = Cli::try_parse_from([
+            "xtask",
+            "bench",
+            "clip",
+            "--quick",
+            "--runs",
+            "2",
+            "--only",
+            "ball",
+            "--no-wait",
+        ])
+        .unwrap();
+        match c.cmd {
+            Cmd::Bench {
+                what: BenchWhat::Clip(a),
+            } => {
+                assert!(a.quick && a.no_wait);
+                assert_eq!(a.runs, 2);
+                assert_eq!(a.only, ["ball"]);
                 assert_eq!(a.out, std::path::PathBuf::from("bench-out"));
             }
             other => panic!("parsed {other:?}"),
