@@ -50,9 +50,10 @@ fn main() {
             let dt = t0.elapsed().as_secs_f64();
             let vol: f64 = c.cells.iter().map(|c| c.volume).sum();
             println!(
-                "n={n} time={dt:.3}s volume-1={:.2e} stats={:?}",
+                "n={n} time={dt:.3}s volume-1={:.2e} stats={:?} {:?}",
                 vol - 1.0,
-                c.stats
+                c.stats,
+                c.times
             );
         }
     });

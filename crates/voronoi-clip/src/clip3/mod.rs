@@ -631,19 +631,44 @@ fn emit_piece(t: u32, ids: &[u32; 3], ctx: &CellCtx, poly: &[PV], out: &mut Surf
 struct Star {
     edges: Vec<(u32, u32, u32, u32)>,
     met: Vec<u32>,
+    keyed: Vec<(u128, u32)>,
 }
 
 impl Star {
-    fn build(&mut self, tri: &Triangulation, stars: &Adjacency, i: u32) {
+    /// The edges of cell `i`; with `canonical`, in an order that depends only on the
+    /// triangulation, not on its tetrahedron ids (those depend on the parallel insertion's
+    /// schedule): the summation order, and so the result, is then bitwise reproducible.
+    fn build(&mut self, tri: &Triangulation, stars: &Adjacency, i: u32, canonical: bool) {
         self.edges.clear();
+        if !canonical {
+            for &t in stars.of(i) {
+                for (j, nt, k) in tri.around_edges(t, i) {
+                    self.edges.push((t, nt, j, k));
+                }
+            }
+            return;
+        }
+        // tetrahedra by their other three vertices (sorted), then each one's edges by `j`
+        self.keyed.clear();
         for &t in stars.of(i) {
-            for (j, nt, k) in tri.around_edges(t, i) {
+            let mut v = tri.tet(t);
+            v.sort_unstable();
+            let mut key = 0u128;
+            for &x in &v {
+                if x != i {
+                    key = (key << 32) | x as u128;
+                }
+            }
+            self.keyed.push((key, t));
+        }
+        self.keyed.sort_unstable_by_key(|x| x.0);
+        for &(_, t) in &self.keyed {
+            let mut e = tri.around_edges(t, i);
+            e.sort_unstable_by_key(|x| x.0);
+            for (j, nt, k) in e {
                 self.edges.push((t, nt, j, k));
             }
         }
-        // (j, k) names the edge; tetrahedron ids depend on the parallel insertion's schedule,
-        // so sorting by them keeps the summation order, and the result, bitwise reproducible
-        self.edges.sort_unstable_by_key(|e| (e.2, e.3));
     }
 }
 
@@ -950,7 +975,7 @@ pub fn clip_mesh(
                 }
                 let cr = &crossings[cross_range[i as usize].clone()];
                 let bnd = boundary[i as usize];
-                star.build(&tri, &stars, i);
+                star.build(&tri, &stars, i, true);
                 let mut along: Vec<(f64, i8, VKey, DVec3)> = Vec::new();
                 for &(ta, tb, j, k) in &star.edges {
                     let (a, bb) = (cc[ta as usize], cc[tb as usize]);
@@ -1035,7 +1060,7 @@ pub fn clip_mesh(
                 area += p.area;
             }
             let cr = &crossings[cross_range[i as usize].clone()];
-            star.build(&tri, &stars, i);
+            star.build(&tri, &stars, i, true);
             star.met.clear();
             for &(ta, tb, j, k) in &star.edges {
                 let o = (xi + pts[j as usize]) * 0.5 - xi;
@@ -1222,7 +1247,7 @@ fn process_boundary(
     let mut stack = vec![b];
     processed[b as usize] = true;
     while let Some(c) = stack.pop() {
-        star.build(tri, stars, c);
+        star.build(tri, stars, c, false);
         for &(t, nt, j, _) in &star.edges {
             let settled = processed[j as usize] && (j >= n_real || !boundary[j as usize]);
             let cj = cell_chi[j as usize];
