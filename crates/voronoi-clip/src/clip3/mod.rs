@@ -802,7 +802,7 @@ pub fn clip_mesh(
         .collect();
     let (tri_order, tri_keys) = spatial_order(&hilbert, &centroids);
     // small chunks: a few large triangles (a box) may each meet thousands of cells
-    let chunk = (triangles.len() / (64 * rayon::current_num_threads())).clamp(1, 256);
+    let chunk = (triangles.len() / (16 * rayon::current_num_threads())).clamp(1, 256);
     let outs: Vec<Result<SurfOut, ClipError>> = tri_order
         .par_chunks(chunk)
         .enumerate()
