@@ -445,3 +445,17 @@ fn thin_sliver_meshes() {
         total(&c)
     );
 }
+
+#[test]
+fn an_open_surface_is_an_error_not_a_panic() {
+    let (v, mut t) = icosphere(2);
+    t.truncate(t.len() - 3); // three triangles missing: a hole
+    let mut r = Rng(3);
+    let sites: Vec<DVec3> = (0..500)
+        .map(|_| DVec3::new(r.f(), r.f(), r.f()) * 2.0 - DVec3::ONE)
+        .collect();
+    match clip_mesh(&v, &t, &sites, &ClipOptions::default()) {
+        Err(voronoi_clip::ClipError::NotClosed { site }) => assert!((site as usize) < sites.len()),
+        other => panic!("expected NotClosed, got {:?}", other.map(|c| c.stats)),
+    }
+}

@@ -632,6 +632,7 @@ struct Star {
     edges: Vec<(u32, u32, u32, u32)>,
     met: Vec<u32>,
     keyed: Vec<(u128, u32)>,
+    local: Vec<(u32, u32, i32)>,
 }
 
 impl Star {
@@ -898,7 +899,25 @@ pub fn clip_mesh(
             queue.push(g);
         }
     }
-    let mut star = Star::default();
+    // errors name the input index of the site
+    let ext_err = |e: ClipError| match e {
+        ClipError::NotClosed { site } if site < n_real => ClipError::NotClosed {
+            site: order[site as usize],
+        },
+        e => e,
+    };
+    // the expensive part (stars and crossing lookups) in parallel, per boundary cell
+    let rel: Vec<Relative> = (0..n_real)
+        .into_par_iter()
+        .map_init(Star::default, |star, c| {
+            if !boundary[c as usize] {
+                return Ok(Relative::default());
+            }
+            let cr = &crossings[cross_range[c as usize].clone()];
+            relative_flags(star, &tri, &stars, c, cr).map_err(|_| ClipError::NotClosed { site: c })
+        })
+        .collect::<Result<_, _>>()
+        .map_err(ext_err)?;
     let mut head = 0;
     while head < queue.len() {
         let c = queue[head];
@@ -918,18 +937,15 @@ pub fn clip_mesh(
             }
             process_boundary(
                 nb,
-                &tri,
-                &stars,
-                &mut star,
-                &crossings,
-                &cross_range,
+                &rel,
                 &boundary,
                 &mut chi,
                 &mut cell_chi,
                 &mut processed,
                 &mut queue,
                 n_real,
-            )?;
+            )
+            .map_err(ext_err)?;
         }
     }
 
@@ -1225,18 +1241,98 @@ fn ranges(n: usize, keys: impl Iterator<Item = u32>) -> Vec<std::ops::Range<usiz
     r
 }
 
-/// Processes boundary cell `b`: seeds the flags of its vertices shared with processed cells
-/// that meet no triangle, carries them along its edges, then settles its unprocessed
-/// neighbours that meet no triangle (from a shared vertex) and queues everything it settled;
-/// boundary neighbours are processed the same way, depth first.
+/// The inside flags of one boundary cell's vertices relative to one of them, computed
+/// independently of every other cell (so in parallel): `offs` holds each tetrahedron of the
+/// star with the sum of the crossing jumps from the reference to it, and `nbr` one tetrahedron
+/// of the star containing each Delaunay neighbour.
+#[derive(Clone, Debug, Default)]
+struct Relative {
+    offs: Vec<(u32, i32)>,
+    nbr: Vec<(u32, u32)>,
+}
+
+impl Relative {
+    /// `offs` is sorted by tetrahedron id.
+    fn off(&self, t: u32) -> Option<i32> {
+        self.offs
+            .binary_search_by_key(&t, |x| x.0)
+            .ok()
+            .map(|k| self.offs[k].1)
+    }
+}
+
+/// [`Relative`] of boundary cell `c`; `Err` when two paths around the cell disagree (the
+/// surface is not closed).
+fn relative_flags(
+    star: &mut Star,
+    tri: &Triangulation,
+    stars: &Adjacency,
+    c: u32,
+    cr: &[Crossing],
+) -> Result<Relative, ()> {
+    star.build(tri, stars, c, false);
+    let tets = stars.of(c); // sorted
+    let local = |t: u32| tets.binary_search(&t).expect("edge ends are in the star") as u32;
+    // each edge once: local ends and its jump sum
+    star.local.clear();
+    for &(t, nt, j, k) in &star.edges {
+        let jumps: i32 = crossings_on(cr, j, k).map(|(_, s)| s as i32).sum();
+        star.local.push((local(t), local(nt), jumps));
+    }
+    const UNSET: i32 = i32::MIN;
+    let mut off = vec![UNSET; tets.len()];
+    if !off.is_empty() {
+        off[0] = 0;
+    }
+    loop {
+        let mut changed = false;
+        let mut unknown = false;
+        for &(a, b, jumps) in &star.local {
+            let (oa, ob) = (off[a as usize], off[b as usize]);
+            match (oa != UNSET, ob != UNSET) {
+                (true, true) => {
+                    if ob != oa + jumps {
+                        return Err(());
+                    }
+                }
+                (true, false) => {
+                    off[b as usize] = oa + jumps;
+                    changed = true;
+                }
+                (false, true) => {
+                    off[a as usize] = ob - jumps;
+                    changed = true;
+                }
+                (false, false) => unknown = true,
+            }
+        }
+        if !unknown {
+            break;
+        }
+        if !changed {
+            return Err(());
+        }
+    }
+    let mut rel = Relative {
+        offs: tets.iter().copied().zip(off).collect(),
+        nbr: Vec::new(),
+    };
+    for &(t, _, j, _) in &star.edges {
+        if !rel.nbr.iter().any(|x| x.0 == j) {
+            rel.nbr.push((j, t));
+        }
+    }
+    Ok(rel)
+}
+
+/// Processes boundary cell `b` from its precomputed relative flags: the absolute flags come
+/// from one vertex shared with a processed cell (or with a settled neighbour that meets no
+/// triangle); then its unprocessed neighbours are settled (those that meet no triangle, from a
+/// shared vertex) or processed the same way, depth first.
 #[allow(clippy::too_many_arguments)]
 fn process_boundary(
     b: u32,
-    tri: &Triangulation,
-    stars: &Adjacency,
-    star: &mut Star,
-    crossings: &[Crossing],
-    cross_range: &[std::ops::Range<usize>],
+    rel: &[Relative],
     boundary: &[bool],
     chi: &mut [i8],
     cell_chi: &mut [i8],
@@ -1247,24 +1343,47 @@ fn process_boundary(
     let mut stack = vec![b];
     processed[b as usize] = true;
     while let Some(c) = stack.pop() {
-        star.build(tri, stars, c, false);
-        for &(t, nt, j, _) in &star.edges {
-            let settled = processed[j as usize] && (j >= n_real || !boundary[j as usize]);
-            let cj = cell_chi[j as usize];
-            if settled && cj >= 0 {
-                for x in [t, nt] {
-                    let y = &mut chi[x as usize];
-                    if *y >= 0 && *y != cj {
-                        return Err(ClipError::NotClosed { site: c });
-                    }
-                    *y = cj;
+        let r = &rel[c as usize];
+        let err = || ClipError::NotClosed { site: c };
+        let settled = |j: u32, processed: &[bool]| {
+            processed[j as usize] && (j >= n_real || !boundary[j as usize])
+        };
+        // the base: a vertex whose flag is known
+        let mut base = None;
+        for &(t, off) in &r.offs {
+            if chi[t as usize] >= 0 {
+                base = Some(chi[t as usize] as i32 - off);
+                break;
+            }
+        }
+        if base.is_none() {
+            for &(j, t) in &r.nbr {
+                if settled(j, processed) && cell_chi[j as usize] >= 0 {
+                    base = Some(cell_chi[j as usize] as i32 - r.off(t).ok_or_else(err)?);
+                    break;
                 }
             }
         }
-        let cr = &crossings[cross_range[c as usize].clone()];
-        propagate(star, cr, chi).map_err(|_| ClipError::NotClosed { site: c })?;
+        let base = base.ok_or_else(err)?;
+        for &(t, off) in &r.offs {
+            let v = base + off;
+            if !(0..=1).contains(&v) {
+                return Err(err());
+            }
+            let y = &mut chi[t as usize];
+            if *y >= 0 && *y as i32 != v {
+                return Err(err());
+            }
+            *y = v as i8;
+        }
         queue.push(c);
-        for &(t, _, j, _) in &star.edges {
+        for &(j, t) in &r.nbr {
+            if settled(j, processed) {
+                if cell_chi[j as usize] >= 0 && cell_chi[j as usize] != chi[t as usize] {
+                    return Err(err());
+                }
+                continue;
+            }
             if processed[j as usize] || j >= n_real {
                 continue;
             }
@@ -1278,45 +1397,4 @@ fn process_boundary(
         }
     }
     Ok(())
-}
-
-/// Carries the inside flags along the edges of one boundary cell from its known vertices,
-/// toggling at the crossings; `Err` when two paths disagree or a flag leaves {0, 1} (the
-/// surface is not closed).
-fn propagate(star: &Star, cr: &[Crossing], chi: &mut [i8]) -> Result<(), ()> {
-    loop {
-        let mut changed = false;
-        let mut unknown = false;
-        for &(t, nt, j, k) in &star.edges {
-            let (a, b) = (chi[t as usize], chi[nt as usize]);
-            if a < 0 && b < 0 {
-                unknown = true;
-                continue;
-            }
-            let jumps: i32 = crossings_on(cr, j, k).map(|(_, s)| s as i32).sum();
-            if a >= 0 {
-                let x = a as i32 + jumps;
-                if !(0..=1).contains(&x) || (b >= 0 && b as i32 != x) {
-                    return Err(());
-                }
-                if b < 0 {
-                    chi[nt as usize] = x as i8;
-                    changed = true;
-                }
-            } else {
-                let x = b as i32 - jumps;
-                if !(0..=1).contains(&x) {
-                    return Err(());
-                }
-                chi[t as usize] = x as i8;
-                changed = true;
-            }
-        }
-        if !unknown {
-            return Ok(());
-        }
-        if !changed {
-            return Err(());
-        }
-    }
 }
