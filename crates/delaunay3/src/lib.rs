@@ -132,6 +132,21 @@ pub struct Adjacency {
 }
 
 impl Adjacency {
+    /// Concatenates per-block lists (`(entries, lengths)` of consecutive vertices) of `n`
+    /// vertices in all.
+    fn from_blocks(n: usize, parts: Vec<(Vec<u32>, Vec<u32>)>) -> Adjacency {
+        let mut offsets = Vec::with_capacity(n + 1);
+        offsets.push(0u32);
+        let mut neighbors = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
+        for (nbrs, lens) in parts {
+            neighbors.extend_from_slice(&nbrs);
+            for l in lens {
+                offsets.push(offsets.last().unwrap() + l);
+            }
+        }
+        Adjacency { offsets, neighbors }
+    }
+
     /// The Delaunay neighbours of vertex `v`.
     pub fn of(&self, v: u32) -> &[u32] {
         &self.neighbors[self.offsets[v as usize] as usize..self.offsets[v as usize + 1] as usize]
@@ -792,16 +807,7 @@ impl Triangulation {
                 (nbrs, lens)
             })
             .collect();
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0u32);
-        let mut neighbors = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
-        for (nbrs, lens) in parts {
-            neighbors.extend_from_slice(&nbrs);
-            for l in lens {
-                offsets.push(offsets.last().unwrap() + l);
-            }
-        }
-        Adjacency { offsets, neighbors }
+        Adjacency::from_blocks(n, parts)
     }
 
     /// For every vertex, its incident tetrahedra (finite and infinite), in increasing id, as
@@ -893,16 +899,7 @@ impl Triangulation {
                 (nbrs, lens)
             })
             .collect();
-        let mut offsets = Vec::with_capacity(n + 1);
-        offsets.push(0u32);
-        let mut neighbors = Vec::with_capacity(parts.iter().map(|p| p.0.len()).sum());
-        for (nbrs, lens) in parts {
-            neighbors.extend_from_slice(&nbrs);
-            for l in lens {
-                offsets.push(offsets.last().unwrap() + l);
-            }
-        }
-        Adjacency { offsets, neighbors }
+        Adjacency::from_blocks(n, parts)
     }
 
     /// Every finite Delaunay edge once, as `[a, b]` with `a < b`, sorted.

@@ -15,21 +15,8 @@ fn main() {
         (s >> 11) as f64 / (1u64 << 53) as f64
     };
     let sites: Vec<DVec3> = (0..n).map(|_| DVec3::new(f(), f(), f())).collect();
-    let v: Vec<DVec3> = (0..8)
-        .map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64))
-        .collect();
-    let quads = [
-        [0, 2, 3, 1],
-        [4, 5, 7, 6],
-        [0, 1, 5, 4],
-        [2, 6, 7, 3],
-        [0, 4, 6, 2],
-        [1, 3, 7, 5],
-    ];
-    let t: Vec<[u32; 3]> = quads
-        .iter()
-        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
-        .collect();
+    let cube = voronoi_clip::mesh::TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+    let (v, t) = (&cube.vertices, &cube.triangles);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
