@@ -25,8 +25,8 @@ fn main() {
         for _ in 0..3 {
             let t0 = std::time::Instant::now();
             let c = clip_mesh(
-                &v,
-                &t,
+                v,
+                t,
                 &sites,
                 &ClipOptions {
                     threads,
