@@ -636,32 +636,23 @@ struct Star {
 }
 
 impl Star {
-    /// The edges of cell `i`; with `canonical`, in an order that depends only on the
+    /// The edges of cell `i`; with the canonical keys, in an order that depends only on the
     /// triangulation, not on its tetrahedron ids (those depend on the parallel insertion's
     /// schedule): the summation order, and so the result, is then bitwise reproducible.
-    fn build(&mut self, tri: &Triangulation, stars: &Adjacency, i: u32, canonical: bool) {
+    fn build(&mut self, tri: &Triangulation, stars: &Adjacency, i: u32, ckey: Option<&[u128]>) {
         self.edges.clear();
-        if !canonical {
+        let Some(ckey) = ckey else {
             for &t in stars.of(i) {
                 for (j, nt, k) in tri.around_edges(t, i) {
                     self.edges.push((t, nt, j, k));
                 }
             }
             return;
-        }
-        // tetrahedra by their other three vertices (sorted), then each one's edges by `j`
+        };
+        // tetrahedra by their canonical keys, then each one's edges by `j`
         self.keyed.clear();
-        for &t in stars.of(i) {
-            let mut v = tri.tet(t);
-            v.sort_unstable();
-            let mut key = 0u128;
-            for &x in &v {
-                if x != i {
-                    key = (key << 32) | x as u128;
-                }
-            }
-            self.keyed.push((key, t));
-        }
+        self.keyed
+            .extend(stars.of(i).iter().map(|&t| (ckey[t as usize], t)));
         self.keyed.sort_unstable_by_key(|x| x.0);
         for &(_, t) in &self.keyed {
             let mut e = tri.around_edges(t, i);
@@ -867,21 +858,24 @@ pub fn clip_mesh(
     let boundary: Vec<bool> = piece_range.iter().map(|r| !r.is_empty()).collect();
 
     // circumcentres of all finite tetrahedra
-    let cc: Vec<DVec3> = (0..tri.num_tets() as u32)
+    // and each tetrahedron's canonical key (its sorted vertex ids), which orders the stars
+    // independently of the tetrahedron ids
+    let (cc, ckey): (Vec<DVec3>, Vec<u128>) = (0..tri.num_tets() as u32)
         .into_par_iter()
         .map(|t| {
+            let mut v = tri.tet(t);
+            v.sort_unstable();
+            let key = v.iter().fold(0u128, |k, &x| (k << 32) | x as u128);
             if tri.is_infinite(t) {
-                DVec3::NAN
+                (DVec3::NAN, key)
             } else {
                 // from the vertices in id order: a tetrahedron's vertex rotation depends on the
                 // insertion schedule, and the rounding of the formula on the rotation
-                let mut v = tri.tet(t);
-                v.sort_unstable();
                 let [a, b, c, d] = v.map(|v| pts[v as usize]);
-                delaunay3::circumcenter(a, b, c, d)
+                (delaunay3::circumcenter(a, b, c, d), key)
             }
         })
-        .collect();
+        .unzip();
 
     let t_surface = t_start.elapsed().as_secs_f64();
     // --- 2. inside flags of the Voronoi vertices. Breadth-first over the cells from the
@@ -991,7 +985,7 @@ pub fn clip_mesh(
                 }
                 let cr = &crossings[cross_range[i as usize].clone()];
                 let bnd = boundary[i as usize];
-                star.build(&tri, &stars, i, true);
+                star.build(&tri, &stars, i, Some(&ckey));
                 let mut along: Vec<(f64, i8, VKey, DVec3)> = Vec::new();
                 for &(ta, tb, j, k) in &star.edges {
                     let (a, bb) = (cc[ta as usize], cc[tb as usize]);
@@ -1076,7 +1070,7 @@ pub fn clip_mesh(
                 area += p.area;
             }
             let cr = &crossings[cross_range[i as usize].clone()];
-            star.build(&tri, &stars, i, true);
+            star.build(&tri, &stars, i, Some(&ckey));
             star.met.clear();
             for &(ta, tb, j, k) in &star.edges {
                 let o = (xi + pts[j as usize]) * 0.5 - xi;
@@ -1270,7 +1264,7 @@ fn relative_flags(
     c: u32,
     cr: &[Crossing],
 ) -> Result<Relative, ()> {
-    star.build(tri, stars, c, false);
+    star.build(tri, stars, c, None);
     let tets = stars.of(c); // sorted
     let local = |t: u32| tets.binary_search(&t).expect("edge ends are in the star") as u32;
     // each edge once: local ends and its jump sum
