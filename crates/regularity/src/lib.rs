@@ -104,12 +104,15 @@ impl Moments3 {
     /// `s = a + b + c` (the exact moments of a simplex with a vertex at the origin).
     #[inline(always)]
     pub fn add_tet(&mut self, a: DVec3, b: DVec3, c: DVec3) {
-        let v = a.dot(b.cross(c)) / 6.0;
+        // multiplications by constant reciprocals instead of divisions (the divisions were a
+        // quarter of the time of a cell's moment sum)
+        let d = a.dot(b.cross(c));
+        let v = d * (1.0 / 6.0);
         let s = a + b + c;
         self.volume += v;
-        self.first += s * (v / 4.0);
+        self.first += s * (d * (1.0 / 24.0));
         // the six distinct entries of the symmetric sum, then scaled once
-        let k = v / 20.0;
+        let k = d * (1.0 / 120.0);
         let sq = (a * a + b * b + c * c + s * s) * k;
         let xy = (a.x * a.y + b.x * b.y + c.x * c.y + s.x * s.y) * k;
         let xz = (a.x * a.z + b.x * b.z + c.x * c.z + s.x * s.z) * k;
