@@ -311,6 +311,13 @@ fn arb_convex_polygon() -> impl Strategy<Value = Vec<DVec2>> {
                 .collect()
         })
         .prop_filter("at least a triangle", |p: &Vec<DVec2>| p.len() >= 3)
+        // a sliver (three nearly collinear points of the ellipse) has a central second moment
+        // that cancels down to ~1e-10 relative: keep polygons of at least 5 % of the ellipse
+        .prop_filter("not a sliver", |p: &Vec<DVec2>| {
+            let m = polygon_moments(p, DVec2::ZERO);
+            let aspect = p.iter().map(|q| q.x.abs()).fold(0.0, f64::max).max(0.2);
+            m.area > 0.05 * std::f64::consts::PI * aspect
+        })
 }
 
 proptest! {
@@ -325,8 +332,10 @@ proptest! {
         let m0 = mesh_moments(&v, &tr, DVec3::ZERO);
         let w: Vec<DVec3> = v.iter().map(|&p| q * p * s + t).collect();
         let m1 = mesh_moments(&w, &tr, t + apex * s);
-        prop_assert!(rel(m1.volume, m0.volume * s * s * s) < 1e-13);
-        prop_assert!(rel(m1.g(), m0.g()) < 1e-12, "{} vs {}", m1.g(), m0.g());
+        // the transformed vertices are rounded at the scale of |t|, the object has size s
+        let cond = 1.0 + t.length() / s;
+        prop_assert!(rel(m1.volume, m0.volume * s * s * s) < 1e-13 * cond);
+        prop_assert!(rel(m1.g(), m0.g()) < 1e-12 * cond, "{} vs {}", m1.g(), m0.g());
         let c1 = m1.centroid() + t + apex * s;
         let c0 = q * m0.centroid() * s + t;
         prop_assert!((c1 - c0).length() < 1e-12 * (1.0 + t.length()));
@@ -341,8 +350,9 @@ proptest! {
         let t = DVec2::new(t.0, t.1);
         let w: Vec<DVec2> = p.iter().map(|&x| DVec2::new(cs * x.x - sn * x.y, sn * x.x + cs * x.y) * s + t).collect();
         let m1 = polygon_moments(&w, t);
-        prop_assert!(rel(m1.area, m0.area * s * s) < 1e-13);
-        prop_assert!(rel(m1.g(), m0.g()) < 1e-12, "{} vs {}", m1.g(), m0.g());
+        let cond = 1.0 + t.length() / s;
+        prop_assert!(rel(m1.area, m0.area * s * s) < 1e-13 * cond);
+        prop_assert!(rel(m1.g(), m0.g()) < 1e-12 * cond, "{} vs {}", m1.g(), m0.g());
         // no planar region beats the disc, G = 1/(4 pi)
         prop_assert!(m1.g() >= 1.0 / (4.0 * std::f64::consts::PI) - 1e-15);
     }
