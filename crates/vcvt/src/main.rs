@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! vcvt delaunay POINTS.xyz [--threads N] [--seed S] [--quiet]
-//! vcvt sample --mesh MESH --n N [--seed S] [-o OUT.xyz] [--quiet]
+//! vcvt sample (--mesh MESH | --polygon POLY) --n N [--seed S] [-o OUT.xyz] [--quiet]
 //! vcvt clip (--mesh MESH | --polygon POLY) --sites S.xyz [--out cells.csv] [--vtu F.vtu]
 //!           [--obj F.obj [--shrink f]] [--threads N] [--quiet]
 //! ```
@@ -110,10 +110,14 @@ struct DelaunayArgs {
 }
 
 #[derive(Args, Debug)]
+#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon"])))]
 struct SampleArgs {
     /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
     #[arg(long, value_name = "FILE")]
-    mesh: PathBuf,
+    mesh: Option<PathBuf>,
+    /// Simple polygon (2D): one `x y` vertex a line; the points are then `x y` lines.
+    #[arg(long, value_name = "FILE")]
+    polygon: Option<PathBuf>,
     /// Number of points.
     #[arg(long = "n", short = 'n', value_name = "N")]
     n: usize,
@@ -293,6 +297,31 @@ struct SampleSummary {
     volume: f64,
 }
 
+/// Loads a polygon file; errors name the file (and the line).
+fn load_polygon(path: &Path) -> Result<Polygon, Failure> {
+    Polygon::load(path).map_err(|e| {
+        Failure::Input(match e {
+            Clip2Error::Io { path, message } => {
+                let reason = match message.rfind(" (os error ") {
+                    Some(k) if message.ends_with(')') => &message[..k],
+                    _ => &message,
+                };
+                format!("cannot read {}: {reason}", path.display())
+            }
+            e => e.to_string(),
+        })
+    })
+}
+
+/// Writes 2D points as `x y` lines (shortest round-trip formatting).
+fn write_points2(out: impl Write, points: &[glam::DVec2]) -> std::io::Result<()> {
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
+    for p in points {
+        writeln!(w, "{:?} {:?}", p.x, p.y)?;
+    }
+    w.flush()
+}
+
 /// Writes points as `x y z` lines (shortest round-trip formatting).
 fn write_points(out: impl Write, points: &[glam::DVec3]) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
@@ -302,13 +331,83 @@ fn write_points(out: impl Write, points: &[glam::DVec3]) -> std::io::Result<()> 
     w.flush()
 }
 
+/// Opens `--out` before the work, so that a bad path fails at once.
+fn create_out(out: &Option<PathBuf>) -> Result<Option<std::fs::File>, Failure> {
+    match out {
+        Some(path) => Ok(Some(std::fs::File::create(path).map_err(|e| {
+            Failure::Other(format!(
+                "cannot write {}: {}",
+                path.display(),
+                io::io_reason(&e)
+            ))
+        })?)),
+        None => Ok(None),
+    }
+}
+
+/// `vcvt sample --polygon`: uniform points in a simple polygon.
+fn sample_polygon(args: &SampleArgs, path: &Path, log: &Log) -> Result<(), Failure> {
+    let polygon = load_polygon(path)?;
+    let area = polygon.area().abs();
+    log.info(&format!(
+        "read {}: {} vertices, area {area:e}",
+        path.display(),
+        polygon.vertices.len()
+    ));
+    let file = create_out(&args.out)?;
+    let t0 = Instant::now();
+    let points = polygon.sample(args.n, args.seed);
+    let seconds = t0.elapsed().as_secs_f64();
+    if points.len() < args.n {
+        return Err(Failure::Other(format!(
+            "{}: found only {} of {} points inside",
+            path.display(),
+            points.len(),
+            args.n
+        )));
+    }
+    log.info(&format!("{} points in {seconds:.3} s", points.len()));
+    let summary = SampleSummary {
+        points: points.len(),
+        seconds,
+        seed: args.seed,
+        volume: area,
+    };
+    match (file, &args.out) {
+        (Some(f), Some(out)) => {
+            write_points2(f, &points).map_err(|e| {
+                Failure::Other(format!(
+                    "cannot write {}: {}",
+                    out.display(),
+                    io::io_reason(&e)
+                ))
+            })?;
+            print_json(&summary)
+        }
+        _ => {
+            write_points2(std::io::stdout().lock(), &points).map_err(|e| {
+                Failure::Other(format!("cannot write to stdout: {}", io::io_reason(&e)))
+            })?;
+            let line = serde_json::to_string(&summary)
+                .map_err(|e| Failure::Other(format!("cannot encode: {e}")))?;
+            eprint_line(&line);
+            Ok(())
+        }
+    }
+}
+
 fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
+    let mesh_path = match (&args.mesh, &args.polygon) {
+        (_, Some(p)) => return sample_polygon(args, p, log),
+        (Some(m), None) => m,
+        (None, None) => unreachable!("clap requires --mesh or --polygon"),
+    };
     let t_load = Instant::now();
-    let (mesh, report) = voronoi_clip::mesh::load_validated(&args.mesh)
-        .map_err(|e| Failure::Input(e.to_string()))?;
+    let (mesh, report) =
+        voronoi_clip::mesh::load_validated(mesh_path).map_err(|e| Failure::Input(e.to_string()))?;
     log.info(&format!(
         "read {}: {} vertices, {} triangles, {} component{}, volume {:e} in {:.3} s",
-        args.mesh.display(),
+        mesh_path.display(),
         mesh.vertices.len(),
         mesh.triangles.len(),
         report.components,
@@ -317,26 +416,16 @@ fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
         t_load.elapsed().as_secs_f64()
     ));
     for w in &report.warnings {
-        log.warn(&format!("{}: {w}", args.mesh.display()));
+        log.warn(&format!("{}: {w}", mesh_path.display()));
     }
-    // Open the output before the work, so that a bad path fails at once.
-    let file = match &args.out {
-        Some(path) => Some(std::fs::File::create(path).map_err(|e| {
-            Failure::Other(format!(
-                "cannot write {}: {}",
-                path.display(),
-                io::io_reason(&e)
-            ))
-        })?),
-        None => None,
-    };
+    let file = create_out(&args.out)?;
     let t0 = Instant::now();
     let points = voronoi_clip::mesh::sample_inside(&mesh, args.n, args.seed);
     let seconds = t0.elapsed().as_secs_f64();
     if points.len() < args.n {
         return Err(Failure::Other(format!(
             "{}: found only {} of {} points inside",
-            args.mesh.display(),
+            mesh_path.display(),
             points.len(),
             args.n
         )));
@@ -676,18 +765,7 @@ fn clip2(
 ) -> Result<ClipSummary, Failure> {
     let info = |msg: String| progress.suspend(|| log.info(&msg));
     progress.phase(format!("loading {}", polygon_path.display()));
-    let polygon = Polygon::load(polygon_path).map_err(|e| {
-        Failure::Input(match e {
-            Clip2Error::Io { path, message } => {
-                let reason = match message.rfind(" (os error ") {
-                    Some(k) if message.ends_with(')') => &message[..k],
-                    _ => &message,
-                };
-                format!("cannot read {}: {reason}", path.display())
-            }
-            e => e.to_string(),
-        })
-    })?;
+    let polygon = load_polygon(polygon_path)?;
     let area = polygon.area();
     info(format!(
         "read {}: {} vertices, area {area:e}",

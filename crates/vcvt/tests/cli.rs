@@ -997,3 +997,44 @@ fn readme_sample_then_clip_on_the_fixture_cube() {
     let xml = std::fs::read_to_string(&vtu).unwrap();
     assert!(xml.contains(r#"NumberOfCells="1000""#));
 }
+
+#[test]
+fn sample_in_a_polygon_then_clip() {
+    let dir = TempDir::new("sample-2d");
+    let poly = dir.file("l.txt", "0 0\n2 0\n2 1\n1 1\n1 2\n0 2\n");
+    let pts = dir.0.join("p.xy");
+    let o = vcvt(&[
+        "sample",
+        "--polygon",
+        s(&poly),
+        "--n",
+        "400",
+        "--seed",
+        "5",
+        "-o",
+        s(&pts),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(count(&v, "points"), 400);
+    assert!((float(&v, "volume") - 3.0).abs() < 1e-12, "{v}");
+    let text = std::fs::read_to_string(&pts).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 400);
+    for l in &lines {
+        let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        assert_eq!(c.len(), 2, "2D points: {l}");
+        assert!(c[0] >= 0.0 && c[1] >= 0.0 && c[0] <= 2.0 && c[1] <= 2.0);
+        assert!(!(c[0] > 1.0 && c[1] > 1.0), "outside the L: {l}");
+    }
+    let o = clip(&["--polygon", s(&poly), "--sites", s(&pts), "-q"]);
+    assert!((float(&json(&o), "volume") - 3.0).abs() < 1e-12);
+    // a missing polygon is bad input naming the file
+    let o = vcvt(&["sample", "--polygon", "/nonexistent/poly.txt", "--n", "3"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("/nonexistent/poly.txt"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -910,3 +910,18 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn polygon_sampling_is_uniform_inside_and_reproducible() {
+    use voronoi_clip::clip2::Polygon;
+    let star = Polygon::star(5, 1.0, 0.382);
+    let a = star.sample(20_000, 3);
+    assert_eq!(a.len(), 20_000);
+    assert!(a.iter().all(|&p| star.contains(p)));
+    assert_eq!(a, star.sample(20_000, 3));
+    assert_ne!(a, star.sample(20_000, 4));
+    // uniform: the fraction in the inner pentagon-ish disc of radius 0.3 matches its area share
+    let inner = a.iter().filter(|p| p.length() < 0.3).count() as f64 / a.len() as f64;
+    let expect = std::f64::consts::PI * 0.09 / star.area().abs();
+    assert!((inner - expect).abs() < 0.02, "{inner} vs {expect}");
+}

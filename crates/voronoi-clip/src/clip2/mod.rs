@@ -377,6 +377,32 @@ impl Polygon {
         })
     }
 
+    /// `n` independent uniform random points inside the polygon: rejection sampling in its
+    /// bounding box with the exact [`Self::contains`], with the same seeded, thread-independent
+    /// block streams as the 3D sampler ([`crate::mesh::sample_inside`]). Empty for `n == 0` or
+    /// a polygon of zero area.
+    pub fn sample(&self, n: usize, seed: u64) -> Vec<DVec2> {
+        let area = self.area().abs();
+        if n == 0 || self.vertices.len() < 3 || area.is_nan() || area <= 0.0 {
+            return Vec::new();
+        }
+        let (mut lo, mut hi) = (self.vertices[0], self.vertices[0]);
+        for &v in &self.vertices {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        let size = hi - lo;
+        let box_area = size.x * size.y;
+        if !(box_area > 0.0 && box_area.is_finite()) {
+            return Vec::new();
+        }
+        crate::mesh::rejection_sample(n, area / box_area, seed, |state| {
+            let u = DVec2::new(crate::mesh::unit_f64(state), crate::mesh::unit_f64(state));
+            let p = lo + size * u;
+            self.contains(p).then_some(p)
+        })
+    }
+
     /// Exactly: is `p` inside the polygon or on its boundary? (Crossing number with the
     /// half-open rule and exact orientation tests; on-boundary points are detected exactly.)
     pub fn contains(&self, p: DVec2) -> bool {

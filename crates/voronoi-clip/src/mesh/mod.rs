@@ -30,6 +30,7 @@ pub use error::{MeshError, ERROR_EXAMPLES};
 pub use inside::Inside;
 pub use intersect::{check_self_intersections, self_intersections};
 pub use sample::sample_inside;
+pub(crate) use sample::{rejection_sample, unit_f64};
 pub use validate::validate;
 
 use glam::DVec3;

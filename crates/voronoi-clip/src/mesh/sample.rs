@@ -23,18 +23,53 @@ fn unit(x: &mut u64) -> f64 {
     (splitmix(x) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// The accepted candidates of block `b`.
-fn block(inside: &Inside, lo: DVec3, size: DVec3, seed: u64, b: u64) -> Vec<DVec3> {
+/// The accepted candidates of block `b`: `BLOCK` draws of `candidate` from the block's own
+/// stream.
+fn block<T>(seed: u64, b: u64, candidate: &(impl Fn(&mut u64) -> Option<T> + Sync)) -> Vec<T> {
     let mut s = seed ^ 0x5851_F42D_4C95_7F2D;
     let mut state = splitmix(&mut s) ^ b.wrapping_mul(0xD1B5_4A32_D192_ED03);
     splitmix(&mut state);
-    (0..BLOCK)
-        .filter_map(|_| {
-            let u = DVec3::new(unit(&mut state), unit(&mut state), unit(&mut state));
-            let p = lo + size * u;
-            inside.contains(p).then_some(p)
-        })
-        .collect()
+    (0..BLOCK).filter_map(|_| candidate(&mut state)).collect()
+}
+
+/// Rejection sampling shared by the 3D and 2D samplers: `n` accepted candidates, drawn in
+/// blocks of 4096 with per-block streams derived from `(seed, block index)`, blocks tested in
+/// parallel and kept in block order (the result does not depend on the number of threads);
+/// gives up after `10^4 n / rate + 10^7` candidates (`rate` the expected acceptance rate).
+pub(crate) fn rejection_sample<T: Send + Copy>(
+    n: usize,
+    rate: f64,
+    seed: u64,
+    candidate: impl Fn(&mut u64) -> Option<T> + Sync,
+) -> Vec<T> {
+    let rate = rate.clamp(1e-12, 1.0);
+    let limit = (1e4 * n as f64 / rate + 1e7) / BLOCK as f64;
+    let mut out: Vec<T> = Vec::with_capacity(n.min(1 << 22));
+    let mut next_block = 0u64;
+    while out.len() < n && (next_block as f64) < limit {
+        let missing = (n - out.len()) as f64;
+        // enough blocks for the missing points, with 10% margin; at least one per thread
+        let want = (missing / (rate * BLOCK as f64) * 1.1).ceil() as u64 + 1;
+        let count = want.max(rayon::current_num_threads() as u64).min(1 << 16);
+        let blocks: Vec<Vec<T>> = (next_block..next_block + count)
+            .into_par_iter()
+            .map(|b| block(seed, b, &candidate))
+            .collect();
+        next_block += count;
+        for pts in blocks {
+            let take = (n - out.len()).min(pts.len());
+            out.extend_from_slice(&pts[..take]);
+            if out.len() == n {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// A uniform `f64` in `[0, 1)` from a sampler stream (for the 2D sampler).
+pub(crate) fn unit_f64(state: &mut u64) -> f64 {
+    unit(state)
 }
 
 /// `n` independent uniform random points inside the volume of `mesh` (a [`validate`]d mesh):
@@ -64,27 +99,9 @@ pub fn sample_inside(mesh: &TriMesh, n: usize, seed: u64) -> Vec<DVec3> {
     if !(box_volume > 0.0 && volume > 0.0 && box_volume.is_finite()) {
         return Vec::new();
     }
-    let rate = (volume / box_volume).clamp(1e-12, 1.0);
-    let limit = (1e4 * n as f64 / rate + 1e7) / BLOCK as f64;
-    let mut out: Vec<DVec3> = Vec::with_capacity(n.min(1 << 22));
-    let mut next_block = 0u64;
-    while out.len() < n && (next_block as f64) < limit {
-        let missing = (n - out.len()) as f64;
-        // enough blocks for the missing points, with 10% margin; at least one per thread
-        let want = (missing / (rate * BLOCK as f64) * 1.1).ceil() as u64 + 1;
-        let count = want.max(rayon::current_num_threads() as u64).min(1 << 16);
-        let blocks: Vec<Vec<DVec3>> = (next_block..next_block + count)
-            .into_par_iter()
-            .map(|b| block(&inside, lo, size, seed, b))
-            .collect();
-        next_block += count;
-        for pts in blocks {
-            let take = (n - out.len()).min(pts.len());
-            out.extend_from_slice(&pts[..take]);
-            if out.len() == n {
-                break;
-            }
-        }
-    }
-    out
+    rejection_sample(n, volume / box_volume, seed, |state| {
+        let u = DVec3::new(unit(state), unit(state), unit(state));
+        let p = lo + size * u;
+        inside.contains(p).then_some(p)
+    })
 }
