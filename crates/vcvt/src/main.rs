@@ -313,22 +313,71 @@ fn load_polygon(path: &Path) -> Result<Polygon, Failure> {
     })
 }
 
-/// Writes 2D points as `x y` lines (shortest round-trip formatting).
-fn write_points2(out: impl Write, points: &[glam::DVec2]) -> std::io::Result<()> {
+/// Writes points as lines of `D` coordinates (shortest round-trip formatting).
+fn write_points<const D: usize>(
+    out: impl Write,
+    points: impl Iterator<Item = [f64; D]>,
+) -> std::io::Result<()> {
     let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
     for p in points {
-        writeln!(w, "{:?} {:?}", p.x, p.y)?;
+        for (k, x) in p.iter().enumerate() {
+            if k > 0 {
+                write!(w, " ")?;
+            }
+            write!(w, "{x:?}")?;
+        }
+        writeln!(w)?;
     }
     w.flush()
 }
 
-/// Writes points as `x y z` lines (shortest round-trip formatting).
-fn write_points(out: impl Write, points: &[glam::DVec3]) -> std::io::Result<()> {
-    let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
-    for p in points {
-        writeln!(w, "{:?} {:?} {:?}", p.x, p.y, p.z)?;
+/// The common tail of `vcvt sample`: checks that all points were found, then writes them to
+/// `--out` (JSON summary on stdout) or to stdout (JSON summary on stderr).
+fn finish_sample<const D: usize>(
+    args: &SampleArgs,
+    shape: &Path,
+    file: Option<std::fs::File>,
+    points: &[[f64; D]],
+    seconds: f64,
+    volume: f64,
+    log: &Log,
+) -> Result<(), Failure> {
+    if points.len() < args.n {
+        return Err(Failure::Other(format!(
+            "{}: found only {} of {} points inside",
+            shape.display(),
+            points.len(),
+            args.n
+        )));
     }
-    w.flush()
+    log.info(&format!("{} points in {seconds:.3} s", points.len()));
+    let summary = SampleSummary {
+        points: points.len(),
+        seconds,
+        seed: args.seed,
+        volume,
+    };
+    match (file, &args.out) {
+        (Some(f), Some(path)) => {
+            write_points(f, points.iter().copied()).map_err(|e| {
+                Failure::Other(format!(
+                    "cannot write {}: {}",
+                    path.display(),
+                    io::io_reason(&e)
+                ))
+            })?;
+            print_json(&summary)
+        }
+        _ => {
+            write_points(std::io::stdout().lock(), points.iter().copied()).map_err(|e| {
+                Failure::Other(format!("cannot write to stdout: {}", io::io_reason(&e)))
+            })?;
+            let line = serde_json::to_string(&summary)
+                .map_err(|e| Failure::Other(format!("cannot encode: {e}")))?;
+            eprint_line(&line);
+            Ok(())
+        }
+    }
 }
 
 /// Opens `--out` before the work, so that a bad path fails at once.
@@ -356,44 +405,13 @@ fn sample_polygon(args: &SampleArgs, path: &Path, log: &Log) -> Result<(), Failu
     ));
     let file = create_out(&args.out)?;
     let t0 = Instant::now();
-    let points = polygon.sample(args.n, args.seed);
+    let points: Vec<[f64; 2]> = polygon
+        .sample(args.n, args.seed)
+        .iter()
+        .map(|p| p.to_array())
+        .collect();
     let seconds = t0.elapsed().as_secs_f64();
-    if points.len() < args.n {
-        return Err(Failure::Other(format!(
-            "{}: found only {} of {} points inside",
-            path.display(),
-            points.len(),
-            args.n
-        )));
-    }
-    log.info(&format!("{} points in {seconds:.3} s", points.len()));
-    let summary = SampleSummary {
-        points: points.len(),
-        seconds,
-        seed: args.seed,
-        volume: area,
-    };
-    match (file, &args.out) {
-        (Some(f), Some(out)) => {
-            write_points2(f, &points).map_err(|e| {
-                Failure::Other(format!(
-                    "cannot write {}: {}",
-                    out.display(),
-                    io::io_reason(&e)
-                ))
-            })?;
-            print_json(&summary)
-        }
-        _ => {
-            write_points2(std::io::stdout().lock(), &points).map_err(|e| {
-                Failure::Other(format!("cannot write to stdout: {}", io::io_reason(&e)))
-            })?;
-            let line = serde_json::to_string(&summary)
-                .map_err(|e| Failure::Other(format!("cannot encode: {e}")))?;
-            eprint_line(&line);
-            Ok(())
-        }
-    }
+    finish_sample(args, path, file, &points, seconds, area, log)
 }
 
 fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
@@ -420,44 +438,12 @@ fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
     }
     let file = create_out(&args.out)?;
     let t0 = Instant::now();
-    let points = voronoi_clip::mesh::sample_inside(&mesh, args.n, args.seed);
+    let points: Vec<[f64; 3]> = voronoi_clip::mesh::sample_inside(&mesh, args.n, args.seed)
+        .iter()
+        .map(|p| p.to_array())
+        .collect();
     let seconds = t0.elapsed().as_secs_f64();
-    if points.len() < args.n {
-        return Err(Failure::Other(format!(
-            "{}: found only {} of {} points inside",
-            mesh_path.display(),
-            points.len(),
-            args.n
-        )));
-    }
-    log.info(&format!("{} points in {seconds:.3} s", points.len()));
-    let summary = SampleSummary {
-        points: points.len(),
-        seconds,
-        seed: args.seed,
-        volume: report.volume,
-    };
-    match (file, &args.out) {
-        (Some(f), Some(path)) => {
-            write_points(f, &points).map_err(|e| {
-                Failure::Other(format!(
-                    "cannot write {}: {}",
-                    path.display(),
-                    io::io_reason(&e)
-                ))
-            })?;
-            print_json(&summary)
-        }
-        _ => {
-            write_points(std::io::stdout().lock(), &points).map_err(|e| {
-                Failure::Other(format!("cannot write to stdout: {}", io::io_reason(&e)))
-            })?;
-            let line = serde_json::to_string(&summary)
-                .map_err(|e| Failure::Other(format!("cannot encode: {e}")))?;
-            eprint_line(&line);
-            Ok(())
-        }
-    }
+    finish_sample(args, mesh_path, file, &points, seconds, report.volume, log)
 }
 
 /// A spinner on stderr naming the phase of a long command; only when stderr is a terminal
