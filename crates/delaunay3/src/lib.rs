@@ -120,6 +120,68 @@ pub struct Duplicate {
     pub of: u32,
 }
 
+/// A set of the few dozen `u32` of one star (tetrahedra or neighbours), kept as the list they
+/// are appended to: open addressing on the stack, and a plain scan of the list beyond `CAP / 2`
+/// entries (very large stars).
+struct SmallSet {
+    slots: [u32; SmallSet::CAP],
+    len: usize,
+}
+
+impl SmallSet {
+    const CAP: usize = 256;
+
+    fn new() -> SmallSet {
+        SmallSet {
+            slots: [u32::MAX; Self::CAP],
+            len: 0,
+        }
+    }
+
+    #[inline]
+    fn home(x: u32) -> usize {
+        (x.wrapping_mul(0x9E37_79B9) >> 24) as usize
+    }
+
+    /// Appends `x` to `list` unless `list[start..]` (the set) has it; `true` when appended.
+    #[inline]
+    fn insert(&mut self, x: u32, list: &mut Vec<u32>, start: usize) -> bool {
+        if self.len >= Self::CAP / 2 {
+            if list[start..].contains(&x) {
+                return false;
+            }
+            list.push(x);
+            return true;
+        }
+        let mut h = Self::home(x);
+        loop {
+            if self.slots[h] == x {
+                return false;
+            }
+            if self.slots[h] == u32::MAX {
+                self.slots[h] = x;
+                self.len += 1;
+                list.push(x);
+                return true;
+            }
+            h = (h + 1) & (Self::CAP - 1);
+        }
+    }
+
+    /// Empties the set; `items` is everything inserted since it was last empty (each
+    /// occupied run is cleared from an item's home slot on).
+    fn clear(&mut self, items: &[u32]) {
+        for &x in items {
+            let mut h = Self::home(x);
+            while self.slots[h] != u32::MAX {
+                self.slots[h] = u32::MAX;
+                h = (h + 1) & (Self::CAP - 1);
+            }
+        }
+        self.len = 0;
+    }
+}
+
 /// Compressed per-vertex lists: the Delaunay graph ([`Triangulation::adjacency`]: the
 /// neighbours of `v` are `neighbors[offsets[v]..offsets[v+1]]`, sorted; duplicates have none),
 /// or the stars ([`Triangulation::stars`]: incident tetrahedra instead of neighbours).
@@ -702,33 +764,8 @@ impl Triangulation {
         };
         // breadth-first over the tetrahedra around v, with a small open-addressing set on the
         // stack (a star has ~27 tetrahedra; a linear `contains` made this quadratic)
-        const CAP: usize = 256;
-        let mut set = [u32::MAX; CAP];
-        let mut in_set = 0usize;
-        let mut insert = |t: u32, out: &mut Vec<u32>| -> bool {
-            if in_set >= CAP / 2 {
-                // very large star: fall back to a scan
-                if out[start..].contains(&t) {
-                    return false;
-                }
-                out.push(t);
-                return true;
-            }
-            let mut h = (t.wrapping_mul(0x9E37_79B9) >> 24) as usize;
-            loop {
-                if set[h] == t {
-                    return false;
-                }
-                if set[h] == u32::MAX {
-                    set[h] = t;
-                    in_set += 1;
-                    out.push(t);
-                    return true;
-                }
-                h = (h + 1) & (CAP - 1);
-            }
-        };
-        insert(t0, out);
+        let mut set = SmallSet::new();
+        set.insert(t0, out, start);
         let mut i = start;
         while i < out.len() {
             let t = out[i];
@@ -739,7 +776,7 @@ impl Triangulation {
                     continue;
                 }
                 let m = self.neighbor(t, f);
-                insert(m, out);
+                set.insert(m, out, start);
             }
         }
     }
@@ -855,44 +892,17 @@ impl Triangulation {
                 // each neighbour appears in several tetrahedra of the star: deduplicate with a
                 // small open-addressing set (cleared through the list of what was inserted),
                 // then sort the ~15 survivors
-                const CAP: usize = 256;
-                let mut set = [u32::MAX; CAP];
+                let mut set = SmallSet::new();
                 for v in lo as u32..hi as u32 {
                     let s = nbrs.len();
                     for &t in stars.of(v) {
                         for &w in &self.tets[t as usize].v {
-                            if w == v || w == INF {
-                                continue;
-                            }
-                            if nbrs.len() - s >= CAP / 2 {
-                                // huge star: plain scan
-                                if !nbrs[s..].contains(&w) {
-                                    nbrs.push(w);
-                                }
-                                continue;
-                            }
-                            let mut h = (w.wrapping_mul(0x9E37_79B9) >> 24) as usize;
-                            loop {
-                                if set[h] == w {
-                                    break;
-                                }
-                                if set[h] == u32::MAX {
-                                    set[h] = w;
-                                    nbrs.push(w);
-                                    break;
-                                }
-                                h = (h + 1) & (CAP - 1);
+                            if w != v && w != INF {
+                                set.insert(w, &mut nbrs, s);
                             }
                         }
                     }
-                    for &w in &nbrs[s..] {
-                        // clear by probing again (entries inserted by this vertex only)
-                        let mut h = (w.wrapping_mul(0x9E37_79B9) >> 24) as usize;
-                        while set[h] != u32::MAX {
-                            set[h] = u32::MAX;
-                            h = (h + 1) & (CAP - 1);
-                        }
-                    }
+                    set.clear(&nbrs[s..]);
                     nbrs[s..].sort_unstable();
                     lens.push((nbrs.len() - s) as u32);
                 }
