@@ -633,6 +633,7 @@ struct Star {
     met: Vec<u32>,
     keyed: Vec<(u128, u32)>,
     local: Vec<(u32, u32, i32)>,
+    off: Vec<i32>,
 }
 
 impl Star {
@@ -764,13 +765,6 @@ pub fn clip_mesh(
     let pts = tri.points();
     let stars = tri.stars();
     let adj = tri.adjacency_from_stars(&stars);
-    let is_dup: Vec<bool> = {
-        let mut d = vec![false; pts.len()];
-        for x in tri.duplicates() {
-            d[x.index as usize] = true;
-        }
-        d
-    };
     // the vertex each site is (itself, or the site it duplicates): walks never start at a
     // duplicate, which has no neighbours
     let canon: Vec<u32> = {
@@ -780,6 +774,7 @@ pub fn clip_mesh(
         }
         c
     };
+    let is_dup = |i: u32| canon[i as usize] != i;
 
     let t_delaunay = t_start.elapsed().as_secs_f64();
     // --- 1. surface pass
@@ -951,7 +946,7 @@ pub fn clip_mesh(
         (0..n_real)
             .into_par_iter()
             .map_init(Star::default, |star, i| {
-                let live = !is_dup[i as usize]
+                let live = !is_dup(i)
                     && processed[i as usize]
                     && (boundary[i as usize] || cell_chi[i as usize] == 1);
                 if !live {
@@ -1056,7 +1051,7 @@ pub fn clip_mesh(
                 boundary: boundary[i as usize],
                 g: f64::NAN,
             };
-            if is_dup[i as usize] || !processed[i as usize] {
+            if is_dup(i) || !processed[i as usize] {
                 return empty;
             }
             if !boundary[i as usize] && cell_chi[i as usize] != 1 {
@@ -1274,7 +1269,9 @@ fn relative_flags(
         star.local.push((local(t), local(nt), jumps));
     }
     const UNSET: i32 = i32::MIN;
-    let mut off = vec![UNSET; tets.len()];
+    let off = &mut star.off;
+    off.clear();
+    off.resize(tets.len(), UNSET);
     if !off.is_empty() {
         off[0] = 0;
     }
@@ -1308,7 +1305,7 @@ fn relative_flags(
         }
     }
     let mut rel = Relative {
-        offs: tets.iter().copied().zip(off).collect(),
+        offs: tets.iter().copied().zip(off.iter().copied()).collect(),
         nbr: Vec::new(),
     };
     for &(t, _, j, _) in &star.edges {
