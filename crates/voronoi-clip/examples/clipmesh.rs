@@ -1,4 +1,5 @@
-//! Times the clip of N sites sampled inside a mesh: `clipmesh MESH.obj N [threads] [runs]`.
+//! Times the clip of N sites sampled inside a mesh: `clipmesh MESH.obj N [threads] [runs]`;
+//! `cube` as the mesh is the unit cube as 12 triangles.
 use voronoi_clip::mesh::{load_validated, sample_inside};
 use voronoi_clip::{clip, ClipOptions};
 
@@ -8,7 +9,11 @@ fn main() {
     let n: usize = a.get(2).map(|s| s.parse().unwrap()).unwrap_or(100_000);
     let threads: usize = a.get(3).map(|s| s.parse().unwrap()).unwrap_or(0);
     let runs: usize = a.get(4).map(|s| s.parse().unwrap()).unwrap_or(3);
-    let (mesh, _) = load_validated(path).unwrap();
+    let mesh = if a[1] == "cube" {
+        voronoi_clip::mesh::TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE)
+    } else {
+        load_validated(path).unwrap().0
+    };
     let sites = sample_inside(&mesh, n, 7);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
