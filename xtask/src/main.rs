@@ -5,6 +5,7 @@
 mod bench;
 mod bench_clip;
 mod bench_cvt;
+mod figures;
 mod harness;
 mod measure;
 mod points;

@@ -1,24 +1,34 @@
-//! `cargo xtask reproduce ch4 [--quick] [--only NAME]`: thesis chapter 4, Tables 4.4-4.6 (the
-//! regularity of CVTs by method) from `xtask/configs/ch4.ron`, our numbers beside the thesis's,
-//! and the claims of 4.2 checked, written to `docs/results/ch4.md`.
+//! `cargo xtask reproduce ch4 [--quick] [--only NAME]`: thesis chapter 4 from
+//! `xtask/configs/ch4.ron`, our numbers beside the thesis's, the claims of 4.2 checked, and the
+//! figures as PNG files, written to `docs/results/ch4.md` and `docs/results/ch4/` (`--quick`:
+//! `target/reproduce/ch4/`).
+//!
+//! - Tables 4.4-4.6 (regularity by method) with Figures 4.5-4.7 (each method's tessellation,
+//!   2D with its G histogram);
+//! - Tables 4.1 and 4.2 (the levels of a hierarchy: sites after each subdivision, sites added
+//!   in boundary cells, criteria) with Figure 4.4 (the levels' tessellations);
+//! - Table 4.3 (the number of subdivisions);
+//! - Table 4.7 (times, standard against hierarchical);
+//! - Figure 4.10 (Gmean and energy against the L-BFGS iterations);
+//! - Figures 4.8 and 4.9 (larger models from `../shared/models`, skipped with a note when
+//!   absent).
 //!
 //! Random methods run `runs` seeds; the run whose Gmean is the median is reported (the thesis
-//! takes the median of 10 random runs). Energies are compared as ratios to the table's first
-//! method, since the thesis's absolute energies depend on its (unstated) scale.
+//! takes the median of 10 random runs) with the median time. Energies are compared as ratios
+//! to the table's first method, since the thesis's absolute energies depend on its (unstated)
+//! scale.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use cvt_opt::{
-    initial_sites, lbfgs, monte_carlo, Domain, Init, MeshDomain, MonteCarlo, PolygonDomain, Stop,
-};
+use cvt_opt::{initial_sites, lbfgs, monte_carlo, Domain, Init, MonteCarlo, Stop};
+use cvt_render::curves::{CurvePlot, Series};
 use hier_cvt::{hierarchical, HierOptions, Start};
 use regularity::Criteria;
 use serde::{Deserialize, Serialize};
-use voronoi_clip::clip2::Polygon;
-use voronoi_clip::mesh::{load_validated, TriMesh};
 
+use crate::figures::{self, Shape};
 use crate::harness::{workspace_root, Result};
 
 #[derive(Debug, Deserialize)]
@@ -29,6 +39,13 @@ struct Config {
     quick_perturbations: usize,
     lattice_levels: u32,
     tables: Vec<TableCfg>,
+    #[serde(default)]
+    levels: Vec<LevelsCfg>,
+    subdivisions: Option<SubdivCfg>,
+    times: Option<TimesCfg>,
+    convergence: Option<ConvCfg>,
+    #[serde(default)]
+    models: Vec<ModelCfg>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -42,6 +59,93 @@ struct TableCfg {
     labels: Vec<String>,
     /// Per method: Gmax, Gmean, Gmedian (x1e-2), Grmse (x1e-3), energy (thesis units).
     thesis: Vec<Vec<f64>>,
+    /// The thesis's figure of these tessellations.
+    figure: String,
+}
+
+/// One hierarchy shown level by level (Tables 4.1, 4.2; Figure 4.4).
+#[derive(Debug, Deserialize)]
+struct LevelsCfg {
+    name: String,
+    title: String,
+    figure: String,
+    shape: String,
+    sites: usize,
+    quick_sites: usize,
+    subdivisions: u32,
+    /// "random" or "lattice".
+    start: String,
+    seed: u64,
+    /// Draw every level (Figure 4.4).
+    pictures: bool,
+    /// The thesis's Table 4.1 row: k_0, then (k_i, b_i - k_i) for i = 1..s.
+    thesis_counts: Vec<usize>,
+    /// The thesis's Table 4.2 per level: Gmax, Gmean, Gmedian (x1e-2), Grmse (x1e-3).
+    #[serde(default)]
+    thesis_criteria: Vec<Vec<f64>>,
+}
+
+/// Table 4.3: the number of subdivisions.
+#[derive(Debug, Deserialize)]
+struct SubdivCfg {
+    name: String,
+    title: String,
+    shape: String,
+    sites: usize,
+    quick_sites: usize,
+    s: Vec<u32>,
+    /// Per s: Gmax, Gmean, Gmedian (x1e-2), Grmse (x1e-4).
+    thesis: Vec<Vec<f64>>,
+}
+
+/// Table 4.7: times.
+#[derive(Debug, Deserialize)]
+struct TimesCfg {
+    name: String,
+    title: String,
+    /// Subdivisions of the hierarchical rows (the thesis: 4, capped by `floor(log_a n)`).
+    subdivisions: u32,
+    rows: Vec<TimeRow>,
+}
+
+#[derive(Debug, Deserialize)]
+struct TimeRow {
+    shape: String,
+    sites: usize,
+    /// `None`: skipped by `--quick`.
+    quick_sites: Option<usize>,
+    /// Runs of each method (default: the config's `runs`).
+    #[serde(default)]
+    runs: Option<usize>,
+    thesis_standard: f64,
+    thesis_hier: f64,
+}
+
+/// Figure 4.10: convergence curves.
+#[derive(Debug, Deserialize)]
+struct ConvCfg {
+    name: String,
+    title: String,
+    shape: String,
+    sites: usize,
+    quick_sites: usize,
+    methods: Vec<String>,
+}
+
+/// Figures 4.8, 4.9: larger models.
+#[derive(Debug, Deserialize)]
+struct ModelCfg {
+    name: String,
+    title: String,
+    model: String,
+    sites: usize,
+    /// `None`: skipped by `--quick`.
+    quick_sites: Option<usize>,
+    methods: Vec<String>,
+    /// Subdivisions of the hierarchical methods (default: the most, or `lattice_levels`).
+    subdivisions: Option<u32>,
+    /// Draw every level of the (first) hierarchical method (Figure 4.8).
+    level_pictures: bool,
 }
 
 /// One method's result.
@@ -68,32 +172,25 @@ const STOP: Stop = Stop {
     rel_error: None,
 };
 
-fn domain(shape: &str, notes: &mut Vec<String>) -> Result<Box<dyn Domain>> {
-    Ok(match shape {
-        "square" => Box::new(PolygonDomain::new(Polygon::try_square(1.0)?)),
-        // the thesis's five-branch star, see `Polygon::star`
-        "star" => Box::new(PolygonDomain::new(Polygon::try_star(5, 1.0, 0.382)?)),
-        "ball" => {
-            let p = workspace_root().join("../shared/models/ball.obj");
-            let mesh = if p.exists() {
-                load_validated(&p)
-                    .map_err(|e| format!("{}: {e}", p.display()))?
-                    .0
-            } else {
-                notes.push(format!(
-                    "{} is absent: the ball is the generated icosphere of the same size \
-                     (TriMesh::icosphere(3, 1.0), 1280 triangles)",
-                    p.display()
-                ));
-                TriMesh::icosphere(3, 1.0)
-            };
-            Box::new(MeshDomain::new(mesh, 0))
-        }
-        other => return Err(format!("ch4.ron: unknown shape {other:?}").into()),
-    })
+/// One run's result.
+#[derive(Debug, Clone)]
+struct RunOut {
+    criteria: Criteria,
+    energy: f64,
+    rel_error: f64,
+    clips: usize,
+    /// Sites obtained (the lattice and Hammersley counts may differ from n).
+    n: usize,
+    /// The final sites, flat.
+    sites: Vec<f64>,
+    /// (iteration, Gmean, energy) of the final L-BFGS run (the last level of a hierarchy).
+    trace: Vec<(f64, f64, f64)>,
+    /// The levels of a hierarchy (empty otherwise).
+    levels: Vec<hier_cvt::Level>,
+    seconds: f64,
 }
 
-/// One run of `method` with `seed`: (final sites' cells criteria, energy, rel. error, clips).
+/// One run of `method` with `seed`; `subdivisions` overrides the hierarchy's depth.
 fn run_method(
     d: &dyn Domain,
     method: &str,
@@ -101,14 +198,23 @@ fn run_method(
     seed: u64,
     cfg: &Config,
     quick: bool,
-) -> Result<(Criteria, f64, f64, usize, usize)> {
+    subdivisions: Option<u32>,
+) -> Result<RunOut> {
+    let t0 = Instant::now();
     let init = |how: Init| -> Result<Vec<f64>> { Ok(initial_sites(d, n, how, seed)?.sites) };
+    let mut trace = Vec::new();
+    let mut record = |p: &cvt_opt::Progress| {
+        trace.push((p.iter as f64, p.g_mean, p.energy));
+        true
+    };
+    let m = d.dim().m() as usize;
+    let mut levels = Vec::new();
     let out = match method {
-        "random" => lbfgs(d, &init(Init::Random)?, STOP, |_| true)?,
-        "hammersley" => lbfgs(d, &init(Init::Hammersley)?, STOP, |_| true)?,
+        "random" => lbfgs(d, &init(Init::Random)?, STOP, &mut record)?,
+        "hammersley" => lbfgs(d, &init(Init::Hammersley)?, STOP, &mut record)?,
         // the hexagonal / BCC lattice with n sites, then L-BFGS (the thesis's (f) / (i): its
         // Gmax shows optimised boundary cells, not the raw clipped lattice)
-        "lattice" => lbfgs(d, &init(Init::Lattice)?, STOP, |_| true)?,
+        "lattice" => lbfgs(d, &init(Init::Lattice)?, STOP, &mut record)?,
         "montecarlo" => {
             let x = init(Init::Random)?;
             let mc = monte_carlo(
@@ -126,18 +232,20 @@ fn run_method(
                 },
                 |_| true,
             )?;
-            let m = d.dim().m() as usize;
             let e_m = regularity::optimal_energy(d.dim(), mc.sites.len() / m, d.volume());
             let gs: Vec<f64> = mc.eval.cells.iter().map(|c| c.g).collect();
-            let c = Criteria::of(&gs, d.dim()).ok_or("no cell")?;
             let e = mc.eval.energy;
-            return Ok((
-                c,
-                e,
-                regularity::relative_error(e, e_m),
-                mc.evals,
-                mc.sites.len() / m,
-            ));
+            return Ok(RunOut {
+                criteria: Criteria::of(&gs, d.dim()).ok_or("no cell")?,
+                energy: e,
+                rel_error: regularity::relative_error(e, e_m),
+                clips: mc.evals,
+                n: mc.sites.len() / m,
+                sites: mc.sites,
+                trace: Vec::new(),
+                levels: Vec::new(),
+                seconds: t0.elapsed().as_secs_f64(),
+            });
         }
         "hier-random" | "hier-lattice" => {
             let (start, s) = if method == "hier-random" {
@@ -145,18 +253,27 @@ fn run_method(
             } else {
                 (Start::Lattice, cfg.lattice_levels)
             };
+            let mut last = usize::MAX;
             let h = hierarchical(
                 d,
                 n,
                 HierOptions {
-                    subdivisions: s,
+                    subdivisions: subdivisions.unwrap_or(s),
                     start,
                     seed,
                     coarse: STOP,
                     last: STOP,
                 },
-                |_, _| true,
+                |level, p| {
+                    if level != last {
+                        trace.clear();
+                        last = level;
+                    }
+                    trace.push((p.iter as f64, p.g_mean, p.energy));
+                    true
+                },
             )?;
+            levels = h.levels;
             let mut o = h.outcome;
             o.progress.evals = h.clips;
             o
@@ -164,138 +281,701 @@ fn run_method(
         other => return Err(format!("ch4.ron: unknown method {other:?}").into()),
     };
     let gs: Vec<f64> = out.eval.cells.iter().map(|c| c.g).collect();
-    let c = Criteria::of(&gs, d.dim()).ok_or("no cell")?;
-    let m = d.dim().m() as usize;
-    Ok((
-        c,
-        out.eval.energy,
-        out.progress.rel_error,
-        out.progress.evals,
-        out.sites.len() / m,
-    ))
+    Ok(RunOut {
+        criteria: Criteria::of(&gs, d.dim()).ok_or("no cell")?,
+        energy: out.eval.energy,
+        rel_error: out.progress.rel_error,
+        clips: out.progress.evals,
+        n: out.sites.len() / m,
+        sites: out.sites,
+        trace,
+        levels,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
 }
 
-/// Runs chapter 4; `only` selects tables by name.
-pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
-    let (cfg_path, cfg): (PathBuf, Config) = crate::reproduce::load_config("ch4.ron")?;
-    let t_all = Instant::now();
-    let mut notes = Vec::new();
-    let mut md = String::new();
-    let mut json = Vec::new();
-    let runs = if quick { cfg.quick_runs } else { cfg.runs }.max(1);
-    let mut results: Vec<(String, Vec<MethodOut>)> = Vec::new();
-    for t in &cfg.tables {
-        if !only.is_empty() && !only.iter().any(|o| o.eq_ignore_ascii_case(&t.name)) {
-            continue;
-        }
-        if t.methods.len() != t.labels.len()
-            || t.methods.len() != t.thesis.len()
-            || t.thesis.iter().any(|r| r.len() != 5)
-        {
-            return Err(format!(
-                "ch4.ron: {}: methods, labels and thesis rows (5 numbers each) differ in length",
-                t.name
-            )
-            .into());
-        }
-        let n = if quick { t.quick_sites } else { t.sites };
-        let d = domain(&t.shape, &mut notes)?;
-        eprintln!("{}: {n} sites", t.title);
-        let mut outs = Vec::new();
-        for (k, method) in t.methods.iter().enumerate() {
-            let mut rs = Vec::new();
-            for r in 0..runs {
-                let t0 = Instant::now();
-                let (c, e, rel, clips, got) =
-                    run_method(d.as_ref(), method, n, r as u64, &cfg, quick)?;
-                rs.push((c, e, rel, clips, got, t0.elapsed().as_secs_f64()));
-            }
-            rs.sort_by(|a, b| a.0.g_mean.total_cmp(&b.0.g_mean));
-            let secs: Vec<f64> = rs.iter().map(|r| r.5).collect();
-            let (c, e, rel, clips, got, _) = rs[rs.len() / 2];
-            let o = MethodOut {
-                method: method.clone(),
-                label: t.labels[k].clone(),
-                sites: got,
-                g_max: c.g_max,
-                g_mean: c.g_mean,
-                g_median: c.g_median,
-                g_rmse: c.g_rmse,
-                g_std: c.g_std,
-                energy: e,
-                rel_error: rel,
-                seconds: crate::harness::median(&secs).unwrap_or(f64::NAN),
-                clips,
-                runs,
-            };
-            eprintln!(
-                "  {} {method}: Gmean {:.4e}, {:.2} s (median of {runs})",
-                o.label, o.g_mean, o.seconds
+/// `runs` seeded runs of `method`; the run of median Gmean, with the median time of all runs.
+fn median_run(
+    d: &dyn Domain,
+    method: &str,
+    n: usize,
+    runs: usize,
+    cfg: &Config,
+    quick: bool,
+    subdivisions: Option<u32>,
+) -> Result<RunOut> {
+    let mut rs = Vec::new();
+    for r in 0..runs.max(1) {
+        rs.push(run_method(
+            d,
+            method,
+            n,
+            r as u64,
+            cfg,
+            quick,
+            subdivisions,
+        )?);
+    }
+    let secs: Vec<f64> = rs.iter().map(|r| r.seconds).collect();
+    rs.sort_by(|a, b| a.criteria.g_mean.total_cmp(&b.criteria.g_mean));
+    let k = rs.len() / 2;
+    let mut out = rs.swap_remove(k);
+    out.seconds = crate::harness::median(&secs).unwrap_or(f64::NAN);
+    Ok(out)
+}
+
+/// One level of a hierarchy: (level, sites, criteria).
+type LevelRow = (usize, usize, Option<Criteria>);
+
+/// Everything measured, for the claims.
+#[derive(Default)]
+struct Measured {
+    tables: Vec<(String, Vec<MethodOut>)>,
+    /// Per hierarchy of Table 4.2 (one with the thesis's criteria): its name and (level,
+    /// sites, criteria).
+    levels: Vec<(String, Vec<LevelRow>)>,
+    /// Table 4.3: (s, criteria).
+    subdivisions: Vec<(u32, Criteria)>,
+    /// Table 4.7: (shape, sites, dimension, standard s, hierarchical s, thesis standard,
+    /// thesis hierarchical).
+    times: Vec<(String, usize, u32, f64, f64, f64, f64)>,
+    /// Figure 4.10: (method, iterations, final Gmean, final energy, iterations to come within
+    /// 1e-4 relative of the final energy).
+    convergence: Vec<(String, usize, f64, f64, usize)>,
+}
+
+/// The context shared by the sections.
+struct Ctx<'a> {
+    cfg: &'a Config,
+    quick: bool,
+    runs: usize,
+    /// The markdown file's folder (links are relative to it).
+    md_dir: PathBuf,
+    /// The figures' folder.
+    fig_dir: PathBuf,
+    notes: Vec<String>,
+}
+
+impl Ctx<'_> {
+    /// Draws `sites` in `shape` to `<fig_dir>/<file>.png` (and the G histogram to
+    /// `<file>-hist.png` when `hist`), returning the markdown image links.
+    fn picture(
+        &self,
+        shape: &Shape,
+        sites: &[f64],
+        title: &str,
+        file: &str,
+        hist: bool,
+    ) -> Result<String> {
+        let png = self.fig_dir.join(format!("{file}.png"));
+        let (gs, bd) = figures::tessellation_png(shape, sites, title, &png)?;
+        let mut md = format!("![{title}]({})", figures::link(&self.md_dir, &png));
+        if hist {
+            let h = self.fig_dir.join(format!("{file}-hist.png"));
+            figures::histogram_png(&gs, &bd, shape.dim(), &h)?;
+            md += &format!(
+                " ![G histogram of {title}]({})",
+                figures::link(&self.md_dir, &h)
             );
-            outs.push(o);
         }
-        // the table
+        Ok(md)
+    }
+}
+
+fn selected(only: &[String], name: &str) -> bool {
+    only.is_empty() || only.iter().any(|o| o.eq_ignore_ascii_case(name))
+}
+
+/// Tables 4.4-4.6 with their figures.
+fn method_table(
+    ctx: &mut Ctx<'_>,
+    t: &TableCfg,
+    md: &mut String,
+    got: &mut Measured,
+) -> Result<()> {
+    if t.methods.len() != t.labels.len()
+        || t.methods.len() != t.thesis.len()
+        || t.thesis.iter().any(|r| r.len() != 5)
+    {
+        return Err(format!(
+            "ch4.ron: {}: methods, labels and thesis rows (5 numbers each) differ in length",
+            t.name
+        )
+        .into());
+    }
+    let n = if ctx.quick { t.quick_sites } else { t.sites };
+    let Some(shape) = Shape::named(&t.shape, &mut ctx.notes)? else {
+        return Ok(());
+    };
+    let d = shape.domain();
+    eprintln!("{}: {n} sites", t.title);
+    let mut outs = Vec::new();
+    let mut pics = Vec::new();
+    for (k, method) in t.methods.iter().enumerate() {
+        let r = median_run(d.as_ref(), method, n, ctx.runs, ctx.cfg, ctx.quick, None)?;
+        let c = r.criteria;
+        let o = MethodOut {
+            method: method.clone(),
+            label: t.labels[k].clone(),
+            sites: r.n,
+            g_max: c.g_max,
+            g_mean: c.g_mean,
+            g_median: c.g_median,
+            g_rmse: c.g_rmse,
+            g_std: c.g_std,
+            energy: r.energy,
+            rel_error: r.rel_error,
+            seconds: r.seconds,
+            clips: r.clips,
+            runs: ctx.runs,
+        };
+        eprintln!(
+            "  {} {method}: Gmean {:.4e}, {:.2} s (median of {})",
+            o.label, o.g_mean, o.seconds, ctx.runs
+        );
+        let title = format!("{} {method}, {} sites", o.label, r.n);
+        let file = format!("{}-{}", t.name, method);
+        pics.push(ctx.picture(&shape, &r.sites, &title, &file, shape.dim().m() == 2)?);
+        outs.push(o);
+    }
+    writeln!(
+        md,
+        "\n## {} ({n} sites{})\n",
+        t.title,
+        if ctx.quick { ", --quick" } else { "" }
+    )?;
+    writeln!(md, "Ours / thesis. Gmax, Gmean, Gmedian ×1e-2; Grmse and Gstd ×1e-3 (the thesis's \"Grmse\" column matches our Gstd, see decision 0005); energy as the ratio to method {} (the thesis's absolute energies are in its own scale); seconds on this machine (2 threads), median of {} run(s).\n", outs[0].label, ctx.runs)?;
+    writeln!(md, "| | method | sites | Gmax | Gmean | Gmedian | Grmse (ours, printed formula) | Gstd (ours) / thesis \"Grmse\" | E / E(first) | rel. error to E_m | seconds |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|")?;
+    let (e0, th0) = (outs[0].energy, t.thesis[0][4]);
+    for (o, th) in outs.iter().zip(&t.thesis) {
         writeln!(
             md,
-            "\n## {} ({n} sites{})\n",
-            t.title,
-            if quick { ", --quick" } else { "" }
+            "| {} | {} | {} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} | {:.3} / {:.3} | {:.5} / {:.5} | {:.4e} | {:.2} |",
+            o.label, o.method, o.sites,
+            o.g_max * 100.0, th[0],
+            o.g_mean * 100.0, th[1],
+            o.g_median * 100.0, th[2],
+            o.g_rmse * 1000.0,
+            o.g_std * 1000.0, th[3],
+            o.energy / e0, th[4] / th0,
+            o.rel_error, o.seconds
         )?;
-        writeln!(md, "Ours / thesis. Gmax, Gmean, Gmedian ×1e-2; Grmse and Gstd ×1e-3 (the thesis's \"Grmse\" column matches our Gstd, see decision 0005); energy as the ratio to method {} (the thesis's absolute energies are in its own scale); seconds on this machine (2 threads), median of {runs} run(s).\n", outs[0].label)?;
-        writeln!(md, "| | method | sites | Gmax | Gmean | Gmedian | Grmse (ours, printed formula) | Gstd (ours) / thesis \"Grmse\" | E / E(first) | rel. error to E_m | seconds |")?;
-        writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|")?;
-        let (e0, th0) = (outs[0].energy, t.thesis[0][4]);
-        for (o, th) in outs.iter().zip(&t.thesis) {
-            writeln!(
-                md,
-                "| {} | {} | {} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} | {:.3} / {:.3} | {:.5} / {:.5} | {:.4e} | {:.2} |",
-                o.label, o.method, o.sites,
-                o.g_max * 100.0, th[0],
-                o.g_mean * 100.0, th[1],
-                o.g_median * 100.0, th[2],
-                o.g_rmse * 1000.0,
-                o.g_std * 1000.0, th[3],
-                o.energy / e0, th[4] / th0,
-                o.rel_error, o.seconds
-            )?;
-        }
-        results.push((t.name.clone(), outs.clone()));
-        json.push(serde_json::json!({ "table": t.name, "sites": n, "methods": outs }));
     }
-    // the claims of 4.2
+    writeln!(
+        md,
+        "\n{} with our numbers (the median run of each method; G colour-coded from blue, regular, to red{}):\n",
+        t.figure,
+        if shape.dim().m() == 3 {
+            "; a cut: the cells whose centroid lies below the middle plane z = const, seen from above"
+        } else {
+            ""
+        }
+    )?;
+    for p in pics {
+        writeln!(md, "{p}\n")?;
+    }
+    got.tables.push((t.name.clone(), outs));
+    Ok(())
+}
+
+/// Tables 4.1 and 4.2 and Figure 4.4: one hierarchy, level by level.
+fn levels_section(
+    ctx: &mut Ctx<'_>,
+    l: &LevelsCfg,
+    md: &mut String,
+    got: &mut Measured,
+) -> Result<()> {
+    let n = if ctx.quick { l.quick_sites } else { l.sites };
+    let Some(shape) = Shape::named(&l.shape, &mut ctx.notes)? else {
+        return Ok(());
+    };
+    let d = shape.domain();
+    let start = match l.start.as_str() {
+        "random" => Start::Random,
+        "lattice" => Start::Lattice,
+        o => return Err(format!("ch4.ron: {}: unknown start {o:?}", l.name).into()),
+    };
+    eprintln!("{}: {n} sites", l.title);
+    let t0 = Instant::now();
+    let h = hierarchical(
+        d.as_ref(),
+        n,
+        HierOptions {
+            subdivisions: l.subdivisions,
+            start,
+            seed: l.seed,
+            coarse: STOP,
+            last: STOP,
+        },
+        |_, _| true,
+    )?;
+    let secs = t0.elapsed().as_secs_f64();
+    writeln!(
+        md,
+        "\n## {} ({n} sites, s = {}, {} start, seed {}{})\n",
+        l.title,
+        h.subdivisions,
+        l.start,
+        l.seed,
+        if ctx.quick { ", --quick" } else { "" }
+    )?;
+    writeln!(md, "Table 4.1 columns (ours / thesis) and Table 4.2 criteria per level (ours / thesis; Gmax, Gmean, Gmedian ×1e-2, Gstd ×1e-3 beside the thesis's \"Grmse\"). k_i counts the sites after the i-th subdivision (the previous sites plus the Delaunay-edge midpoints inside the shape), b_i - k_i the sites added in distinct boundary cells. {secs:.2} s in all.\n")?;
+    writeln!(md, "| level | b_i | k_i | b_i - k_i | midpoints outside | iterations | Gmax | Gmean | Gmedian | Gstd | Grmse (ours) | seconds |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
+    let th_count = |i: usize| -> (String, String) {
+        let tc = &l.thesis_counts;
+        if i == 0 {
+            (tc.first().map_or("–".into(), |k| k.to_string()), "–".into())
+        } else {
+            (
+                tc.get(2 * i - 1).map_or("–".into(), |k| k.to_string()),
+                tc.get(2 * i).map_or("–".into(), |k| k.to_string()),
+            )
+        }
+    };
+    let mut rec = Vec::new();
+    let mut pics = Vec::new();
+    for lv in &h.levels {
+        let (tk, ta) = th_count(lv.level);
+        let th = l.thesis_criteria.get(lv.level);
+        let pair = |ours: Option<f64>, k: usize, scale: f64| -> String {
+            let o = ours.map_or("–".into(), |v| format!("{:.3}", v * scale));
+            match th {
+                Some(t) if t.len() > k => format!("{o} / {:.3}", t[k]),
+                _ => o,
+            }
+        };
+        let c = lv.criteria;
+        writeln!(
+            md,
+            "| {} | {} | {} / {tk} | {} / {ta} | {} | {} | {} | {} | {} | {} | {} | {:.2} |",
+            lv.level,
+            lv.target,
+            lv.subdivided,
+            lv.added,
+            lv.outside,
+            lv.iterations,
+            pair(c.map(|c| c.g_max), 0, 100.0),
+            pair(c.map(|c| c.g_mean), 1, 100.0),
+            pair(c.map(|c| c.g_median), 2, 100.0),
+            pair(c.map(|c| c.g_std), 3, 1000.0),
+            c.map_or("–".into(), |c| format!("{:.3}", c.g_rmse * 1000.0)),
+            lv.seconds
+        )?;
+        let sites = lv.sites.len() / shape.dim().m() as usize;
+        rec.push((lv.level, sites, c));
+        if l.pictures {
+            let title = format!("level {}: {sites} sites", lv.level);
+            let file = format!("{}-level{}", l.name, lv.level);
+            pics.push(ctx.picture(&shape, &lv.sites, &title, &file, false)?);
+        }
+    }
+    if !pics.is_empty() {
+        writeln!(md, "\n{} with our numbers, level by level:\n", l.figure)?;
+        for p in pics {
+            writeln!(md, "{p}\n")?;
+        }
+    }
+    if !l.thesis_criteria.is_empty() {
+        got.levels.push((l.name.clone(), rec));
+    }
+    Ok(())
+}
+
+/// Table 4.3: more subdivisions.
+fn subdivisions_section(
+    ctx: &mut Ctx<'_>,
+    t: &SubdivCfg,
+    md: &mut String,
+    got: &mut Measured,
+) -> Result<()> {
+    let n = if ctx.quick { t.quick_sites } else { t.sites };
+    let Some(shape) = Shape::named(&t.shape, &mut ctx.notes)? else {
+        return Ok(());
+    };
+    let d = shape.domain();
+    eprintln!("{}: {n} sites", t.title);
+    writeln!(
+        md,
+        "\n## {} ({n} sites{})\n",
+        t.title,
+        if ctx.quick { ", --quick" } else { "" }
+    )?;
+    writeln!(md, "Hierarchical, random start, median of {} run(s) per s. Ours / thesis: Gmax, Gmean, Gmedian ×1e-2; Gstd ×1e-4 beside the thesis's \"Grmse\" (×1e-4); our printed-formula Grmse ×1e-4.\n", ctx.runs)?;
+    writeln!(
+        md,
+        "| s | k_0 | Gmax | Gmean | Gmedian | Gstd / thesis \"Grmse\" | Grmse (ours) | seconds |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+    for (k, &s) in t.s.iter().enumerate() {
+        let r = median_run(
+            d.as_ref(),
+            "hier-random",
+            n,
+            ctx.runs,
+            ctx.cfg,
+            ctx.quick,
+            Some(s),
+        )?;
+        let c = r.criteria;
+        let k0 = r.levels.first().map_or(0, |l| l.subdivided);
+        let th = t.thesis.get(k);
+        let f = |v: f64, i: usize, sc: f64| match th {
+            Some(t) if t.len() > i => format!("{:.3} / {:.3}", v * sc, t[i]),
+            _ => format!("{:.3}", v * sc),
+        };
+        eprintln!("  s = {s}: Gmean {:.4e}, {:.2} s", c.g_mean, r.seconds);
+        writeln!(
+            md,
+            "| {s} | {k0} | {} | {} | {} | {} | {:.3} | {:.2} |",
+            f(c.g_max, 0, 100.0),
+            f(c.g_mean, 1, 100.0),
+            f(c.g_median, 2, 100.0),
+            f(c.g_std, 3, 1e4),
+            c.g_rmse * 1e4,
+            r.seconds
+        )?;
+        got.subdivisions.push((s, c));
+    }
+    Ok(())
+}
+
+/// Table 4.7: times of the standard method (random + L-BFGS) and the hierarchical one.
+fn times_section(
+    ctx: &mut Ctx<'_>,
+    t: &TimesCfg,
+    md: &mut String,
+    got: &mut Measured,
+) -> Result<()> {
+    writeln!(
+        md,
+        "\n## {}{}\n",
+        t.title,
+        if ctx.quick { " (--quick)" } else { "" }
+    )?;
+    writeln!(md, "Standard = random + L-BFGS; hierarchical = random start, s = {} subdivisions (capped at floor(log_a n)); both to `||g||/||X|| < 1e-10`. Seconds on this machine (2 threads; the thesis: one 3.3 GHz core), median of the runs. Speed-up = thesis seconds / ours (issue targets: 20x in 2D, 200x in 3D).\n", t.subdivisions)?;
+    writeln!(md, "| shape | sites | runs | standard (ours / thesis) | speed-up | hierarchical (ours / thesis) | speed-up | hierarchical / standard (ours / thesis) |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+    for row in &t.rows {
+        let n = match (ctx.quick, row.quick_sites) {
+            (false, _) => row.sites,
+            (true, Some(q)) => q,
+            (true, None) => continue,
+        };
+        let Some(shape) = Shape::named(&row.shape, &mut ctx.notes)? else {
+            continue;
+        };
+        let d = shape.domain();
+        let runs = if ctx.quick {
+            1
+        } else {
+            row.runs.unwrap_or(ctx.runs)
+        };
+        eprintln!("{}: {} {n} sites, {runs} run(s)", t.title, row.shape);
+        let std = median_run(d.as_ref(), "random", n, runs, ctx.cfg, ctx.quick, None)?;
+        let hier = median_run(
+            d.as_ref(),
+            "hier-random",
+            n,
+            runs,
+            ctx.cfg,
+            ctx.quick,
+            Some(t.subdivisions),
+        )?;
+        eprintln!(
+            "  standard {:.2} s, hierarchical {:.2} s",
+            std.seconds, hier.seconds
+        );
+        let target = if shape.dim().m() == 2 { 20.0 } else { 200.0 };
+        let speed = |ours: f64, th: f64| {
+            let r = th / ours;
+            format!(
+                "{r:.1}x ({})",
+                if r >= target { "held" } else { "not held" }
+            )
+        };
+        writeln!(
+            md,
+            "| {} | {n} | {runs} | {:.2} / {:.2} | {} | {:.2} / {:.2} | {} | {:.2} / {:.2} |",
+            row.shape,
+            std.seconds,
+            row.thesis_standard,
+            speed(std.seconds, row.thesis_standard),
+            hier.seconds,
+            row.thesis_hier,
+            speed(hier.seconds, row.thesis_hier),
+            hier.seconds / std.seconds,
+            row.thesis_hier / row.thesis_standard
+        )?;
+        got.times.push((
+            row.shape.clone(),
+            n,
+            shape.dim().m(),
+            std.seconds,
+            hier.seconds,
+            row.thesis_standard,
+            row.thesis_hier,
+        ));
+    }
+    Ok(())
+}
+
+/// Figure 4.10: Gmean and energy against the iterations of the (last) L-BFGS update.
+fn convergence_section(
+    ctx: &mut Ctx<'_>,
+    c: &ConvCfg,
+    md: &mut String,
+    got: &mut Measured,
+) -> Result<()> {
+    let n = if ctx.quick { c.quick_sites } else { c.sites };
+    let Some(shape) = Shape::named(&c.shape, &mut ctx.notes)? else {
+        return Ok(());
+    };
+    let d = shape.domain();
+    eprintln!("{}: {n} sites", c.title);
+    let mut traces = Vec::new();
+    for method in &c.methods {
+        let r = run_method(d.as_ref(), method, n, 0, ctx.cfg, ctx.quick, None)?;
+        traces.push((method.clone(), r));
+    }
+    let dim = shape.dim();
+    let e_opt = |r: &RunOut| regularity::optimal_energy(dim, r.n, d.volume());
+    let g_series: Vec<Vec<(f64, f64)>> = traces
+        .iter()
+        .map(|(_, r)| r.trace.iter().map(|&(i, g, _)| (i, g)).collect())
+        .collect();
+    // the energy as its relative error to E_m (eq. 3.5) of the run's own site count, so that
+    // runs with different counts (lattice, Hammersley) compare; log scale
+    let e_series: Vec<Vec<(f64, f64)>> = traces
+        .iter()
+        .map(|(_, r)| {
+            let em = e_opt(r);
+            r.trace
+                .iter()
+                .map(|&(i, _, e)| (i, regularity::relative_error(e, em)))
+                .collect()
+        })
+        .collect();
+    let names: Vec<String> = traces
+        .iter()
+        .map(|(m, r)| format!("{m} ({} sites)", r.n))
+        .collect();
+    let sg: Vec<Series<'_>> = names
+        .iter()
+        .zip(&g_series)
+        .map(|(n, p)| Series { name: n, points: p })
+        .collect();
+    let se: Vec<Series<'_>> = names
+        .iter()
+        .zip(&e_series)
+        .map(|(n, p)| Series { name: n, points: p })
+        .collect();
+    let gm = dim.g_optimal();
+    let title_g = format!("{}: Gmean against L-BFGS iterations", c.title);
+    let title_e = format!(
+        "{}: energy (relative error to E_m) against L-BFGS iterations",
+        c.title
+    );
+    let fg = ctx.fig_dir.join(format!("{}-gmean.png", c.name));
+    let fe = ctx.fig_dir.join(format!("{}-energy.png", c.name));
+    let g_ref = format!("G{} = {gm:.5}", dim.m());
+    figures::curves_png(
+        &CurvePlot {
+            title: &title_g,
+            x_desc: "L-BFGS iteration (last level for the hierarchical methods)",
+            y_desc: "Gmean",
+            series: &sg,
+            references: &[(&g_ref, gm)],
+            log_y: false,
+        },
+        &fg,
+    )?;
+    figures::curves_png(
+        &CurvePlot {
+            title: &title_e,
+            x_desc: "L-BFGS iteration (last level for the hierarchical methods)",
+            y_desc: "(E - E_m) / E_m",
+            series: &se,
+            references: &[],
+            log_y: true,
+        },
+        &fe,
+    )?;
+    writeln!(
+        md,
+        "\n## {} ({n} sites{})\n",
+        c.title,
+        if ctx.quick { ", --quick" } else { "" }
+    )?;
+    writeln!(md, "Seed 0 of each method. The energy is drawn as its relative error to the optimum E_m of eq. 3.5 (for the run's own site count), so that runs with different site counts compare (the thesis plots E itself). \"Iterations to 1e-4\" counts the iterations until the energy is within 1e-4 (relative) of its final value.\n")?;
+    writeln!(md, "| method | sites | iterations | iterations to 1e-4 | final Gmean | final energy | rel. error to E_m |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|")?;
+    for (method, r) in &traces {
+        let fin = r.trace.last().map_or(f64::NAN, |p| p.2);
+        let to = r
+            .trace
+            .iter()
+            .find(|p| (p.2 - fin).abs() <= 1e-4 * fin.abs())
+            .map_or(0, |p| p.0 as usize);
+        let iters = r.trace.last().map_or(0, |p| p.0 as usize);
+        writeln!(
+            md,
+            "| {method} | {} | {iters} | {to} | {:.5e} | {fin:.6e} | {:.4e} |",
+            r.n,
+            r.criteria.g_mean,
+            regularity::relative_error(r.energy, e_opt(r))
+        )?;
+        got.convergence
+            .push((method.clone(), iters, r.criteria.g_mean, fin, to));
+    }
+    writeln!(
+        md,
+        "\n![{title_g}]({}) ![{title_e}]({})\n",
+        figures::link(&ctx.md_dir, &fg),
+        figures::link(&ctx.md_dir, &fe)
+    )?;
+    Ok(())
+}
+
+/// Figures 4.8 and 4.9: larger models.
+fn model_section(ctx: &mut Ctx<'_>, mc: &ModelCfg, md: &mut String) -> Result<()> {
+    let n = match (ctx.quick, mc.quick_sites) {
+        (false, _) => mc.sites,
+        (true, Some(q)) => q,
+        (true, None) => return Ok(()),
+    };
+    let Some(shape) = Shape::named(&mc.model, &mut ctx.notes)? else {
+        return Ok(());
+    };
+    let d = shape.domain();
+    eprintln!("{}: {} {n} sites", mc.title, mc.model);
+    writeln!(
+        md,
+        "\n## {} ({}, {n} sites{})\n",
+        mc.title,
+        mc.model,
+        if ctx.quick { ", --quick" } else { "" }
+    )?;
+    writeln!(
+        md,
+        "Seed 0; every CVT to `||g||/||X|| < 1e-10`. Gmax, Gmean, Gmedian ×1e-2, Gstd ×1e-3.\n"
+    )?;
+    writeln!(
+        md,
+        "| method | sites | Gmax | Gmean | Gmedian | Gstd | rel. error to E_m | seconds |"
+    )?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+    let mut pics = Vec::new();
+    let mut levels_drawn = false;
+    for method in &mc.methods {
+        let r = run_method(
+            d.as_ref(),
+            method,
+            n,
+            0,
+            ctx.cfg,
+            ctx.quick,
+            mc.subdivisions,
+        )?;
+        let c = r.criteria;
+        eprintln!("  {method}: Gmean {:.4e}, {:.2} s", c.g_mean, r.seconds);
+        writeln!(
+            md,
+            "| {method} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.4e} | {:.2} |",
+            r.n,
+            c.g_max * 100.0,
+            c.g_mean * 100.0,
+            c.g_median * 100.0,
+            c.g_std * 1000.0,
+            r.rel_error,
+            r.seconds
+        )?;
+        if mc.level_pictures && !levels_drawn && !r.levels.is_empty() {
+            levels_drawn = true;
+            for lv in &r.levels {
+                let k = lv.sites.len() / 3;
+                let title = format!("{} {method}, level {}: {k} sites", mc.model, lv.level);
+                let file = format!("{}-{method}-level{}", mc.name, lv.level);
+                pics.push(ctx.picture(&shape, &lv.sites, &title, &file, false)?);
+            }
+        } else {
+            let title = format!("{} {method}, {} sites", mc.model, r.n);
+            let file = format!("{}-{method}", mc.name);
+            pics.push(ctx.picture(&shape, &r.sites, &title, &file, false)?);
+        }
+    }
+    writeln!(md, "\nOur pictures (cuts, G colour-coded):\n")?;
+    for p in pics {
+        writeln!(md, "{p}\n")?;
+    }
+    Ok(())
+}
+
+/// The claims of 4.2, one sentence each.
+fn claims(got: &Measured, quick: bool, md: &mut String) -> Result<()> {
     let get = |table: &str, method: &str| -> Option<MethodOut> {
-        results
+        got.tables
             .iter()
             .find(|(n, _)| n == table)
             .and_then(|(_, v)| v.iter().find(|o| o.method == method).cloned())
     };
     writeln!(md, "\n## The thesis's claims, checked\n")?;
     let mut claim = |text: String| -> Result<()> { Ok(writeln!(md, "- {text}")?) };
+    let held = |b: bool| if b { "held" } else { "not held" };
     for table in ["table4_5", "table4_6_5000"] {
         if let (Some(r), Some(h), Some(l)) = (
             get(table, "random"),
             get(table, "hier-random"),
             get(table, "hier-lattice"),
         ) {
-            let held = h.g_mean < r.g_mean
+            let ok = h.g_mean < r.g_mean
                 && h.g_std < r.g_std
                 && l.g_mean < r.g_mean
                 && l.g_std < r.g_std;
             claim(format!(
                 "Hierarchical beats random in Gmean and Grmse when n is large ({table}): **{}** — random Gmean {:.4e} / Gstd {:.3e}, hierarchical random {:.4e} / {:.3e}, hierarchical lattice {:.4e} / {:.3e}.",
-                if held { "held" } else { "not held" },
-                r.g_mean, r.g_std, h.g_mean, h.g_std, l.g_mean, l.g_std
+                held(ok), r.g_mean, r.g_std, h.g_mean, h.g_std, l.g_mean, l.g_std
             ))?;
         }
     }
-    for (name, outs) in &results {
+    for (name, rec) in &got.levels {
+        let gm: Vec<f64> = rec.iter().filter_map(|r| r.2.map(|c| c.g_mean)).collect();
+        let gs: Vec<f64> = rec.iter().filter_map(|r| r.2.map(|c| c.g_std)).collect();
+        let dec = |v: &[f64]| v.windows(2).all(|w| w[1] < w[0]);
+        claim(format!(
+            "The tessellation becomes more regular over the subdivisions (Table 4.2, {name}): **{}** — Gmean by level {}; Gstd {}.",
+            held(dec(&gm) && dec(&gs)),
+            gm.iter().map(|g| format!("{g:.4e}")).collect::<Vec<_>>().join(", "),
+            gs.iter().map(|g| format!("{g:.3e}")).collect::<Vec<_>>().join(", ")
+        ))?;
+    }
+    if got.subdivisions.len() >= 2 {
+        let v = &got.subdivisions;
+        let mono = v.windows(2).all(|w| w[1].1.g_mean <= w[0].1.g_mean);
+        let first = v[0].1.g_mean;
+        let last = v[v.len() - 1].1.g_mean;
+        claim(format!(
+            "More subdivisions give more regular CVTs (Table 4.3): **{}** — Gmean {} for s = {}{}.",
+            held(mono && last < first),
+            v.iter()
+                .map(|(_, c)| format!("{:.4e}", c.g_mean))
+                .collect::<Vec<_>>()
+                .join(", "),
+            v.iter()
+                .map(|(s, _)| s.to_string())
+                .collect::<Vec<_>>()
+                .join(", "),
+            if mono { "" } else { " (not monotone)" }
+        ))?;
+    }
+    for (name, outs) in &got.tables {
         let opt: Vec<&MethodOut> = outs.iter().filter(|o| o.method != "lattice").collect();
         if let Some(l) = opt.iter().find(|o| o.method == "hier-lattice") {
             let best = opt.iter().map(|o| o.g_mean).fold(f64::INFINITY, f64::min);
             claim(format!(
                 "Lattice initialisation is best ({name}): **{}** — hierarchical + lattice Gmean {:.4e}, best optimised method {:.4e}.",
-                if l.g_mean <= best { "held" } else { "not held" },
-                l.g_mean, best
+                held(l.g_mean <= best), l.g_mean, best
             ))?;
         }
     }
@@ -306,26 +986,130 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
         let ratio = mc.seconds / h.seconds;
         claim(format!(
             "Monte Carlo is about 100x slower than hierarchical for similar quality (Table 4.4): **{}** — {:.1}x slower ({:.2} s against {:.2} s), Gmean {:.4e} against {:.4e}{}.",
-            if ratio > 30.0 { "held" } else { "not held" },
-            ratio, mc.seconds, h.seconds, mc.g_mean, h.g_mean,
+            held(ratio > 30.0), ratio, mc.seconds, h.seconds, mc.g_mean, h.g_mean,
             if quick { " (--quick: few perturbations)" } else { "" }
         ))?;
     }
-    for table in ["table4_6_1000", "table4_6_5000"] {
-        if let (Some(r), Some(h)) = (get(table, "random"), get(table, "hier-random")) {
-            let ratio = r.seconds / h.seconds;
+    for (shape, n, m, s, h, ts, th) in &got.times {
+        let ratio = s / h;
+        if *m == 3 {
             claim(format!(
-                "Hierarchical is about 2x faster than standard in 3D (Table 4.7, {table}): **{}** — standard {:.2} s, hierarchical {:.2} s ({ratio:.2}x).",
-                if ratio >= 1.5 { "held" } else { "not held" },
-                r.seconds, h.seconds
+                "Hierarchical is about 2x faster than standard in 3D (Table 4.7, {shape} {n}): **{}** — standard {s:.2} s, hierarchical {h:.2} s ({ratio:.2}x; the thesis {:.2}x).",
+                held(ratio >= 1.5), ts / th
+            ))?;
+        } else {
+            claim(format!(
+                "Standard and hierarchical are computationally equivalent in 2D (Table 4.7, {shape} {n}): **{}** — standard {s:.2} s, hierarchical {h:.2} s ({ratio:.2}x; the thesis {:.2}x).",
+                held((0.67..=1.5).contains(&ratio)), ts / th
             ))?;
         }
     }
-    claim(
-        "More subdivisions give more regular CVTs (Table 4.3): not run by this reproduction yet."
-            .into(),
-    )?;
+    if !got.convergence.is_empty() {
+        let c = &got.convergence;
+        let by = |m: &str| c.iter().find(|x| x.0 == m);
+        if let Some(lat) = by("lattice") {
+            let smallest = c.iter().all(|x| lat.2 <= x.2);
+            let fastest = c.iter().all(|x| lat.4 <= x.4);
+            claim(format!(
+                "The hexagonal lattice converges the fastest and to the smallest Gmean (Figure 4.10): **{}** — lattice {} iterations to 1e-4, Gmean {:.4e}; others {}.",
+                held(smallest && fastest),
+                lat.4,
+                lat.2,
+                c.iter().filter(|x| x.0 != "lattice").map(|x| format!("{} {} / {:.4e}", x.0, x.4, x.2)).collect::<Vec<_>>().join(", ")
+            ))?;
+        }
+        if let Some(hl) = by("hier-lattice") {
+            let next = c.iter().filter(|x| x.0 != "lattice").all(|x| hl.2 <= x.2);
+            claim(format!(
+                "Then hierarchical + lattice gives the best results (Figure 4.10): **{}** — Gmean {:.4e}; {}.",
+                held(next),
+                hl.2,
+                c.iter().filter(|x| x.0 != "lattice" && x.0 != "hier-lattice").map(|x| format!("{} {:.4e}", x.0, x.2)).collect::<Vec<_>>().join(", ")
+            ))?;
+        }
+    }
+    Ok(())
+}
+
+/// Runs chapter 4; `only` selects experiments by name.
+pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
+    let (cfg_path, cfg): (PathBuf, Config) = crate::reproduce::load_config("ch4.ron")?;
+    let t_all = Instant::now();
+    let runs = if quick { cfg.quick_runs } else { cfg.runs }.max(1);
+    let md_dir = if quick {
+        workspace_root().join("target/reproduce")
+    } else {
+        workspace_root().join("docs/results")
+    };
+    let mut ctx = Ctx {
+        cfg: &cfg,
+        quick,
+        runs,
+        fig_dir: figures::figure_dir("ch4", quick),
+        md_dir: md_dir.clone(),
+        notes: Vec::new(),
+    };
+    let mut md = String::new();
+    let mut got = Measured::default();
+    for t in &cfg.tables {
+        if selected(only, &t.name) {
+            method_table(&mut ctx, t, &mut md, &mut got)?;
+        }
+    }
+    for l in &cfg.levels {
+        if selected(only, &l.name) {
+            levels_section(&mut ctx, l, &mut md, &mut got)?;
+        }
+    }
+    if let Some(t) = cfg
+        .subdivisions
+        .as_ref()
+        .filter(|t| selected(only, &t.name))
+    {
+        subdivisions_section(&mut ctx, t, &mut md, &mut got)?;
+    }
+    if let Some(t) = cfg.times.as_ref().filter(|t| selected(only, &t.name)) {
+        times_section(&mut ctx, t, &mut md, &mut got)?;
+    }
+    if let Some(c) = cfg.convergence.as_ref().filter(|c| selected(only, &c.name)) {
+        convergence_section(&mut ctx, c, &mut md, &mut got)?;
+    }
+    for mc in &cfg.models {
+        if selected(only, &mc.name) {
+            model_section(&mut ctx, mc, &mut md)?;
+        }
+    }
+    claims(&got, quick, &mut md)?;
     let secs = t_all.elapsed().as_secs_f64();
+    let mut head = String::new();
+    writeln!(
+        head,
+        "# Thesis chapter 4, reproduced{}\n",
+        if quick { " (--quick)" } else { "" }
+    )?;
+    writeln!(
+        head,
+        "`cargo xtask reproduce ch4{}{}` (config `{}`): {secs:.0} s on {}. Every CVT stops at `||g||/||X|| < 1e-10` (every level of the hierarchy too). Figures in `{}`.",
+        if quick { " --quick" } else { "" },
+        if only.is_empty() { String::new() } else { format!(" --only {}", only.join(" --only ")) },
+        cfg_path.strip_prefix(workspace_root()).unwrap_or(&cfg_path).display(),
+        machine(),
+        figures::link(&md_dir, &ctx.fig_dir)
+    )?;
+    for n in &ctx.notes {
+        writeln!(head, "\nNote: {n}")?;
+    }
+    let text = head + &md;
+    std::fs::create_dir_all(&md_dir)?;
+    let file = md_dir.join("ch4.md");
+    std::fs::write(&file, &text)?;
+    print!("{text}");
+    eprintln!("wrote {}", file.display());
+    Ok(())
+}
+
+/// The CPU model and thread count, for the results' header.
+pub(crate) fn machine() -> String {
     let host = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|s| {
@@ -335,36 +1119,5 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
         })
         .unwrap_or_else(|| "unknown CPU".into());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut head = String::new();
-    writeln!(
-        head,
-        "# Thesis chapter 4, reproduced{}\n",
-        if quick { " (--quick)" } else { "" }
-    )?;
-    writeln!(
-        head,
-        "`cargo xtask reproduce ch4{}` (config `{}`): {secs:.0} s on {host}, {cores} threads. Every CVT stops at `||g||/||X|| < 1e-10` (every level of the hierarchy too). Figures are not produced yet.",
-        if quick { " --quick" } else { "" },
-        cfg_path.strip_prefix(workspace_root()).unwrap_or(&cfg_path).display()
-    )?;
-    for n in &notes {
-        writeln!(head, "\nNote: {n}")?;
-    }
-    let text = head + &md;
-    let out = workspace_root().join(if quick {
-        "target/reproduce/ch4"
-    } else {
-        "docs/results"
-    });
-    std::fs::create_dir_all(&out)?;
-    let file = out.join("ch4.md");
-    std::fs::write(&file, &text)?;
-    std::fs::create_dir_all(workspace_root().join("target/reproduce/ch4"))?;
-    std::fs::write(
-        workspace_root().join("target/reproduce/ch4/ch4.json"),
-        serde_json::to_string_pretty(&json)?,
-    )?;
-    print!("{text}");
-    eprintln!("wrote {}", file.display());
-    Ok(())
+    format!("{host}, {cores} threads")
 }

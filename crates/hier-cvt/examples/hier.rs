@@ -55,12 +55,14 @@ fn main() {
     }
     let c = h.levels.last().unwrap().criteria.unwrap();
     println!(
-        "{} n={} s={} start={start:?} seconds={:.3} clips={} Gmean={:.5e} Gstd={:.3e} Grmse={:.3e} Gmax={:.4e}",
+        "{} n={} s={} start={start:?} seconds={:.3} clips={} reason={:?} grad_rel={:.3e} Gmean={:.5e} Gstd={:.3e} Grmse={:.3e} Gmax={:.4e}",
         a[1],
         h.outcome.sites.len() / d.dim().m() as usize,
         h.subdivisions,
         t0.elapsed().as_secs_f64(),
         h.clips,
+        h.outcome.reason,
+        h.outcome.progress.grad_rel,
         c.g_mean,
         c.g_std,
         c.g_rmse,

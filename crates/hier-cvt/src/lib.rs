@@ -108,6 +108,9 @@ pub struct Level {
     pub criteria: Option<Criteria>,
     /// Seconds of the level.
     pub seconds: f64,
+    /// The level's optimised sites (flat, `m` coordinates a site): pictures of the levels
+    /// (thesis Figures 4.4 and 4.8).
+    pub sites: Vec<f64>,
 }
 
 /// The result of [`hierarchical`].
@@ -407,5 +410,6 @@ fn level_record(
         rel_error: out.progress.rel_error,
         criteria: Criteria::of(&gs, domain.dim()),
         seconds,
+        sites: out.sites.clone(),
     }
 }

@@ -113,10 +113,10 @@ mod cells;
 mod cvt;
 mod io;
 mod output;
-mod plot;
-mod render;
 
 use clap::{ArgGroup, Args, Parser, Subcommand};
+use cvt_render::histogram as plot;
+use cvt_render::tessellation as render;
 use delaunay3::{BuildError, BuildOptions, Triangulation};
 use glam::{DVec2, DVec3};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};

@@ -1,4 +1,5 @@
-//! Pictures of clipped Voronoi tessellations coloured by G (`vcvt cvt --png`): a small
+//! Pictures of clipped Voronoi tessellations coloured by G (`vcvt cvt --png`, the reproduced
+//! thesis figures): a small
 //! software rasteriser, PNG through [`plot::write_png`].
 //!
 //! The picture is [`WIDTH`] x [`HEIGHT`] pixels: the tessellation in the upper
@@ -19,7 +20,7 @@
 //!   two faces of a cell on different supports meet (the Voronoi faces and the surface, not
 //!   the triangulation's diagonals).
 
-use crate::plot;
+use crate::histogram as plot;
 use glam::{DVec2, DVec3};
 use plotters::backend::RGBPixel;
 use plotters::prelude::*;
@@ -514,6 +515,32 @@ pub fn render3(cells: &[Cell], meshes: &[CellMesh]) -> Result<(Vec<u8>, usize), 
     let cut = format!(", cut at z = {zc:.4}: {} shown", kept.len());
     draw_legend(&mut rgb, dim, &caption(&gs, dim, &cut))?;
     Ok((rgb, kept.len()))
+}
+
+/// Writes `title` in the upper left corner of a rendered picture (`WIDTH x HEIGHT` RGB bytes
+/// from [`render2`] or [`render3`]), on a white band so that it stays readable over cells.
+pub fn draw_title(rgb: &mut [u8], title: &str) -> Result<(), String> {
+    if rgb.len() != (WIDTH * HEIGHT * 3) as usize {
+        return Err(format!(
+            "a picture of {} bytes is not {WIDTH} x {HEIGHT} RGB",
+            rgb.len()
+        ));
+    }
+    plot::register_font()?;
+    let draw = |rgb: &mut [u8]| -> Result<(), Box<dyn std::error::Error>> {
+        let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(rgb, (WIDTH, HEIGHT))?;
+        let root = backend.into_drawing_area();
+        let style = TextStyle::from((plot::FONT, 24)).pos(Pos::new(HPos::Left, VPos::Top));
+        let (w, _) = root.estimate_text_size(title, &style)?;
+        root.draw(&Rectangle::new(
+            [(0, 0), (w as i32 + 20, 36)],
+            RGBColor(255, 255, 255).mix(0.85).filled(),
+        ))?;
+        root.draw_text(title, &style, (10, 6))?;
+        root.present()?;
+        Ok(())
+    };
+    draw(rgb).map_err(|e| format!("cannot draw the title: {e}"))
 }
 
 /// Encodes a rendered picture.

@@ -1,4 +1,4 @@
-//! The histogram of G as a PNG picture (`vcvt regularity --png`).
+//! The histogram of G as a PNG picture (`vcvt regularity --png`, thesis Figures 3.7, 4.5, 4.6).
 //!
 //! The picture is [`WIDTH`] x [`HEIGHT`] pixels, drawn by `plotters` into an RGB buffer and
 //! encoded by `png`: one bar per fixed bin of [`Histogram::fixed`], coloured by the G of the
@@ -199,6 +199,8 @@ pub fn write_png(out: impl Write, rgb: &[u8], width: u32, height: u32) -> io::Re
     let mut enc = png::Encoder::new(&mut w, width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
+    // flat-coloured pictures: the strongest deflate setting halves the files for a few ms
+    enc.set_compression(png::Compression::High);
     let to_io = |e: png::EncodingError| match e {
         png::EncodingError::IoError(e) => e,
         e => io::Error::new(io::ErrorKind::InvalidInput, e.to_string()),

@@ -1,0 +1,29 @@
+//! Pictures of centroidal Voronoi tessellations, as PNG files, with no GPU and no system
+//! fonts (DejaVu Sans is compiled in).
+//!
+//! - [`tessellation`]: clipped cells coloured by their G (eq. 3.4) with the workspace's one
+//!   colour map (`regularity::criteria::ColorScale`, blue regular to red far from it) and a
+//!   colour bar; 2D cells filled, 3D a cut (cells whose centroid lies behind a plane),
+//!   flat-shaded with a light, from a fixed camera — thesis Figures 3.6, 3.8, 3.9, 4.4-4.9;
+//! - [`histogram`]: the histogram of G over fixed bins (Figures 3.7, 4.5, 4.6);
+//! - [`curves`]: line charts with labelled axes (Figure 4.10).
+//!
+//! Used by `vcvt` (`--png`) and by `cargo xtask reproduce`.
+
+pub mod curves;
+pub mod histogram;
+pub mod tessellation;
+
+/// Writes an RGB buffer as a PNG file at `path` (creating parent directories).
+pub fn save_png(
+    path: &std::path::Path,
+    rgb: &[u8],
+    width: u32,
+    height: u32,
+) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let f = std::fs::File::create(path)?;
+    histogram::write_png(f, rgb, width, height)
+}
