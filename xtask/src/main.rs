@@ -10,6 +10,7 @@ mod harness;
 mod measure;
 mod points;
 mod reproduce;
+mod reproduce_ch3;
 mod reproduce_ch4;
 
 use std::process::ExitCode;

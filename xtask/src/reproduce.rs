@@ -29,6 +29,8 @@ struct Ch3Config {
     prism_tolerance: f64,
     /// Row name to the thesis's value (printed beside ours, never used to compute).
     thesis: BTreeMap<String, f64>,
+    /// The CVT experiments (Table 3.2, Figures 3.6-3.9).
+    cvt: super::reproduce_ch3::Ch3Cvt,
 }
 
 /// One row of the chapter 3 table.
@@ -47,7 +49,7 @@ struct Row {
 /// Runs the experiments of `chapter`.
 pub fn reproduce(chapter: &str, quick: bool, only: &[String]) -> Result<()> {
     match chapter {
-        "ch3" => ch3(),
+        "ch3" => ch3(quick),
         "ch4" => super::reproduce_ch4::ch4(quick, only),
         c if PLANNED.contains(&c) => Err(format!(
             "no experiment for {c} exists yet (implemented: {}; planned: {}); nothing was run",
@@ -71,7 +73,7 @@ pub(crate) fn load_config<T: serde::de::DeserializeOwned>(name: &str) -> Result<
     Ok((path, cfg))
 }
 
-fn ch3() -> Result<()> {
+fn ch3(quick: bool) -> Result<()> {
     let (cfg_path, cfg): (PathBuf, Ch3Config) = load_config("ch3.ron")?;
     let t0 = Instant::now();
     let lattice =
@@ -183,12 +185,14 @@ fn ch3() -> Result<()> {
     let mut md = String::new();
     writeln!(
         md,
-        "# Thesis Table 3.1 and the 2D optima of 3.3, reproduced"
+        "# Thesis chapter 3, reproduced{}",
+        if quick { " (--quick)" } else { "" }
     )?;
     writeln!(md)?;
     writeln!(
         md,
-        "`cargo xtask reproduce ch3` (config `{}`), {seconds:.2} s.",
+        "`cargo xtask reproduce ch3{}` (config `{}`). Table 3.1 and the 2D optima of 3.3: {seconds:.2} s.",
+        if quick { " --quick" } else { "" },
         cfg_path
             .strip_prefix(workspace_root())
             .unwrap_or(&cfg_path)
@@ -227,14 +231,32 @@ fn ch3() -> Result<()> {
             r.name, r.ours, r.how
         )?;
     }
-    print!("{md}");
     let out = workspace_root().join("target/reproduce/ch3");
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    std::fs::write(out.join("table_3_1.md"), &md).map_err(|e| format!("{}: {e}", out.display()))?;
     let json = serde_json::to_string_pretty(&rows)?;
     std::fs::write(out.join("table_3_1.json"), json)
         .map_err(|e| format!("{}: {e}", out.display()))?;
-    eprintln!("wrote {}/table_3_1.{{md,json}}", out.display());
+    let md_dir = if quick {
+        workspace_root().join("target/reproduce")
+    } else {
+        workspace_root().join("docs/results")
+    };
+    let fig_dir = crate::figures::figure_dir("ch3", quick);
+    let notes = super::reproduce_ch3::run(&cfg.cvt, quick, &md_dir, &fig_dir, &mut md)?;
+    for n in &notes {
+        writeln!(md, "\nNote: {n}")?;
+    }
+    writeln!(
+        md,
+        "\n{:.0} s in all on {}.",
+        t0.elapsed().as_secs_f64(),
+        super::reproduce_ch4::machine()
+    )?;
+    print!("{md}");
+    std::fs::create_dir_all(&md_dir).map_err(|e| format!("{}: {e}", md_dir.display()))?;
+    let file = md_dir.join("ch3.md");
+    std::fs::write(&file, &md).map_err(|e| format!("{}: {e}", file.display()))?;
+    eprintln!("wrote {}", file.display());
     for r in rows.iter().filter(|r| r.held == Some(false)) {
         eprintln!(
             "not held: {}: ours {:.10} (closed form {}), thesis {:.7}",
