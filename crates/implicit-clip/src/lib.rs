@@ -5,6 +5,10 @@
 //! functions). The thesis's indicator function (1 inside, 0 outside) is accepted through
 //! [`Indicator`], which maps it onto this convention.
 
+pub mod grid;
+pub mod mesh_sdf;
+pub mod points;
+
 use glam::DVec3;
 
 /// An implicit shape: `value(x) < 0` inside, `> 0` outside, `= 0` on the surface.

@@ -284,6 +284,20 @@ impl Moments2 {
     }
 }
 
+/// Solid angle of the triangle `(a, b, c)` seen from the origin (positions relative to the
+/// viewpoint), by Van Oosterom–Strackee: `2 atan2(a · (b × c), |a||b||c| + (a · b)|c| +
+/// (a · c)|b| + (b · c)|a|)`; positive when the triangle is counter-clockwise seen from the
+/// origin (its normal `(b - a) × (c - a)` pointing away). Summed over a closed outward mesh it
+/// is `4π` times the winding number of the origin (the inside tests of `voronoi-clip`, the
+/// generalised winding numbers of `implicit-clip`).
+#[inline]
+pub fn solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let num = a.dot(b.cross(c));
+    let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    2.0 * num.atan2(den)
+}
+
 /// `u v^T`.
 #[inline(always)]
 pub fn outer3(u: DVec3, v: DVec3) -> DMat3 {

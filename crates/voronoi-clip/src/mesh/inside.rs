@@ -4,6 +4,7 @@ use super::TriMesh;
 use geom_predicates::{orient2d, orient3d, Sign};
 use glam::{DVec2, DVec3};
 use regularity::bvh::Bvh;
+use regularity::solid_angle;
 
 /// Point-in-volume queries for a closed, consistently oriented mesh (a [`validate`]d one).
 ///
@@ -69,16 +70,6 @@ fn crosses(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
     // the plane relative to that component: orient3d(a, b, c, p') = -s. With p on the plane
     // the perturbation term -e n_x decides, and it is -s: the crossing counts.
     orient3d(a, b, c, p) != s
-}
-
-/// Solid angle of the triangle `(a, b, c)` seen from the origin (Van Oosterom–Strackee):
-/// positive when the triangle is counter-clockwise seen from the origin.
-#[inline]
-fn solid_angle(a: DVec3, b: DVec3, c: DVec3) -> f64 {
-    let (la, lb, lc) = (a.length(), b.length(), c.length());
-    let num = a.dot(b.cross(c));
-    let den = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
-    2.0 * num.atan2(den)
 }
 
 impl Inside {

@@ -1,0 +1,1208 @@
+//! Oriented point clouds: readers ([`read_points`]: PLY, `.xyz`) and a fast implicit surface
+//! reconstruction ([`ImlsSurface`]).
+//!
+//! # Readers
+//!
+//! - PLY ([`parse_ply`]): `ascii`, `binary_little_endian` and `binary_big_endian`; the element
+//!   `vertex` must have the properties `x y z nx ny nz`, of any scalar type (`float` and
+//!   `double` in practice), in any order; other properties (colours, confidence, lists) and
+//!   other elements (faces, ...) are skipped. ASCII bodies have one element instance a line.
+//! - `.xyz` ([`parse_xyz`]): one point a line, `x y z nx ny nz` separated by white space;
+//!   further numbers on a line are ignored; empty lines and lines starting with `#` skipped.
+//!
+//! Every problem is a [`PointsError`] naming the file and the 1-based line (text) or the
+//! element (binary, e.g. `vertex 17`). Nothing here panics on bad input.
+//!
+//! # Reconstruction: implicit moving least squares
+//!
+//! [`ImlsSurface`] is the *implicit moving least squares* (IMLS) surface of Shen, O'Brien and
+//! Shewchuk (2004, "Interpolating and approximating implicit surfaces from polygon soup") in
+//! the point-set form analysed by Kolluri (2008, "Provably good moving least squares"):
+//!
+//! ```text
+//! f(x) = sum_i w_i(x) n_i . (x - p_i) / sum_i w_i(x),    w_i(x) = exp(-|x - p_i|^2 / h^2)
+//! ```
+//!
+//! a weighted average of the signed distances from `x` to the tangent planes of the points,
+//! negative inside for outward normals. `h` is `h_factor` (default 0.75) times the mean, over
+//! the points, of the mean distance to their `k = 8` nearest neighbours; weights are cut off
+//! at `3h` (relative weight `e^-9`). Beyond `3h` from every point, `f(x) = n_j . (x - p_j)` for
+//! the nearest point `p_j` (the distance to its tangent plane), so the sign stays defined
+//! everywhere; outside the points' box grown by `3h` ([`Implicit::bbox`]) the value is the
+//! distance to the nearest point (positive). The gradient is the analytic derivative of `f`
+//! (of the fallback `n_j` beyond `3h`).
+//!
+//! Both queries use a bounding-volume hierarchy of the points ([`regularity::bvh::Bvh`], median
+//! splits: a k-d tree with boxes): building is `O(n log n)` plus `n` 8-nearest-neighbour
+//! queries (in parallel), an evaluation visits the points within `3h` (about 60 for `h` equal
+//! to the neighbour spacing).
+//!
+//! Orientation: the normals are checked against the divergence theorem,
+//! `sum_i s_i^2 n_i . (p_i - c) ~ 3 vol > 0` for outward normals of a closed surface (`s_i`
+//! the local spacing as an area weight, `c` the centroid); if the sum is negative all normals
+//! are reversed ([`ImlsSurface::flipped`]). Clouds whose normals are *inconsistently* oriented
+//! (some in, some out) are not repaired: their reconstruction is wrong near the bad normals.
+//!
+//! ## Limits versus screened Poisson
+//!
+//! The thesis used CGAL's Poisson reconstruction; screened Poisson (Kazhdan and Hoppe 2013)
+//! solves a global sparse linear system for an indicator function whose gradient fits the
+//! normals. Compared with it, IMLS is local: no linear solve, build time dominated by the
+//! neighbour search, exact evaluation at any point, but
+//! - it does not close holes or fill large gaps in the sampling: where the nearest points are
+//!   farther apart than about `2h` the zero set may have holes or spurious sheets (Poisson
+//!   always returns a watertight surface);
+//! - the sign far from the points (beyond `3h`) is that of the nearest tangent plane, which
+//!   can be wrong near thin features or deep concavities, and the zero set is smoothed at the
+//!   scale `h` (sharp features rounded, thin parts thinner than `~h` may vanish);
+//! - it needs consistently oriented normals (Poisson does too, but is more tolerant of noise
+//!   in them);
+//! - `f` approximates a signed distance only near the surface (within `~h`); it is not a
+//!   distance field farther away.
+
+use crate::Implicit;
+use glam::DVec3;
+use rayon::prelude::*;
+use regularity::bvh::{box_dist2, Bvh};
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// Why a point cloud could not be read or reconstructed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PointsError {
+    /// The file could not be read at all.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The file is of a kind or uses a feature these readers do not read.
+    Unsupported {
+        /// The file.
+        path: PathBuf,
+        /// What is not supported.
+        what: String,
+    },
+    /// A line of a text file (`.xyz`, an ASCII PLY body, a PLY header) is malformed.
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A malformed element of a binary PLY body.
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The element, e.g. `vertex 17`.
+        element: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The cloud has no points.
+    Empty {
+        /// The file, if the cloud was read from one.
+        path: Option<PathBuf>,
+    },
+    /// A point of a cloud given to the reconstruction is unusable (non-finite position or
+    /// normal, zero normal), or the points and normals differ in number.
+    BadPoint {
+        /// 0-based point index.
+        index: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A reconstruction parameter is out of range, or the cloud is degenerate for it.
+    BadParameter {
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl fmt::Display for PointsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PointsError::Io { path, message } => write!(f, "{}: {message}", path.display()),
+            PointsError::Unsupported { path, what } => {
+                write!(f, "{}: unsupported: {what}", path.display())
+            }
+            PointsError::Parse {
+                path,
+                line,
+                message,
+            } => write!(f, "{}:{line}: {message}", path.display()),
+            PointsError::Invalid {
+                path,
+                element,
+                message,
+            } => write!(f, "{}: {element}: {message}", path.display()),
+            PointsError::Empty { path: Some(path) } => {
+                write!(f, "{}: the point cloud has no points", path.display())
+            }
+            PointsError::Empty { path: None } => write!(f, "the point cloud has no points"),
+            PointsError::BadPoint { index, message } => write!(f, "point {index}: {message}"),
+            PointsError::BadParameter { message } => {
+                write!(f, "point reconstruction: {message}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for PointsError {}
+
+/// Points with normals (outward for a reconstruction), index by index.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct OrientedPoints {
+    /// Positions.
+    pub points: Vec<DVec3>,
+    /// Normals, as read (not necessarily unit length).
+    pub normals: Vec<DVec3>,
+}
+
+impl OrientedPoints {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// No points?
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// Box `(min, max)` of the points; `(+inf, -inf)` without points.
+    pub fn bbox(&self) -> (DVec3, DVec3) {
+        self.points.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), &p| (lo.min(p), hi.max(p)),
+        )
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// readers
+
+/// Reads an oriented point cloud by the file's extension (case-insensitive): `.ply`
+/// ([`parse_ply`]) or `.xyz` ([`parse_xyz`]).
+pub fn read_points(path: &Path) -> Result<OrientedPoints, PointsError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    let parse: fn(&Path, &[u8]) -> Result<OrientedPoints, PointsError> = match ext.as_str() {
+        "ply" => parse_ply,
+        "xyz" => parse_xyz,
+        _ => {
+            return Err(PointsError::Unsupported {
+                path: path.to_path_buf(),
+                what: format!("the extension {ext:?} (expected .ply or .xyz)"),
+            })
+        }
+    };
+    let bytes = std::fs::read(path).map_err(|e| PointsError::Io {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    parse(path, &bytes)
+}
+
+/// Parses an `.xyz` file's bytes (`path` names it in errors): `x y z nx ny nz` a line.
+pub fn parse_xyz(path: &Path, bytes: &[u8]) -> Result<OrientedPoints, PointsError> {
+    let err = |line: usize, message: String| PointsError::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut cloud = OrientedPoints::default();
+    for (k, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line = k + 1;
+        let text = std::str::from_utf8(raw).map_err(|_| err(line, "not UTF-8 text".into()))?;
+        let text = text.trim();
+        if text.is_empty() || text.starts_with('#') {
+            continue;
+        }
+        let mut v = [0.0f64; 6];
+        let mut found = 0;
+        for (slot, token) in v.iter_mut().zip(text.split_whitespace()) {
+            *slot = token
+                .parse::<f64>()
+                .map_err(|_| err(line, format!("{token:?} is not a number")))?;
+            found += 1;
+        }
+        if found < 6 {
+            return Err(err(
+                line,
+                format!("expected 6 numbers (x y z nx ny nz), found {found}"),
+            ));
+        }
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(err(
+                line,
+                format!("value {} ({}) is not finite", i + 1, v[i]),
+            ));
+        }
+        cloud.points.push(DVec3::new(v[0], v[1], v[2]));
+        cloud.normals.push(DVec3::new(v[3], v[4], v[5]));
+    }
+    if cloud.is_empty() {
+        return Err(PointsError::Empty {
+            path: Some(path.to_path_buf()),
+        });
+    }
+    Ok(cloud)
+}
+
+/// A PLY scalar type.
+#[derive(Copy, Clone, Debug, PartialEq)]
+enum Scalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Scalar {
+    fn parse(s: &str) -> Option<Scalar> {
+        Some(match s {
+            "char" | "int8" => Scalar::I8,
+            "uchar" | "uint8" => Scalar::U8,
+            "short" | "int16" => Scalar::I16,
+            "ushort" | "uint16" => Scalar::U16,
+            "int" | "int32" => Scalar::I32,
+            "uint" | "uint32" => Scalar::U32,
+            "float" | "float32" => Scalar::F32,
+            "double" | "float64" => Scalar::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Scalar::I8 | Scalar::U8 => 1,
+            Scalar::I16 | Scalar::U16 => 2,
+            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
+            Scalar::F64 => 8,
+        }
+    }
+
+    fn is_integer(self) -> bool {
+        !matches!(self, Scalar::F32 | Scalar::F64)
+    }
+
+    /// Decodes `b` (exactly `size()` bytes).
+    fn decode(self, b: &[u8], little: bool) -> f64 {
+        let mut a = [0u8; 8];
+        let n = self.size().min(b.len());
+        a[..n].copy_from_slice(&b[..n]);
+        if !little {
+            a[..n].reverse();
+        }
+        match self {
+            Scalar::I8 => f64::from(a[0] as i8),
+            Scalar::U8 => f64::from(a[0]),
+            Scalar::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
+            Scalar::U16 => f64::from(u16::from_le_bytes([a[0], a[1]])),
+            Scalar::I32 => f64::from(i32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+            Scalar::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+            Scalar::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
+            Scalar::F64 => f64::from_le_bytes(a),
+        }
+    }
+}
+
+/// A property of a PLY element.
+#[derive(Clone, Debug)]
+enum Prop {
+    Scalar(Scalar, String),
+    List(Scalar, Scalar, String),
+}
+
+/// An element declared in a PLY header.
+#[derive(Clone, Debug)]
+struct Element {
+    name: String,
+    count: usize,
+    props: Vec<Prop>,
+    /// Header line of its declaration.
+    line: usize,
+}
+
+#[derive(Copy, Clone, Debug, PartialEq)]
+enum Format {
+    Ascii,
+    Little,
+    Big,
+}
+
+/// The names of the six vertex properties a cloud needs.
+const NEEDED: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
+
+/// Parses a PLY file's bytes (`path` names it in errors); see the [module docs](self).
+pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<OrientedPoints, PointsError> {
+    let perr = |line: usize, message: String| PointsError::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    // ---- header
+    let mut pos = 0usize;
+    let mut line = 0usize;
+    let mut format = None;
+    let mut elements: Vec<Element> = Vec::new();
+    let mut ended = false;
+    while pos < bytes.len() {
+        let end = bytes[pos..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map_or(bytes.len(), |e| pos + e);
+        let raw = &bytes[pos..end];
+        pos = (end + 1).min(bytes.len());
+        line += 1;
+        let text = std::str::from_utf8(raw)
+            .map_err(|_| perr(line, "the header is not ASCII text".into()))?
+            .trim();
+        let mut words = text.split_whitespace();
+        let first = words.next().unwrap_or("");
+        if line == 1 {
+            if text != "ply" {
+                return Err(perr(
+                    line,
+                    "not a PLY file (the first line is not \"ply\")".into(),
+                ));
+            }
+            continue;
+        }
+        match first {
+            "" | "comment" | "obj_info" => {}
+            "format" => {
+                format = Some(match words.next() {
+                    Some("ascii") => Format::Ascii,
+                    Some("binary_little_endian") => Format::Little,
+                    Some("binary_big_endian") => Format::Big,
+                    other => {
+                        return Err(perr(
+                            line,
+                            format!("unknown format {:?}", other.unwrap_or("")),
+                        ))
+                    }
+                });
+            }
+            "element" => {
+                let (Some(name), Some(count)) = (words.next(), words.next()) else {
+                    return Err(perr(line, "expected \"element <name> <count>\"".into()));
+                };
+                let count = count
+                    .parse::<usize>()
+                    .map_err(|_| perr(line, format!("bad element count {count:?}")))?;
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    props: Vec::new(),
+                    line,
+                });
+            }
+            "property" => {
+                let Some(el) = elements.last_mut() else {
+                    return Err(perr(line, "a property before any element".into()));
+                };
+                let words: Vec<&str> = words.collect();
+                let prop = match words.as_slice() {
+                    ["list", ct, it, name] => {
+                        let (Some(c), Some(i)) = (Scalar::parse(ct), Scalar::parse(it)) else {
+                            return Err(perr(line, format!("unknown list types {ct:?} {it:?}")));
+                        };
+                        if !c.is_integer() {
+                            return Err(perr(
+                                line,
+                                format!("list count type {ct:?} is not an integer type"),
+                            ));
+                        }
+                        Prop::List(c, i, name.to_string())
+                    }
+                    [ty, name] => {
+                        let Some(t) = Scalar::parse(ty) else {
+                            return Err(perr(line, format!("unknown property type {ty:?}")));
+                        };
+                        Prop::Scalar(t, name.to_string())
+                    }
+                    _ => return Err(perr(line, format!("malformed property line {text:?}"))),
+                };
+                el.props.push(prop);
+            }
+            "end_header" => {
+                ended = true;
+                break;
+            }
+            other => return Err(perr(line, format!("unknown header keyword {other:?}"))),
+        }
+    }
+    if !ended {
+        return Err(perr(line, "the header has no end_header line".into()));
+    }
+    let Some(format) = format else {
+        return Err(perr(line, "the header has no format line".into()));
+    };
+    let Some(vi) = elements.iter().position(|e| e.name == "vertex") else {
+        return Err(perr(line, "the header declares no vertex element".into()));
+    };
+    // property slots of x y z nx ny nz in the vertex element
+    let vertex = &elements[vi];
+    let mut slot = [usize::MAX; 6];
+    for (k, name) in NEEDED.iter().enumerate() {
+        let found = vertex.props.iter().position(|p| match p {
+            Prop::Scalar(_, n) | Prop::List(_, _, n) => n == name,
+        });
+        match found {
+            Some(i) if matches!(vertex.props[i], Prop::Scalar(..)) => slot[k] = i,
+            Some(_) => {
+                return Err(perr(
+                    vertex.line,
+                    format!("vertex property {name} is a list, a scalar is needed"),
+                ))
+            }
+            None => {
+                return Err(perr(
+                    vertex.line,
+                    format!(
+                        "the vertex element has no property {name} (x y z nx ny nz are needed)"
+                    ),
+                ))
+            }
+        }
+    }
+    if vertex.count == 0 {
+        return Err(PointsError::Empty {
+            path: Some(path.to_path_buf()),
+        });
+    }
+    let body = &bytes[pos..];
+    let cloud = match format {
+        Format::Ascii => ascii_body(path, body, line, &elements, vi, &slot)?,
+        Format::Little | Format::Big => {
+            binary_body(path, body, format == Format::Little, &elements, vi, &slot)?
+        }
+    };
+    Ok(cloud)
+}
+
+/// Stores one vertex's six values, checking they are finite.
+fn push_vertex(
+    cloud: &mut OrientedPoints,
+    v: &[f64; 6],
+    bad: impl FnOnce(usize) -> PointsError,
+) -> Result<(), PointsError> {
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(bad(i));
+    }
+    cloud.points.push(DVec3::new(v[0], v[1], v[2]));
+    cloud.normals.push(DVec3::new(v[3], v[4], v[5]));
+    Ok(())
+}
+
+fn ascii_body(
+    path: &Path,
+    body: &[u8],
+    header_lines: usize,
+    elements: &[Element],
+    vi: usize,
+    slot: &[usize; 6],
+) -> Result<OrientedPoints, PointsError> {
+    let perr = |line: usize, message: String| PointsError::Parse {
+        path: path.to_path_buf(),
+        line,
+        message,
+    };
+    let mut lines = body
+        .split(|&b| b == b'\n')
+        .enumerate()
+        .map(|(k, l)| (header_lines + k + 1, l))
+        .filter(|(_, l)| l.iter().any(|b| !b.is_ascii_whitespace()));
+    let mut cloud = OrientedPoints::default();
+    let cap = elements[vi].count.min(body.len() / 12 + 1);
+    cloud.points.reserve(cap);
+    cloud.normals.reserve(cap);
+    for (e, el) in elements.iter().enumerate().take(vi + 1) {
+        for instance in 0..el.count {
+            let Some((line, raw)) = lines.next() else {
+                return Err(perr(
+                    header_lines + body.split(|&b| b == b'\n').count(),
+                    format!(
+                        "the file ends at {} {instance} of {} declared",
+                        el.name, el.count
+                    ),
+                ));
+            };
+            if e != vi {
+                continue; // elements before the vertices: one line each, skipped
+            }
+            let text = std::str::from_utf8(raw).map_err(|_| perr(line, "not UTF-8 text".into()))?;
+            let mut tokens = text.split_whitespace();
+            let mut v = [0.0f64; 6];
+            for (p, prop) in el.props.iter().enumerate() {
+                let mut next = |what: &str| -> Result<f64, PointsError> {
+                    let t = tokens.next().ok_or_else(|| {
+                        perr(
+                            line,
+                            format!("vertex {instance}: the line ends before property {what}"),
+                        )
+                    })?;
+                    t.parse::<f64>().map_err(|_| {
+                        perr(
+                            line,
+                            format!("vertex {instance}: {t:?} (property {what}) is not a number"),
+                        )
+                    })
+                };
+                match prop {
+                    Prop::Scalar(_, name) => {
+                        let x = next(name)?;
+                        if let Some(k) = slot.iter().position(|&s| s == p) {
+                            v[k] = x;
+                        }
+                    }
+                    Prop::List(_, _, name) => {
+                        let n = next(name)?;
+                        if !(n >= 0.0 && n.fract() == 0.0) {
+                            return Err(perr(
+                                line,
+                                format!("vertex {instance}: bad list length {n} of {name}"),
+                            ));
+                        }
+                        for _ in 0..n as usize {
+                            next(name)?;
+                        }
+                    }
+                }
+            }
+            push_vertex(&mut cloud, &v, |i| {
+                perr(
+                    line,
+                    format!("vertex {instance}: {} = {} is not finite", NEEDED[i], v[i]),
+                )
+            })?;
+        }
+    }
+    Ok(cloud)
+}
+
+fn binary_body(
+    path: &Path,
+    body: &[u8],
+    little: bool,
+    elements: &[Element],
+    vi: usize,
+    slot: &[usize; 6],
+) -> Result<OrientedPoints, PointsError> {
+    let ierr = |element: String, message: String| PointsError::Invalid {
+        path: path.to_path_buf(),
+        element,
+        message,
+    };
+    let truncated = |name: &str, i: usize| {
+        ierr(
+            format!("{name} {i}"),
+            "the file ends inside this element".into(),
+        )
+    };
+    let mut pos = 0usize;
+    for el in &elements[..vi] {
+        let fixed: Option<usize> = el
+            .props
+            .iter()
+            .map(|p| match p {
+                Prop::Scalar(t, _) => Some(t.size()),
+                Prop::List(..) => None,
+            })
+            .sum();
+        match fixed {
+            Some(size) => {
+                let total = size
+                    .checked_mul(el.count)
+                    .ok_or_else(|| truncated(&el.name, 0))?;
+                if body.len() - pos < total {
+                    return Err(truncated(&el.name, (body.len() - pos) / size.max(1)));
+                }
+                pos += total;
+            }
+            None => {
+                for i in 0..el.count {
+                    for p in &el.props {
+                        pos = skip_binary(body, pos, p, little)
+                            .ok_or_else(|| truncated(&el.name, i))?;
+                    }
+                }
+            }
+        }
+    }
+    let el = &elements[vi];
+    let mut cloud = OrientedPoints::default();
+    // at least one byte per vertex: never reserve more than the file can hold
+    let cap = el.count.min(body.len() - pos);
+    cloud.points.reserve(cap);
+    cloud.normals.reserve(cap);
+    for i in 0..el.count {
+        let mut v = [0.0f64; 6];
+        for (p, prop) in el.props.iter().enumerate() {
+            match prop {
+                Prop::Scalar(t, _) => {
+                    let s = t.size();
+                    let Some(b) = body.get(pos..pos + s) else {
+                        return Err(truncated("vertex", i));
+                    };
+                    if let Some(k) = slot.iter().position(|&q| q == p) {
+                        v[k] = t.decode(b, little);
+                    }
+                    pos += s;
+                }
+                Prop::List(..) => {
+                    pos = skip_binary(body, pos, prop, little)
+                        .ok_or_else(|| truncated("vertex", i))?;
+                }
+            }
+        }
+        push_vertex(&mut cloud, &v, |k| {
+            ierr(
+                format!("vertex {i}"),
+                format!("{} = {} is not finite", NEEDED[k], v[k]),
+            )
+        })?;
+    }
+    Ok(cloud)
+}
+
+/// Skips one property value at `pos`; the new position, `None` past the end.
+fn skip_binary(body: &[u8], pos: usize, prop: &Prop, little: bool) -> Option<usize> {
+    match prop {
+        Prop::Scalar(t, _) => {
+            let end = pos.checked_add(t.size())?;
+            (end <= body.len()).then_some(end)
+        }
+        Prop::List(ct, it, _) => {
+            let end = pos.checked_add(ct.size())?;
+            let n = ct.decode(body.get(pos..end)?, little);
+            if n < 0.0 {
+                return None;
+            }
+            let end = end.checked_add((n as usize).checked_mul(it.size())?)?;
+            (end <= body.len()).then_some(end)
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// reconstruction
+
+/// Parameters of [`ImlsSurface`].
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct ImlsParams {
+    /// Neighbours per point for the local spacing (default 8).
+    pub k: usize,
+    /// `h` = `h_factor` times the mean neighbour distance (default 0.75).
+    pub h_factor: f64,
+    /// Weight cut-off radius in units of `h` (default 3).
+    pub cutoff: f64,
+    /// Reverse all normals when they point inward on the whole (default true).
+    pub orient: bool,
+}
+
+impl Default for ImlsParams {
+    fn default() -> ImlsParams {
+        ImlsParams {
+            k: 8,
+            h_factor: 0.75,
+            cutoff: 3.0,
+            orient: true,
+        }
+    }
+}
+
+/// The IMLS implicit surface of an oriented point cloud; see the [module docs](self).
+#[derive(Clone, Debug)]
+pub struct ImlsSurface {
+    bvh: Bvh,
+    /// Points and unit normals in leaf order.
+    leaf_pts: Vec<DVec3>,
+    leaf_nrm: Vec<DVec3>,
+    /// The same by original index (the nearest-point query hands out item indices).
+    pts: Vec<DVec3>,
+    nrm: Vec<DVec3>,
+    spacing: f64,
+    h: f64,
+    inv_h2: f64,
+    cutoff2: f64,
+    flipped: bool,
+    lo: DVec3,
+    hi: DVec3,
+}
+
+/// The `k` smallest squared distances from `p` to the points (leaf order), ascending, into
+/// `best` (length `k`, prefilled with infinity): a near-child-first traversal with pruning.
+fn knn(bvh: &Bvh, pts: &[DVec3], p: DVec3, best: &mut [f64]) {
+    let nodes = bvh.nodes();
+    let Some(root) = nodes.first() else { return };
+    let k = best.len();
+    if k == 0 {
+        return;
+    }
+    let mut stack: [(u32, f64); 64] = [(0, 0.0); 64];
+    stack[0] = (0, box_dist2(p, root.lo, root.hi));
+    let mut top = 1usize;
+    while top > 0 {
+        top -= 1;
+        let (mut n, mut bd) = stack[top];
+        loop {
+            if bd > best[k - 1] {
+                break;
+            }
+            let node = &nodes[n as usize];
+            if node.count > 0 {
+                for q in &pts[node.first as usize..(node.first + node.count) as usize] {
+                    let d2 = (*q - p).length_squared();
+                    if d2 < best[k - 1] {
+                        let mut j = k - 1;
+                        while j > 0 && best[j - 1] > d2 {
+                            best[j] = best[j - 1];
+                            j -= 1;
+                        }
+                        best[j] = d2;
+                    }
+                }
+                break;
+            }
+            let (l, r) = (n + 1, node.first);
+            let (nl, nr) = (&nodes[l as usize], &nodes[r as usize]);
+            let (dl, dr) = (box_dist2(p, nl.lo, nl.hi), box_dist2(p, nr.lo, nr.hi));
+            let (near, dn, far, df) = if dr < dl {
+                (r, dr, l, dl)
+            } else {
+                (l, dl, r, dr)
+            };
+            if df <= best[k - 1] && top < stack.len() {
+                stack[top] = (far, df);
+                top += 1;
+            }
+            n = near;
+            bd = dn;
+        }
+    }
+}
+
+impl ImlsSurface {
+    /// The reconstruction with the default [`ImlsParams`].
+    pub fn new(cloud: &OrientedPoints) -> Result<ImlsSurface, PointsError> {
+        ImlsSurface::with_params(cloud, ImlsParams::default())
+    }
+
+    /// The reconstruction of `cloud` (normals outward, any non-zero length).
+    ///
+    /// Errors: no points, fewer than 2 distinct points, points and normals of different
+    /// numbers, a non-finite position or normal, a zero normal (naming the point), parameters
+    /// out of range (`k >= 1`, `h_factor > 0`, `cutoff >= 1`, finite).
+    pub fn with_params(
+        cloud: &OrientedPoints,
+        params: ImlsParams,
+    ) -> Result<ImlsSurface, PointsError> {
+        let n = cloud.points.len();
+        if n == 0 {
+            return Err(PointsError::Empty { path: None });
+        }
+        if cloud.normals.len() != n {
+            return Err(PointsError::BadPoint {
+                index: n.min(cloud.normals.len()),
+                message: format!("{n} points but {} normals", cloud.normals.len()),
+            });
+        }
+        if params.k == 0
+            || !(params.h_factor.is_finite() && params.h_factor > 0.0)
+            || !(params.cutoff.is_finite() && params.cutoff >= 1.0)
+        {
+            return Err(PointsError::BadParameter {
+                message: format!(
+                    "k = {}, h_factor = {}, cutoff = {}: need k >= 1, h_factor > 0, cutoff >= 1",
+                    params.k, params.h_factor, params.cutoff
+                ),
+            });
+        }
+        if u32::try_from(n).is_err() {
+            return Err(PointsError::BadParameter {
+                message: format!("{n} points exceed the u32 index range"),
+            });
+        }
+        let mut nrm = Vec::with_capacity(n);
+        for (index, (&p, &m)) in cloud.points.iter().zip(&cloud.normals).enumerate() {
+            if !p.is_finite() {
+                return Err(PointsError::BadPoint {
+                    index,
+                    message: format!("position {p} is not finite"),
+                });
+            }
+            let len = m.length();
+            if !(len.is_finite() && len > 0.0) {
+                return Err(PointsError::BadPoint {
+                    index,
+                    message: format!("normal {m} is zero or not finite"),
+                });
+            }
+            nrm.push(m / len);
+        }
+        let pts = cloud.points.clone();
+        let boxes: Vec<(DVec3, DVec3)> = pts.iter().map(|&p| (p, p)).collect();
+        let bvh = Bvh::build(&boxes, [true; 3]);
+        let leaf_pts: Vec<DVec3> = bvh.order().iter().map(|&i| pts[i as usize]).collect();
+        // local spacing: mean distance to the k nearest other points
+        let k = params.k.min(n - 1).max(1);
+        let local: Vec<f64> = pts
+            .par_iter()
+            .map_init(
+                || vec![f64::INFINITY; k + 1],
+                |best, &p| {
+                    best.fill(f64::INFINITY);
+                    knn(&bvh, &leaf_pts, p, best);
+                    // best[0] is the point itself (or a duplicate of it)
+                    let s: f64 = best[1..]
+                        .iter()
+                        .filter(|d| d.is_finite())
+                        .map(|d| d.sqrt())
+                        .sum();
+                    s / k as f64
+                },
+            )
+            .collect();
+        let spacing = local.iter().sum::<f64>() / n as f64;
+        if !(spacing.is_finite() && spacing > 0.0) {
+            return Err(PointsError::BadParameter {
+                message: "the points coincide (zero neighbour spacing)".into(),
+            });
+        }
+        let mut flipped = false;
+        if params.orient {
+            let c = pts.iter().copied().sum::<DVec3>() / n as f64;
+            let flux: f64 = pts
+                .iter()
+                .zip(&nrm)
+                .zip(&local)
+                .map(|((&p, &m), &s)| s * s * m.dot(p - c))
+                .sum();
+            if flux < 0.0 {
+                flipped = true;
+                for m in &mut nrm {
+                    *m = -*m;
+                }
+            }
+        }
+        let leaf_nrm: Vec<DVec3> = bvh.order().iter().map(|&i| nrm[i as usize]).collect();
+        let h = params.h_factor * spacing;
+        let cut = params.cutoff * h;
+        let (lo, hi) = cloud.bbox();
+        Ok(ImlsSurface {
+            bvh,
+            leaf_pts,
+            leaf_nrm,
+            pts,
+            nrm,
+            spacing,
+            h,
+            inv_h2: 1.0 / (h * h),
+            cutoff2: cut * cut,
+            flipped,
+            lo: lo - DVec3::splat(cut),
+            hi: hi + DVec3::splat(cut),
+        })
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.pts.len()
+    }
+
+    /// No points? (Never true: construction needs points.)
+    pub fn is_empty(&self) -> bool {
+        self.pts.is_empty()
+    }
+
+    /// The mean neighbour distance of the points.
+    pub fn spacing(&self) -> f64 {
+        self.spacing
+    }
+
+    /// The Gaussian width `h`.
+    pub fn h(&self) -> f64 {
+        self.h
+    }
+
+    /// Were all normals reversed to point outward?
+    pub fn flipped(&self) -> bool {
+        self.flipped
+    }
+
+    /// The unit normals as used (after the orientation check), by point index.
+    pub fn normals(&self) -> &[DVec3] {
+        &self.nrm
+    }
+
+    /// The nearest point `(index, squared distance)`; `None` for NaN.
+    fn nearest(&self, x: DVec3) -> Option<(u32, f64)> {
+        let pts = &self.pts;
+        self.bvh
+            .nearest(x, |i| (pts[i as usize] - x).length_squared())
+    }
+
+    /// The value and gradient of `f` at `x` (see the module docs); `(NaN, NaN)` for NaN.
+    pub fn value_and_gradient(&self, x: DVec3) -> (f64, DVec3) {
+        self.eval(x, true)
+    }
+
+    #[inline]
+    fn eval(&self, x: DVec3, want_grad: bool) -> (f64, DVec3) {
+        let nan = (f64::NAN, DVec3::NAN);
+        if box_dist2(x, self.lo, self.hi) > 0.0 {
+            // beyond the box: the distance to the nearest point
+            let Some((j, d2)) = self.nearest(x) else {
+                return nan;
+            };
+            let d = d2.sqrt();
+            let g = if d > 0.0 {
+                (x - self.pts[j as usize]) / d
+            } else {
+                DVec3::ZERO
+            };
+            return (d, g);
+        }
+        if x.is_nan() {
+            return nan;
+        }
+        let nodes = self.bvh.nodes();
+        let (mut sw, mut swd) = (0.0f64, 0.0f64);
+        let (mut gn, mut gd) = (DVec3::ZERO, DVec3::ZERO);
+        let mut stack: [u32; 64] = [0; 64];
+        let mut top = 1usize;
+        while top > 0 {
+            top -= 1;
+            let k = stack[top] as usize;
+            let node = &nodes[k];
+            if box_dist2(x, node.lo, node.hi) > self.cutoff2 {
+                continue;
+            }
+            if node.count > 0 {
+                let range = node.first as usize..(node.first + node.count) as usize;
+                for (p, m) in self.leaf_pts[range.clone()]
+                    .iter()
+                    .zip(&self.leaf_nrm[range])
+                {
+                    let d = x - *p;
+                    let r2 = d.length_squared();
+                    if r2 <= self.cutoff2 {
+                        let w = (-r2 * self.inv_h2).exp();
+                        let dist = m.dot(d);
+                        sw += w;
+                        swd += w * dist;
+                        if want_grad {
+                            let gw = d * (-2.0 * self.inv_h2 * w);
+                            gn += gw * dist + *m * w;
+                            gd += gw;
+                        }
+                    }
+                }
+                continue;
+            }
+            if top + 2 <= stack.len() {
+                stack[top] = node.first;
+                stack[top + 1] = (k + 1) as u32;
+                top += 2;
+            }
+        }
+        if sw > 0.0 {
+            let f = swd / sw;
+            (f, (gn - gd * f) / sw)
+        } else {
+            // no point within the cut-off: the nearest point's tangent plane
+            let Some((j, _)) = self.nearest(x) else {
+                return nan;
+            };
+            let m = self.nrm[j as usize];
+            (m.dot(x - self.pts[j as usize]), m)
+        }
+    }
+}
+
+impl Implicit for ImlsSurface {
+    fn value(&self, p: DVec3) -> f64 {
+        self.eval(p, false).0
+    }
+
+    fn gradient(&self, p: DVec3) -> Option<DVec3> {
+        let (_, g) = self.eval(p, true);
+        g.is_finite().then_some(g)
+    }
+
+    /// The points' box grown by the cut-off radius `3h`.
+    fn bbox(&self) -> (DVec3, DVec3) {
+        (self.lo, self.hi)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p() -> &'static Path {
+        Path::new("test.ply")
+    }
+
+    #[test]
+    fn ply_ascii_any_order_extra_properties() {
+        let text = "ply\nformat ascii 1.0\ncomment hi\nelement camera 1\nproperty float a\n\
+                    element vertex 2\nproperty double nz\nproperty float x\nproperty uchar red\n\
+                    property float y\nproperty list uchar int idx\nproperty float z\n\
+                    property float nx\nproperty float ny\nelement face 0\n\
+                    property list uchar int vertex_indices\nend_header\n7\n\
+                    1 0.5 255 0.25 2 9 9 0.125 0 0\n-1 1 0 2 0 3 0 0\n";
+        let c = parse_ply(p(), text.as_bytes()).unwrap();
+        assert_eq!(
+            c.points,
+            vec![DVec3::new(0.5, 0.25, 0.125), DVec3::new(1.0, 2.0, 3.0)]
+        );
+        assert_eq!(
+            c.normals,
+            vec![DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.0, 0.0, -1.0)]
+        );
+    }
+
+    fn binary(little: bool) -> Vec<u8> {
+        let fmt = if little {
+            "binary_little_endian"
+        } else {
+            "binary_big_endian"
+        };
+        let mut b = format!(
+            "ply\r\nformat {fmt} 1.0\r\nelement junk 2\r\nproperty list uchar short l\r\n\
+             element vertex 2\r\nproperty float x\r\nproperty float y\r\nproperty double z\r\n\
+             property int conf\r\nproperty float nx\r\nproperty float ny\r\nproperty float nz\r\n\
+             end_header\r\n"
+        )
+        .into_bytes();
+        let f = |b: &mut Vec<u8>, x: f32| {
+            b.extend(if little {
+                x.to_le_bytes()
+            } else {
+                x.to_be_bytes()
+            })
+        };
+        // junk: lists of 1 and 0 shorts
+        b.extend([1u8, 0, 0, 0]);
+        for k in 0..2 {
+            let k = k as f32;
+            f(&mut b, 1.0 + k);
+            f(&mut b, 2.0);
+            let z = 3.0f64 + f64::from(k);
+            b.extend(if little {
+                z.to_le_bytes()
+            } else {
+                z.to_be_bytes()
+            });
+            b.extend([0u8; 4]);
+            f(&mut b, 0.0);
+            f(&mut b, 1.0);
+            f(&mut b, 0.0);
+        }
+        b
+    }
+
+    #[test]
+    fn ply_binary_both_endians() {
+        for little in [true, false] {
+            let c = parse_ply(p(), &binary(little)).unwrap();
+            assert_eq!(
+                c.points,
+                vec![DVec3::new(1.0, 2.0, 3.0), DVec3::new(2.0, 2.0, 4.0)]
+            );
+            assert_eq!(c.normals, vec![DVec3::Y, DVec3::Y]);
+        }
+    }
+
+    #[test]
+    fn ply_errors_name_the_place() {
+        let mut b = binary(true);
+        b.truncate(b.len() - 3);
+        let e = parse_ply(p(), &b).unwrap_err();
+        assert_eq!(
+            e,
+            PointsError::Invalid {
+                path: p().into(),
+                element: "vertex 1".into(),
+                message: "the file ends inside this element".into()
+            }
+        );
+        let e = parse_ply(
+            p(),
+            b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n",
+        )
+        .unwrap_err();
+        assert!(matches!(e, PointsError::Parse { line: 3, .. }), "{e}");
+        assert!(e.to_string().contains("no property y"), "{e}");
+        let text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n\
+                    property float z\nproperty float nx\nproperty float ny\nproperty float nz\n\
+                    end_header\n0 0 0 1 0 0\n0 0 zz 1 0 0\n";
+        let e = parse_ply(p(), text.as_bytes()).unwrap_err();
+        assert!(matches!(e, PointsError::Parse { line: 12, .. }), "{e}");
+        let e = parse_ply(p(), b"plx\n").unwrap_err();
+        assert!(matches!(e, PointsError::Parse { line: 1, .. }), "{e}");
+        let e = parse_ply(p(), b"ply\nformat ascii 1.0\n").unwrap_err();
+        assert!(e.to_string().contains("end_header"), "{e}");
+    }
+
+    #[test]
+    fn xyz() {
+        let q = Path::new("a.xyz");
+        let c = parse_xyz(q, b"# comment\n1 2 3 0 0 1\n\n4 5 6 1 0 0 99\n").unwrap();
+        assert_eq!(c.len(), 2);
+        assert_eq!(c.points[1], DVec3::new(4.0, 5.0, 6.0));
+        let e = parse_xyz(q, b"1 2 3 0 0 1\n1 2 3\n").unwrap_err();
+        assert!(matches!(e, PointsError::Parse { line: 2, .. }), "{e}");
+        let e = parse_xyz(q, b"1 2 3 0 0 nan\n").unwrap_err();
+        assert!(matches!(e, PointsError::Parse { line: 1, .. }), "{e}");
+        assert!(matches!(
+            parse_xyz(q, b"\n"),
+            Err(PointsError::Empty { .. })
+        ));
+        assert!(matches!(
+            read_points(Path::new("nope.abc")),
+            Err(PointsError::Unsupported { .. })
+        ));
+        assert!(matches!(
+            read_points(Path::new("/nonexistent/x.xyz")),
+            Err(PointsError::Io { .. })
+        ));
+    }
+
+    #[test]
+    fn reconstruction_errors() {
+        let mut c = OrientedPoints {
+            points: vec![DVec3::ZERO, DVec3::X],
+            normals: vec![DVec3::Z, DVec3::ZERO],
+        };
+        assert!(matches!(
+            ImlsSurface::new(&c),
+            Err(PointsError::BadPoint { index: 1, .. })
+        ));
+        c.normals[1] = DVec3::Z;
+        assert!(ImlsSurface::new(&c).is_ok());
+        c.points[1] = DVec3::ZERO;
+        assert!(matches!(
+            ImlsSurface::new(&c),
+            Err(PointsError::BadParameter { .. })
+        ));
+        assert!(matches!(
+            ImlsSurface::new(&OrientedPoints::default()),
+            Err(PointsError::Empty { .. })
+        ));
+    }
+}
