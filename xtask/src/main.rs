@@ -5,6 +5,7 @@
 mod bench;
 mod bench_clip;
 mod bench_cvt;
+mod bench_implicit;
 mod figures;
 mod harness;
 mod measure;
@@ -56,6 +57,9 @@ enum BenchWhat {
     /// CVT: random initialisation + L-BFGS on the shapes of thesis Table 4.7 (targets: 20x
     /// in 2D, 200x in 3D), Tables 4.4/4.6 quality, and geogram's volumetric CVT.
     Cvt(bench_cvt::CvtArgs),
+    /// Implicit shapes: CVT1 / CVT2 clips and 10 Lloyd iterations at the site counts of thesis
+    /// Table 5.4 (target: 50x faster), the gargoyle CVT, Figure 5.3's sharp features.
+    Implicit(bench_implicit::ImplicitArgs),
 }
 
 fn exit(r: harness::Result<()>) -> ExitCode {
@@ -80,6 +84,9 @@ fn main() -> ExitCode {
         Cmd::Bench {
             what: BenchWhat::Cvt(args),
         } => exit(bench_cvt::cvt(&args)),
+        Cmd::Bench {
+            what: BenchWhat::Implicit(args),
+        } => exit(bench_implicit::implicit(&args)),
         Cmd::Reproduce {
             chapter,
             quick,

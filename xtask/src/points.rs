@@ -9,35 +9,7 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
 
-/// SplitMix64 (Steele, Lea, Flood 2014): small, fast, and good enough for benchmark inputs.
-#[derive(Debug, Clone)]
-pub struct SplitMix64(u64);
-
-impl SplitMix64 {
-    /// A generator with the given seed.
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1) with 53 random bits.
-    pub fn next_f64(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in 0..bound (Lemire's multiply-shift; the bias is below 2^-40 for our sizes).
-    pub fn below(&mut self, bound: usize) -> usize {
-        ((self.next_u64() as u128 * bound as u128) >> 64) as usize
-    }
-}
+pub use regularity::rng::SplitMix64;
 
 /// Fisher-Yates shuffle with a fixed seed.
 pub fn shuffle<T>(v: &mut [T], seed: u64) {
@@ -51,9 +23,7 @@ pub fn shuffle<T>(v: &mut [T], seed: u64) {
 /// `n` uniform random points in the unit cube [0, 1)^3.
 pub fn uniform(n: usize, seed: u64) -> Vec<[f64; 3]> {
     let mut rng = SplitMix64::new(seed);
-    (0..n)
-        .map(|_| [rng.next_f64(), rng.next_f64(), rng.next_f64()])
-        .collect()
+    (0..n).map(|_| [rng.f64(), rng.f64(), rng.f64()]).collect()
 }
 
 /// Smallest power of two >= `max` (as f64), the exact scale that maps lattice units into [0, 1].

@@ -1,7 +1,7 @@
 //! Centroidal Voronoi tessellation by optimisation (thesis 2.4.1.2, 2.4.4, 3.4).
 //!
-//! - [`Domain`]: what is clipped (a triangle mesh, a polygon, later an implicit shape); the
-//!   optimiser only sees cell moments.
+//! - [`Domain`]: what is clipped (a triangle mesh, a polygon, an implicit shape:
+//!   [`ImplicitDomain`]); the optimiser only sees cell moments.
 //! - [`evaluate`]: the CVT energy `E(X) = Σ_i ∫_{Ω_i} |x - x_i|^2` (eq. 2.12, uniform density)
 //!   and its gradient `dE/dx_i = 2 m_i (x_i - c_i)` (`m_i` the cell's mass, `c_i` its centroid).
 //! - [`lloyd`] (each site moved to its cell's centroid) and [`lbfgs`] (Liu et al. 2009), with
@@ -13,12 +13,14 @@
 //! Sites are flat `f64` slices, `m` coordinates per site, in the domain's dimension.
 
 mod domain;
+mod implicit;
 mod init;
 mod lbfgs;
 mod montecarlo;
 mod rng;
 
 pub use domain::{CellMoments, Density, Domain, MeshDomain, PolygonDomain};
+pub use implicit::{ImplicitDomain, REFERENCE_SITES};
 pub use init::{
     initial_sites, Init, InitResult, HAMMERSLEY_MARGIN, HAMMERSLEY_MAX_TRIES, HAMMERSLEY_ROTATIONS,
     LATTICE_BISECTIONS, LATTICE_OFFSETS,

@@ -1,34 +1,26 @@
 //! A small seeded generator (SplitMix64) for the initialisations and the Monte-Carlo
 //! perturbations: reproducible for a seed, independent of the number of threads.
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a 64-bit state advanced by a Weyl increment and
-/// mixed.
+use regularity::rng::SplitMix64;
+
+/// A stream of `regularity`'s SplitMix64 for a (seed, stream) pair.
 #[derive(Clone, Debug)]
-pub(crate) struct SplitMix(u64);
+pub(crate) struct SplitMix(SplitMix64);
 
 impl SplitMix {
     /// A stream for `seed`, decorrelated from the streams of `(seed, stream)` with another
     /// `stream` (the seed and the stream index are mixed, not added).
     pub(crate) fn new(seed: u64, stream: u64) -> SplitMix {
-        let mut s = SplitMix(seed ^ 0x6A09_E667_F3BC_C909);
+        let mut s = SplitMix64(seed ^ 0x6A09_E667_F3BC_C909);
         let a = s.next_u64();
-        let mut t = SplitMix(a ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03));
+        let mut t = SplitMix64(a ^ stream.wrapping_mul(0xD1B5_4A32_D192_ED03));
         t.next_u64();
-        t
-    }
-
-    /// The next 64 random bits.
-    pub(crate) fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        SplitMix(t)
     }
 
     /// A uniform `f64` in `[0, 1)` (53 random bits).
     pub(crate) fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.f64()
     }
 
     /// A uniform point of the unit ball in `m` dimensions (rejection from the cube

@@ -185,15 +185,6 @@ fn all_pairs(n: usize) -> Vec<[u32; 2]> {
     e
 }
 
-/// SplitMix64 for the top-up's choices.
-fn splitmix(x: &mut u64) -> u64 {
-    *x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *x;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 fn dist2(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
@@ -247,9 +238,9 @@ fn top_up(
     let base = x.clone();
     let mut added = 0;
     let mut batch = 0u64;
-    let mut s = seed ^ 0xB0A2_D000;
+    let mut s = regularity::rng::SplitMix64::new(seed ^ 0xB0A2_D000);
     while added < count {
-        let pts = domain.sample(256.max(4 * count), splitmix(&mut s) ^ batch);
+        let pts = domain.sample(256.max(4 * count), s.next_u64() ^ batch);
         batch += 1;
         if pts.is_empty() {
             return Err(CvtError::BadSites {

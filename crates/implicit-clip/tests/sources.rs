@@ -9,28 +9,14 @@ use regularity::surface::closest_point_on_triangle;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// SplitMix64.
-struct Rng(u64);
+/// The workspace's SplitMix64, with the draws these tests use.
+struct Rng(implicit_clip::SplitMix64);
 impl Rng {
-    fn f(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
     fn in_box(&mut self, lo: DVec3, hi: DVec3) -> DVec3 {
-        lo + (hi - lo) * DVec3::new(self.f(), self.f(), self.f())
+        self.0.in_box(lo, hi)
     }
     fn direction(&mut self) -> DVec3 {
-        loop {
-            let v = self.in_box(DVec3::splat(-1.0), DVec3::ONE);
-            let l = v.length();
-            if l > 1e-3 && l <= 1.0 {
-                return v / l;
-            }
-        }
+        self.0.direction()
     }
 }
 
@@ -65,7 +51,7 @@ fn trilinear_reproduces_linear_functions() {
     let (lo, hi) = (DVec3::new(-1.0, -0.5, 0.0), DVec3::new(1.0, 2.0, 1.5));
     let g = GridField::sample(&lin, lo, hi, [5, 7, 4]).unwrap();
     assert_eq!(g.bbox(), (lo, hi));
-    let mut rng = Rng(1);
+    let mut rng = Rng(implicit_clip::SplitMix64(1));
     for _ in 0..1000 {
         let p = rng.in_box(lo, hi);
         assert!((g.value(p) - lin.value(p)).abs() < 1e-12, "{p}");
@@ -92,7 +78,7 @@ fn tabulated_sphere_converges() {
         move |p: DVec3| p.length() - r,
         (DVec3::splat(-r), DVec3::splat(r)),
     );
-    let mut rng = Rng(2);
+    let mut rng = Rng(implicit_clip::SplitMix64(2));
     let dirs: Vec<DVec3> = (0..2000).map(|_| rng.direction()).collect();
     let mut errs = Vec::new();
     for n in [9usize, 17, 33, 65, 129] {
@@ -145,7 +131,7 @@ fn icosphere_sdf_matches_the_sphere() {
         let (v, t) = icosphere(s);
         let eps = discretisation_error(&v, &t);
         let sdf = MeshSdf::new(&v, &t).unwrap();
-        let mut rng = Rng(3);
+        let mut rng = Rng(implicit_clip::SplitMix64(3));
         let mut worst = 0.0f64;
         let mut worst_grad = 0.0f64;
         for _ in 0..5000 {
@@ -175,7 +161,7 @@ fn icosphere_sdf_matches_the_sphere() {
 fn winding_numbers_exact_and_fast_agree() {
     let (v, t) = icosphere(3);
     let sdf = MeshSdf::new(&v, &t).unwrap();
-    let mut rng = Rng(4);
+    let mut rng = Rng(implicit_clip::SplitMix64(4));
     let (mut worst_exact, mut worst_fast) = (0.0f64, 0.0f64);
     let mut n = 0;
     while n < 3000 {
@@ -219,7 +205,7 @@ fn sign_survives_a_hole_and_flipped_triangles() {
     }
     assert_eq!(flipped_at.len(), 3);
     let sdf = MeshSdf::new(&v, &broken).unwrap();
-    let mut rng = Rng(5);
+    let mut rng = Rng(implicit_clip::SplitMix64(5));
     let mut checked = 0;
     let mut worst = 0.0f64;
     while checked < 3000 {
@@ -252,7 +238,7 @@ fn shared_meshes() {
         let inside = Inside::new(&mesh);
         let (lo, hi) = mesh.bbox();
         let pad = (hi - lo) * 0.05;
-        let mut rng = Rng(6);
+        let mut rng = Rng(implicit_clip::SplitMix64(6));
         let pts: Vec<DVec3> = (0..20_000)
             .map(|_| rng.in_box(lo - pad, hi + pad))
             .collect();
@@ -314,7 +300,7 @@ fn shared_meshes() {
     let inside = Inside::new(&closed);
     let (lo, hi) = closed.bbox();
     let diag = (hi - lo).length();
-    let mut rng = Rng(7);
+    let mut rng = Rng(implicit_clip::SplitMix64(7));
     let (mut n, mut wrong) = (0usize, 0usize);
     while n < 10_000 {
         let p = rng.in_box(lo, hi);
@@ -359,7 +345,7 @@ fn imls_reconstructs_a_sphere() {
     let cloud = sphere_cloud(4000);
     let f = ImlsSurface::new(&cloud).unwrap();
     assert!(!f.flipped());
-    let mut rng = Rng(8);
+    let mut rng = Rng(implicit_clip::SplitMix64(8));
     let mut worst = 0.0f64;
     let mut worst_grad = 0.0f64;
     for _ in 0..2000 {

@@ -283,16 +283,11 @@ impl Bvh {
 mod tests {
     use super::*;
 
-    /// SplitMix64: a tiny seeded generator for the tests.
-    struct Rng(u64);
+    /// The workspace's generator, with the two draws the tests use.
+    struct Rng(crate::rng::SplitMix64);
     impl Rng {
         fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+            self.0.f64()
         }
         fn vec(&mut self) -> DVec3 {
             DVec3::new(self.next(), self.next(), self.next())
@@ -312,7 +307,7 @@ mod tests {
 
     #[test]
     fn nearest_point_matches_brute_force() {
-        let mut rng = Rng(7);
+        let mut rng = Rng(crate::rng::SplitMix64(7));
         for &n in &[1usize, 2, 3, 5, 17, 100, 1000] {
             let pts: Vec<DVec3> = (0..n).map(|_| rng.vec()).collect();
             let boxes: Vec<(DVec3, DVec3)> = pts.iter().map(|&q| (q, q)).collect();
@@ -337,7 +332,7 @@ mod tests {
     #[test]
     fn nearest_prunes() {
         // a query next to one point of a large set evaluates few items
-        let mut rng = Rng(11);
+        let mut rng = Rng(crate::rng::SplitMix64(11));
         let pts: Vec<DVec3> = (0..20_000).map(|_| rng.vec()).collect();
         let boxes: Vec<(DVec3, DVec3)> = pts.iter().map(|&q| (q, q)).collect();
         let bvh = Bvh::build(&boxes, [true; 3]);
@@ -394,7 +389,7 @@ mod tests {
 
     #[test]
     fn visit_finds_overlapping_boxes() {
-        let mut rng = Rng(3);
+        let mut rng = Rng(crate::rng::SplitMix64(3));
         let boxes: Vec<(DVec3, DVec3)> = (0..500)
             .map(|_| {
                 let c = rng.vec();

@@ -45,6 +45,7 @@ pub mod bvh;
 pub mod criteria;
 pub mod polytopes;
 pub mod quality;
+pub mod rng;
 pub mod surface;
 
 pub use criteria::{

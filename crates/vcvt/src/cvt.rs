@@ -71,7 +71,7 @@ fn value_name(v: impl ValueEnum) -> String {
 
 /// The arguments of `vcvt cvt`.
 #[derive(Args, Debug)]
-#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon"])))]
+#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon", "implicit", "sdf_mesh", "points"])))]
 pub struct CvtArgs {
     /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
     #[arg(long, value_name = "FILE")]
@@ -79,6 +79,8 @@ pub struct CvtArgs {
     /// Simple polygon (2D): one `x y` vertex a line, either orientation.
     #[arg(long, value_name = "FILE")]
     polygon: Option<PathBuf>,
+    #[command(flatten)]
+    shape: crate::implicit::ImplicitArgs,
     /// Number of sites (at least 1).
     #[arg(long, value_name = "N", value_parser = parse_sites)]
     sites: usize,
@@ -385,6 +387,33 @@ struct CvtSummary {
 pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
     let summary = with_threads(args.threads, |threads| {
         let progress = Progress::new(log.quiet);
+        if let Some(shape) = crate::implicit::load(&args.shape, &progress, log)? {
+            let opts = shape.options(&args.shape, args.sites, threads);
+            progress.phase(format!("measuring the volume of {}", shape.name));
+            let domain = cvt_opt::ImplicitDomain::new(
+                shape.shape.clone(),
+                opts.clone(),
+                shape.exact_volume(),
+            )
+            .map_err(|e| Failure::Input(format!("{}: {e}", shape.name)))?;
+            return run(args, &domain, &progress, log, |sites, outputs| {
+                let sites: Vec<DVec3> = sites
+                    .chunks_exact(3)
+                    .map(|c| DVec3::new(c[0], c[1], c[2]))
+                    .collect();
+                crate::implicit::clip_write(
+                    &shape,
+                    &opts,
+                    &sites,
+                    SitesFrom::Computed,
+                    outputs,
+                    1.0,
+                    &progress,
+                    log,
+                )
+                .map(|_| ())
+            });
+        }
         match (&args.mesh, &args.polygon) {
             (Some(path), None) => {
                 let (mesh, report) = load_mesh(path, &progress, log)?;

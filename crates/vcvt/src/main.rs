@@ -111,6 +111,7 @@
 
 mod cells;
 mod cvt;
+mod implicit;
 mod io;
 mod output;
 
@@ -202,7 +203,7 @@ struct DelaunayArgs {
 }
 
 #[derive(Args, Debug)]
-#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon"])))]
+#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon", "implicit", "sdf_mesh", "points"])))]
 struct SampleArgs {
     /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
     #[arg(long, value_name = "FILE")]
@@ -210,6 +211,8 @@ struct SampleArgs {
     /// Simple polygon (2D): one `x y` vertex a line; the points are then `x y` lines.
     #[arg(long, value_name = "FILE")]
     polygon: Option<PathBuf>,
+    #[command(flatten)]
+    shape: implicit::ImplicitArgs,
     /// Number of points.
     #[arg(long = "n", short = 'n', value_name = "N")]
     n: usize,
@@ -222,7 +225,7 @@ struct SampleArgs {
 }
 
 #[derive(Args, Debug)]
-#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon"])))]
+#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon", "implicit", "sdf_mesh", "points"])))]
 struct ClipArgs {
     /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
     #[arg(long, value_name = "FILE")]
@@ -231,6 +234,8 @@ struct ClipArgs {
     /// `x y` lines too.
     #[arg(long, value_name = "FILE")]
     polygon: Option<PathBuf>,
+    #[command(flatten)]
+    shape: implicit::ImplicitArgs,
     /// Sites: one `x y z` point a line (`x y` with --polygon), `#` comments.
     #[arg(long, value_name = "S.xyz")]
     sites: PathBuf,
@@ -508,6 +513,22 @@ fn sample_polygon(args: &SampleArgs, path: &Path, log: &Log) -> Result<(), Failu
 }
 
 fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
+    if let Some(shape) = implicit::load(&args.shape, &Progress::new(true), log)? {
+        let file = create_out(&args.out)?;
+        let t0 = Instant::now();
+        let points = implicit::sample(&shape, args.n, args.seed)?;
+        let seconds = t0.elapsed().as_secs_f64();
+        let volume = shape.exact_volume().unwrap_or(f64::NAN);
+        return finish_sample(
+            args,
+            Path::new(&shape.name),
+            file,
+            &points,
+            seconds,
+            volume,
+            log,
+        );
+    }
     let mesh_path = match (&args.mesh, &args.polygon) {
         (None, Some(p)) => return sample_polygon(args, p, log),
         (Some(m), None) => m,
@@ -527,7 +548,11 @@ fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
 
 /// The error of a command given no shape or both (clap's argument groups prevent it).
 fn one_shape() -> Failure {
-    Failure::Input("give exactly one shape: --mesh FILE or --polygon FILE".to_string())
+    Failure::Input(
+        "give exactly one shape: --mesh FILE, --polygon FILE, --implicit SPEC, --sdf-mesh FILE \
+         or --points FILE"
+            .to_string(),
+    )
 }
 
 /// Loads and validates a closed triangle mesh (`--mesh`; an inward mesh is flipped), showing
@@ -832,6 +857,22 @@ fn clip(args: &ClipArgs, log: &Log) -> Result<(), Failure> {
     // Everything runs in the pool of the requested size (the parallel parse, the clipping).
     let summary = with_threads(args.threads, |threads| {
         let progress = Progress::new(log.quiet);
+        if let Some(shape) = implicit::load(&args.shape, &progress, log)? {
+            progress.phase(format!("reading {}", args.sites.display()));
+            let sites = implicit::read_sites(&args.sites)?;
+            let outputs = ClipOutputs::create(&args.out, &args.vtu, &args.obj, &None)?;
+            let opts = shape.options(&args.shape, sites.len(), threads);
+            return implicit::clip_write(
+                &shape,
+                &opts,
+                &sites,
+                SitesFrom::File(&args.sites),
+                outputs,
+                args.shrink,
+                &progress,
+                log,
+            );
+        }
         match (&args.mesh, &args.polygon) {
             (Some(mesh), None) => clip3(args, mesh, threads, &progress, log),
             (None, Some(polygon)) => clip2(args, polygon, &progress, log),

@@ -1903,3 +1903,144 @@ fn cvt_hierarchical_levels() {
     let f = json(&cvt(&["--polygon", s(&square), "--sites", "50", "-q"]));
     assert!(f.get("levels").is_none());
 }
+
+// ---------------------------------------------------------------------------------------------
+// implicit shapes: --implicit SPEC, --sdf-mesh FILE, --points FILE
+
+#[test]
+fn implicit_sample_clip_and_cvt() {
+    let d = TempDir::new("implicit");
+    let xyz = d.0.join("s.xyz");
+    let o = vcvt(&[
+        "sample",
+        "--implicit",
+        "torus(1, 0.4)",
+        "-n",
+        "3000",
+        "-o",
+        xyz.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(count(&v, "points"), 3000);
+    let exact = 2.0 * std::f64::consts::PI.powi(2) * 1.0 * 0.16;
+    assert!((v["volume"].as_f64().unwrap() - exact).abs() < 1e-12);
+    let csv = d.0.join("c.csv");
+    let o = vcvt(&[
+        "clip",
+        "--implicit",
+        "torus(1,0.4)",
+        "--sites",
+        xyz.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(count(&v, "cells"), 3000);
+    let vol = v["volume"].as_f64().unwrap();
+    // CVT1's hulls lie inside the (convex-cell) surface: a little below the exact volume
+    assert!(vol < exact && vol > 0.97 * exact, "{vol} vs {exact}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert!(text.starts_with("index,volume,cx,cy,cz,boundary,g"));
+    assert_eq!(text.lines().count(), 3001);
+    // a CVT: energy down to near E_m, the picture written
+    let png = d.0.join("t.png");
+    let o = vcvt(&[
+        "cvt",
+        "--implicit",
+        "sphere(1)",
+        "--sites",
+        "500",
+        "--iters",
+        "15",
+        "--clip-method",
+        "cvt2",
+        "--png",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(count(&v, "sites"), 500);
+    let rel = v["rel_error"].as_f64().unwrap();
+    assert!(rel > 0.0 && rel < 0.1, "{rel}");
+    assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
+}
+
+#[test]
+fn implicit_bad_specs_are_bad_input() {
+    for (spec, needle) in [
+        ("sphre(1)", "unknown shape"),
+        ("box(1,2)", "3 arguments"),
+        ("torus(0.3,1)", "torus"),
+        ("sphere(-1)", "sphere"),
+        ("sphere(1) trailing", "column"),
+    ] {
+        let o = vcvt(&["sample", "--implicit", spec, "-n", "10"]);
+        assert_eq!(o.status.code(), Some(2), "{spec}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains(needle) && e.contains(spec), "{spec}: {e}");
+    }
+    // two shapes at once: clap's group refuses, status 2
+    let o = vcvt(&[
+        "sample",
+        "--implicit",
+        "sphere(1)",
+        "--polygon",
+        "x",
+        "-n",
+        "3",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn sdf_mesh_and_points_shapes() {
+    let d = TempDir::new("sdf");
+    // the fixture cube [0,1]^3 as a signed distance
+    let cube = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../fixtures/cube.obj"
+    ));
+    let xyz = d.0.join("s.xyz");
+    let o = vcvt(&[
+        "sample",
+        "--sdf-mesh",
+        cube.to_str().unwrap(),
+        "-n",
+        "800",
+        "-o",
+        xyz.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = vcvt(&[
+        "clip",
+        "--sdf-mesh",
+        cube.to_str().unwrap(),
+        "--sites",
+        xyz.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&o);
+    let vol = v["volume"].as_f64().unwrap();
+    assert!(vol > 0.9 && vol <= 1.0 + 1e-9, "{vol}");
+    // an oriented point cloud on the unit sphere (outward normals), as .xyz
+    let mut text = String::new();
+    let k = 2000;
+    for i in 0..k {
+        let z = 1.0 - 2.0 * (i as f64 + 0.5) / k as f64;
+        let phi = i as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let r = (1.0 - z * z).sqrt();
+        let (x, y) = (r * phi.cos(), r * phi.sin());
+        text += &format!("{x} {y} {z} {x} {y} {z}\n");
+    }
+    let cloud = d.file("cloud.xyz", &text);
+    let o = vcvt(&["sample", "--points", cloud.to_str().unwrap(), "-n", "500"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // a malformed cloud names the file and the line
+    let bad = d.file("bad.xyz", "0 0 0 0 0 1\n1 2 x 0 0 1\n");
+    let o = vcvt(&["sample", "--points", bad.to_str().unwrap(), "-n", "5"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("bad.xyz") && e.contains('2'), "{e}");
+}

@@ -3,24 +3,27 @@
 use super::{Inside, TriMesh};
 use glam::DVec3;
 use rayon::prelude::*;
+use regularity::rng::SplitMix64;
 
 /// Candidates per block: each block has its own random stream, seeded by `(seed, block)`.
 const BLOCK: usize = 4096;
 
-/// SplitMix64: a good 64-bit mix, and the generator of the blocks' streams.
+/// The next 64 bits of `regularity`'s SplitMix64 with state `x` (the blocks' streams).
 #[inline]
 fn splitmix(x: &mut u64) -> u64 {
-    *x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *x;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    let mut g = SplitMix64(*x);
+    let r = g.next_u64();
+    *x = g.0;
+    r
 }
 
-/// A uniform `f64` in `[0, 1)` (53 random bits).
+/// A uniform `f64` in `[0, 1)` (53 random bits) from the stream with state `x`.
 #[inline]
 fn unit(x: &mut u64) -> f64 {
-    (splitmix(x) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    let mut g = SplitMix64(*x);
+    let r = g.f64();
+    *x = g.0;
+    r
 }
 
 /// The accepted candidates of block `b`: `BLOCK` draws of `candidate` from the block's own

@@ -1,0 +1,1175 @@
+//! The clipped Voronoi tessellation of an implicit shape (thesis 5.2.2, Figure 5.1).
+//!
+//! 1. Delaunay triangulation of the sites (`delaunay3`); each Voronoi cell is read off it
+//!    (vertices = circumcentres, one face per Delaunay neighbour).
+//! 2. Cells whose vertices are all inside (`f < 0`) and that are bounded are *interior*: the
+//!    whole Voronoi cell. Cells with at least one inside vertex (and at least one outside
+//!    vertex, or unbounded) are *boundary* cells; cells without an inside vertex are empty.
+//! 3. Boundary cells (5.2.2.1): on every cell edge with a sign change the surface point is found
+//!    by the chosen [`RootFinder`]. Unbounded edges (rays, dual to Delaunay hull triangles) are
+//!    cut at a far point outside the shape's bounding box grown by its diagonal, where `f > 0`
+//!    by the [`Implicit::bbox`] contract: this closes unbounded cells exactly as clipping them
+//!    by a far box would for everything inside the box, without building the box faces
+//!    (they are outside `V` and never reach the clipped cell).
+//! 4. CVT1 (5.2.2.2): the clipped cell is the [`crate::hull`] convex hull of the inside vertices
+//!    and the edge points (Figure 5.1, Clipping (1)). CVT2: then a ray from the centroid of the
+//!    cell's surface facets (or of each surface facet, [`Cvt2Rays`]) along their normal meets
+//!    `S` at a point that is added before the hull is rebuilt (Figure 5.1, Clipping (2)-(3)).
+//!    Sharp features (5.2.2.3, Figure 5.3): each feature point inside or on the shape is given
+//!    to its nearest site(s) and added to that cell's hull (a point falling in a cell without
+//!    an inside Voronoi vertex is lost with that cell).
+//!
+//! A hull triangle is on a bisector when its three vertices lie on one common Voronoi face
+//! (a combinatorial test on the points' face memberships), otherwise on `S`.
+//!
+//! **Consistency**: the point on an edge is computed from the edge's endpoints in a canonical
+//! order (lexicographic order of their coordinates), and circumcentres from the sorted vertex
+//! indices of their tetrahedron, so all cells around an edge get the same bits, and the
+//! result does not depend on the number of threads or on the triangulation's tetrahedron
+//! numbering. [`boundary_surface`] merges the shared points by these keys.
+//!
+//! **Limitations (as in the thesis)**: a cell that meets `V` only through the interior of a
+//! face or edge (no vertex inside, e.g. a thin part of `V` crossing a cell) is empty; a part of
+//! `S` crossing one edge twice is missed (only sign changes are seen); the clipped cell is
+//! convex, so a concave piece of `S` inside one cell is replaced by its hull (CVT2 points on
+//! concave parts fall inside the hull and change nothing).
+
+use crate::hull::HullBuilder;
+use crate::Implicit;
+use delaunay3::{circumcenter, BuildError, BuildOptions, Triangulation};
+use geom_predicates::{check_point3, InputError};
+use glam::{DMat3, DVec3};
+use rayon::prelude::*;
+use regularity::{mesh_moments, Moments3};
+use std::collections::HashMap;
+use std::fmt;
+
+/// CVT1 or CVT2 (thesis 5.3, "CVT1", "CVT2").
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub enum Method {
+    /// Hull of the inside vertices and the edge intersection points (thesis 5.2.2 b).
+    #[default]
+    Cvt1,
+    /// CVT1 plus the points where rays along the boundary facets' normals meet `S`
+    /// (thesis 5.2.2 c, Figure 5.1 Clipping (2)-(3)).
+    Cvt2,
+}
+
+/// Where CVT2 shoots its rays.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub enum Cvt2Rays {
+    /// One ray per boundary cell, from the area-weighted centroid of its surface facets along
+    /// their area-weighted normal (the thesis' "ray along the normal to `Ω'_j`").
+    #[default]
+    PerCell,
+    /// One ray per surface facet, from its centroid along its normal.
+    PerFacet,
+}
+
+/// The root finder on cell edges (thesis 5.2.2.1).
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub enum RootFinder {
+    /// Halves the bracket (robust, one evaluation a bit; the thesis' choice for its
+    /// comparisons).
+    #[default]
+    Bisection,
+    /// Linear interpolation of `f` in the bracket (Illinois variant of regula falsi).
+    FalsePosition,
+    /// Root of the cubic Hermite interpolant of `f` and its gradient along the edge (Fuhrmann et
+    /// al. 2015), falling back to false position where the shape gives no gradient, and to a
+    /// bisection step when a step shrinks the bracket by less than half.
+    Hermite,
+    /// Four bisection steps (bracket / 16), then [`RootFinder::Hermite`].
+    BisectionThenHermite,
+}
+
+/// Options of [`clip_implicit`].
+#[derive(Clone, Debug)]
+pub struct ClipOptions {
+    /// CVT1 or CVT2.
+    pub method: Method,
+    /// Where CVT2 shoots its rays.
+    pub cvt2_rays: Cvt2Rays,
+    /// Root finder on the edges.
+    pub root: RootFinder,
+    /// Absolute tolerance, in the units of the coordinates: a root search stops as soon as
+    /// `|f(x)| <= tolerance` at an evaluated point, or when the bracket is at most `tolerance`
+    /// long; it then returns the evaluated bracket end with the smallest `|f|`. For a signed
+    /// distance function both mean a point within `tolerance` of `S`; for an indicator function
+    /// (`|f| = 0.5` everywhere) only the bracket length applies. Must be `>= 0` (0: until the
+    /// bracket cannot shrink in `f64`).
+    pub tolerance: f64,
+    /// Most evaluations of `f` per root.
+    pub max_iterations: usize,
+    /// Sharp feature points (thesis 5.2.2.3), e.g. from
+    /// [`crate::shapes::AnalyticShape::feature_points`]. Points with `f > tolerance` are ignored.
+    /// A point within `1e-12` (relative) of a bisector is added to all tied cells, as a point
+    /// of their common face.
+    pub features: Vec<DVec3>,
+    /// Threads: 0 = rayon's current pool, otherwise a pool of that many. The result does not
+    /// depend on it.
+    pub threads: usize,
+    /// Keep each cell's triangulated boundary ([`ImplicitClip::meshes`]; needed by
+    /// [`boundary_surface`]).
+    pub meshes: bool,
+}
+
+impl Default for ClipOptions {
+    fn default() -> Self {
+        ClipOptions {
+            method: Method::Cvt1,
+            cvt2_rays: Cvt2Rays::PerCell,
+            root: RootFinder::Bisection,
+            tolerance: 1e-10,
+            max_iterations: 200,
+            features: Vec::new(),
+            threads: 0,
+            meshes: false,
+        }
+    }
+}
+
+/// Why a clip failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ClipError {
+    /// No sites.
+    NoSites,
+    /// Site `index` has a coordinate the exact predicates do not accept.
+    InvalidSite {
+        /// Index of the site.
+        index: usize,
+        /// Axis (0 = x).
+        axis: usize,
+        /// What is wrong.
+        error: InputError,
+    },
+    /// Feature point `index` is not finite.
+    InvalidFeature {
+        /// Index of the feature point.
+        index: usize,
+    },
+    /// The tolerance is negative or not finite.
+    BadTolerance(f64),
+    /// The shape's bounding box is not finite or is empty.
+    BadBox {
+        /// Low corner.
+        lo: DVec3,
+        /// High corner.
+        hi: DVec3,
+    },
+    /// The sites have no 3D Delaunay triangulation (fewer than 4 distinct, coplanar, ...).
+    Delaunay(BuildError),
+    /// The thread pool could not be built.
+    ThreadPool(String),
+}
+
+impl fmt::Display for ClipError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ClipError::NoSites => write!(f, "no sites"),
+            ClipError::InvalidSite { index, axis, error } => {
+                write!(
+                    f,
+                    "site {index}: {} coordinate: {error}",
+                    ["x", "y", "z"][*axis]
+                )
+            }
+            ClipError::InvalidFeature { index } => {
+                write!(f, "feature point {index} is not finite")
+            }
+            ClipError::BadTolerance(t) => write!(f, "tolerance {t} must be finite and >= 0"),
+            ClipError::BadBox { lo, hi } => write!(f, "shape bounding box {lo} .. {hi} is invalid"),
+            ClipError::Delaunay(e) => write!(f, "Delaunay triangulation of the sites: {e}"),
+            ClipError::ThreadPool(m) => write!(f, "thread pool: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for ClipError {}
+
+/// One clipped cell: `voronoi_clip`'s cell type (volume, centroid, second moment about the
+/// centroid, area on `S`, faces, boundary flag, G), computed with `regularity`'s moments, so
+/// that every consumer of a mesh clip (writers, pictures, `cvt-opt`) takes implicit cells
+/// unchanged.
+pub use voronoi_clip::Cell;
+
+/// What a triangle of a cell's boundary lies on.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Support {
+    /// The surface `S` (a facet of the clipped cell's hull between surface points).
+    Surface,
+    /// The bisector with this Delaunay neighbour.
+    Bisector(u32),
+}
+
+/// Identity of a cell-boundary vertex, shared by all cells that have it.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum VertexKey {
+    /// A Voronoi vertex (circumcentre), by the sorted vertex indices of its tetrahedron.
+    Voronoi([u32; 4]),
+    /// The surface point on a Voronoi edge, by the bit patterns of the edge's endpoints in
+    /// canonical order (the far point for a ray).
+    Edge([u64; 3], [u64; 3]),
+    /// Sharp feature point `index` of [`ClipOptions::features`].
+    Feature(u32),
+    /// CVT2 point `k` of cell `site`.
+    Cvt2 {
+        /// The cell's site.
+        site: u32,
+        /// The point's number in the cell.
+        k: u32,
+    },
+}
+
+/// A cell's boundary, triangulated, outward.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CellMesh {
+    /// Vertex positions.
+    pub vertices: Vec<DVec3>,
+    /// Vertex identities (same length as `vertices`).
+    pub keys: Vec<VertexKey>,
+    /// Triangles, counter-clockwise seen from outside the cell.
+    pub triangles: Vec<[u32; 3]>,
+    /// What each triangle lies on.
+    pub support: Vec<Support>,
+}
+
+impl CellMesh {
+    /// The same boundary as `voronoi_clip`'s cell mesh (surface triangles flagged
+    /// [`voronoi_clip::ON_SURFACE`]), for its writers and pictures.
+    pub fn to_voronoi_clip(&self) -> voronoi_clip::CellMesh {
+        voronoi_clip::CellMesh {
+            vertices: self.vertices.clone(),
+            triangles: self.triangles.clone(),
+            support: self
+                .support
+                .iter()
+                .map(|s| match s {
+                    Support::Surface => voronoi_clip::ON_SURFACE,
+                    Support::Bisector(w) => *w,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Counters of one clip.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ClipStats {
+    /// Cells entirely inside.
+    pub interior_cells: usize,
+    /// Cells clipped by hulls.
+    pub boundary_cells: usize,
+    /// Cells without an inside vertex (or flat hulls), duplicates included.
+    pub empty_cells: usize,
+    /// Boundary cells whose hull was flat (volume 0).
+    pub flat_hulls: usize,
+    /// Edge crossings computed (counted once per cell).
+    pub crossings: usize,
+    /// Evaluations of `f` by the root finders.
+    pub evaluations: usize,
+    /// CVT2 points added.
+    pub cvt2_points: usize,
+    /// Feature points added to cells (a point tied between cells counts in each).
+    pub feature_points: usize,
+    /// Duplicate sites (empty cells).
+    pub duplicate_sites: usize,
+}
+
+impl ClipStats {
+    fn add(&mut self, o: &ClipStats) {
+        self.interior_cells += o.interior_cells;
+        self.boundary_cells += o.boundary_cells;
+        self.empty_cells += o.empty_cells;
+        self.flat_hulls += o.flat_hulls;
+        self.crossings += o.crossings;
+        self.evaluations += o.evaluations;
+        self.cvt2_points += o.cvt2_points;
+        self.feature_points += o.feature_points;
+        self.duplicate_sites += o.duplicate_sites;
+    }
+}
+
+/// The clipped tessellation.
+#[derive(Clone, Debug)]
+pub struct ImplicitClip {
+    /// One cell per input site, in input order.
+    pub cells: Vec<Cell>,
+    /// Each cell's boundary, when [`ClipOptions::meshes`] (otherwise empty).
+    pub meshes: Vec<CellMesh>,
+    /// Counters.
+    pub stats: ClipStats,
+}
+
+impl ImplicitClip {
+    /// The sum of the cell volumes.
+    pub fn volume(&self) -> f64 {
+        let mut s = regularity::CompensatedSum::default();
+        for c in &self.cells {
+            s.add(c.volume);
+        }
+        s.value()
+    }
+
+    /// The triangles on `S` of all cells, with shared points merged by their
+    /// [`VertexKey`]: a closed triangle mesh of the reconstructed surface. Empty unless the
+    /// clip kept its meshes.
+    pub fn boundary_surface(&self) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let mut map: HashMap<VertexKey, u32> = HashMap::new();
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for m in &self.meshes {
+            for (t, s) in m.triangles.iter().zip(&m.support) {
+                if *s != Support::Surface {
+                    continue;
+                }
+                tris.push(t.map(|v| {
+                    *map.entry(m.keys[v as usize]).or_insert_with(|| {
+                        verts.push(m.vertices[v as usize]);
+                        (verts.len() - 1) as u32
+                    })
+                }));
+            }
+        }
+        (verts, tris)
+    }
+}
+
+/// The reconstructed surface of `shape` sampled by the cells of `sites`: the facets on `S` of
+/// all clipped cells, with points shared by neighbouring cells merged. With a fine enough
+/// sampling it is a closed 2-manifold with one component per component of `S`.
+pub fn boundary_surface(
+    shape: &dyn Implicit,
+    sites: &[DVec3],
+    opts: &ClipOptions,
+) -> Result<(Vec<DVec3>, Vec<[u32; 3]>), ClipError> {
+    let mut o = opts.clone();
+    o.meshes = true;
+    Ok(clip_implicit(shape, sites, &o)?.boundary_surface())
+}
+
+/// Clips the Voronoi tessellation of `sites` by `shape` (see the module docs).
+pub fn clip_implicit(
+    shape: &dyn Implicit,
+    sites: &[DVec3],
+    opts: &ClipOptions,
+) -> Result<ImplicitClip, ClipError> {
+    if sites.is_empty() {
+        return Err(ClipError::NoSites);
+    }
+    for (index, &p) in sites.iter().enumerate() {
+        check_point3(p).map_err(|(axis, error)| ClipError::InvalidSite { index, axis, error })?;
+    }
+    for (index, p) in opts.features.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(ClipError::InvalidFeature { index });
+        }
+    }
+    if !(opts.tolerance >= 0.0 && opts.tolerance.is_finite()) {
+        return Err(ClipError::BadTolerance(opts.tolerance));
+    }
+    let (lo, hi) = shape.bbox();
+    if !(lo.is_finite() && hi.is_finite() && lo.cmple(hi).all() && (hi - lo).length().is_finite()) {
+        return Err(ClipError::BadBox { lo, hi });
+    }
+    let run = || -> Result<ImplicitClip, ClipError> {
+        let tri = Triangulation::from_slice(
+            sites,
+            &BuildOptions {
+                threads: 0,
+                seed: 0,
+            },
+        )
+        .map_err(ClipError::Delaunay)?;
+        let ctx = Ctx::new(shape, &tri, opts, lo, hi);
+        let n = sites.len();
+        let outs: Vec<(Cell, CellMesh, ClipStats)> = (0..n as u32)
+            .into_par_iter()
+            .map_init(HullBuilder::default, |hb, i| ctx.cell(i, hb))
+            .collect();
+        let mut stats = ClipStats::default();
+        let mut cells = Vec::with_capacity(n);
+        let mut meshes = Vec::new();
+        for (c, m, s) in outs {
+            stats.add(&s);
+            cells.push(c);
+            if opts.meshes {
+                meshes.push(m);
+            }
+        }
+        Ok(ImplicitClip {
+            cells,
+            meshes,
+            stats,
+        })
+    };
+    if opts.threads == 0 {
+        run()
+    } else {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(opts.threads)
+            .build()
+            .map_err(|e| ClipError::ThreadPool(e.to_string()))?
+            .install(run)
+    }
+}
+
+fn bits(p: DVec3) -> [u64; 3] {
+    [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
+}
+
+/// Lexicographic `a < b` on coordinates (finite values).
+fn lex_lt(a: DVec3, b: DVec3) -> bool {
+    a.to_array() < b.to_array()
+}
+
+/// What the cells share.
+struct Ctx<'a> {
+    shape: &'a dyn Implicit,
+    tri: &'a Triangulation,
+    opts: &'a ClipOptions,
+    /// Centre and radius of a ball holding the grown box.
+    center: DVec3,
+    radius: f64,
+    /// Per site: feature points `(index, tied neighbour sites)`.
+    features: Vec<Vec<(u32, Vec<u32>)>>,
+}
+
+/// One point of a boundary cell's hull.
+struct HullPoint {
+    p: DVec3,
+    key: VertexKey,
+    /// Bit `k`: the point lies on face `k` of the cell (faces beyond 128 are not tracked).
+    mask: u128,
+}
+
+fn bit(k: usize) -> u128 {
+    if k < 128 {
+        1u128 << k
+    } else {
+        0
+    }
+}
+
+impl<'a> Ctx<'a> {
+    fn new(
+        shape: &'a dyn Implicit,
+        tri: &'a Triangulation,
+        opts: &'a ClipOptions,
+        lo: DVec3,
+        hi: DVec3,
+    ) -> Ctx<'a> {
+        let diag = (hi - lo).length().max(f64::MIN_POSITIVE);
+        let (glo, ghi) = (lo - DVec3::splat(diag), hi + DVec3::splat(diag));
+        let center = (glo + ghi) * 0.5;
+        let radius = (ghi - glo).length() * 0.5;
+        let mut ctx = Ctx {
+            shape,
+            tri,
+            opts,
+            center,
+            radius,
+            features: vec![Vec::new(); tri.num_points()],
+        };
+        ctx.assign_features();
+        ctx
+    }
+
+    /// Gives each feature point inside or on `V` to its nearest site (a greedy walk on the
+    /// Delaunay graph, which ends at the nearest site), and to the neighbours tied with it.
+    fn assign_features(&mut self) {
+        if self.opts.features.is_empty() {
+            return;
+        }
+        let adj = self.tri.adjacency();
+        let pts = self.tri.points();
+        let Some(mut cur) = (0..pts.len() as u32).find(|&v| self.tri.is_vertex(v)) else {
+            return;
+        };
+        for (fi, &x) in self.opts.features.iter().enumerate() {
+            // NaN values are not inside either
+            let fx = self.shape.value(x);
+            if fx.is_nan() || fx > self.opts.tolerance {
+                continue;
+            }
+            let d2 = |v: u32| (x - pts[v as usize]).length_squared();
+            loop {
+                let mut best = (d2(cur), cur);
+                for &w in adj.of(cur) {
+                    let d = d2(w);
+                    if d < best.0 || (d == best.0 && w < best.1) {
+                        best = (d, w);
+                    }
+                }
+                if best.1 == cur {
+                    break;
+                }
+                cur = best.1;
+            }
+            let dc = d2(cur);
+            let tied: Vec<u32> = adj
+                .of(cur)
+                .iter()
+                .copied()
+                .filter(|&w| {
+                    let e = (pts[w as usize] - pts[cur as usize]).length_squared();
+                    d2(w) - dc <= 2e-12 * e
+                })
+                .collect();
+            for &w in &tied {
+                let others: Vec<u32> = tied
+                    .iter()
+                    .copied()
+                    .filter(|&u| u != w)
+                    .chain(std::iter::once(cur))
+                    .collect();
+                self.features[w as usize].push((fi as u32, others));
+            }
+            self.features[cur as usize].push((fi as u32, tied));
+        }
+    }
+
+    fn f(&self, p: DVec3) -> f64 {
+        self.shape.value(p)
+    }
+
+    fn empty(&self, i: u32) -> Cell {
+        Cell {
+            site: i,
+            volume: 0.0,
+            centroid: self.tri.points()[i as usize],
+            second: DMat3::ZERO,
+            surface_area: 0.0,
+            faces: 0,
+            boundary: false,
+            g: f64::NAN,
+        }
+    }
+
+    fn finish(&self, i: u32, m: &Moments3, surface_area: f64, faces: u32, boundary: bool) -> Cell {
+        let s = self.tri.points()[i as usize];
+        if m.volume <= 0.0 {
+            let mut c = self.empty(i);
+            c.boundary = boundary;
+            return c;
+        }
+        Cell {
+            site: i,
+            volume: m.volume,
+            centroid: s + m.centroid(),
+            second: m.central_second(),
+            surface_area,
+            faces,
+            boundary,
+            g: m.g(),
+        }
+    }
+
+    /// A root of `f` on the segment `x0 x1` (`f0`, `f1` of opposite signs in the sense
+    /// `f < 0` vs `f >= 0`); returns the point and the evaluations used.
+    fn root(&self, x0: DVec3, f0: f64, x1: DVec3, f1: f64) -> (DVec3, usize) {
+        let tol = self.opts.tolerance;
+        let d = x1 - x0;
+        let len = d.length();
+        let at = |t: f64| x0 + d * t;
+        let (mut ta, mut fa, mut tb, mut fb) = (0.0f64, f0, 1.0f64, f1);
+        let grad_t = |t: f64| self.shape.gradient(at(t)).map(|g| g.dot(d));
+        let use_hermite = matches!(
+            self.opts.root,
+            RootFinder::Hermite | RootFinder::BisectionThenHermite
+        );
+        let (mut ga, mut gb) = if use_hermite {
+            (grad_t(0.0), grad_t(1.0))
+        } else {
+            (None, None)
+        };
+        let mut evals = 0usize;
+        let mut illinois_side = 0i8;
+        let mut force_bisect = false;
+        while evals < self.opts.max_iterations.max(1) {
+            if fa.abs() <= tol || fb.abs() <= tol || (tb - ta) * len <= tol {
+                break;
+            }
+            let bisect = match self.opts.root {
+                RootFinder::Bisection => true,
+                RootFinder::BisectionThenHermite => evals < 4 || force_bisect,
+                RootFinder::Hermite => force_bisect,
+                RootFinder::FalsePosition => false,
+            };
+            let mut tm = if bisect {
+                0.5 * (ta + tb)
+            } else if let (true, Some(da), Some(db)) = (use_hermite, ga, gb) {
+                hermite_root(ta, fa, da, tb, fb, db)
+            } else {
+                ta - fa * (tb - ta) / (fb - fa)
+            };
+            if !(tm > ta && tm < tb) {
+                tm = 0.5 * (ta + tb);
+                if !(tm > ta && tm < tb) {
+                    break;
+                }
+            }
+            let fm = self.f(at(tm));
+            evals += 1;
+            let old = tb - ta;
+            let gm = if use_hermite { grad_t(tm) } else { None };
+            if (fm < 0.0) == (fa < 0.0) {
+                ta = tm;
+                fa = fm;
+                ga = gm;
+                if self.opts.root == RootFinder::FalsePosition {
+                    if illinois_side == -1 {
+                        fb *= 0.5;
+                    }
+                    illinois_side = -1;
+                }
+            } else {
+                tb = tm;
+                fb = fm;
+                gb = gm;
+                if self.opts.root == RootFinder::FalsePosition {
+                    if illinois_side == 1 {
+                        fa *= 0.5;
+                    }
+                    illinois_side = 1;
+                }
+            }
+            force_bisect = !bisect && (tb - ta) > 0.5 * old;
+            if fm.abs() <= tol {
+                return (at(tm), evals);
+            }
+        }
+        // Illinois may have scaled fa / fb: re-derive the better end from fresh values only
+        // when needed (the ends were evaluated, so compare the true values)
+        let (va, vb) = if self.opts.root == RootFinder::FalsePosition {
+            (self.f(at(ta)).abs(), self.f(at(tb)).abs())
+        } else {
+            (fa.abs(), fb.abs())
+        };
+        (if va <= vb { at(ta) } else { at(tb) }, evals)
+    }
+
+    /// The point where the ray `o + s n` first meets `S` within `reach`, searched in the
+    /// direction where `f` changes sign (`n` if `f(o) < 0`, `-n` otherwise).
+    fn ray_hit(&self, o: DVec3, n: DVec3, reach: f64) -> Option<(DVec3, usize)> {
+        let fo = self.f(o);
+        let dir = if fo < 0.0 { n } else { -n };
+        let steps = 8;
+        let mut prev = (o, fo);
+        let mut evals = 1;
+        for k in 1..=steps {
+            let x = o + dir * (reach * k as f64 / steps as f64);
+            let fx = self.f(x);
+            evals += 1;
+            if (fx < 0.0) != (prev.1 < 0.0) {
+                let (p, e) = self.root(prev.0, prev.1, x, fx);
+                return Some((p, evals + e));
+            }
+            prev = (x, fx);
+        }
+        None
+    }
+
+    fn cell(&self, i: u32, hb: &mut HullBuilder) -> (Cell, CellMesh, ClipStats) {
+        let mut st = ClipStats::default();
+        let Some(vc) = self.tri.voronoi_cell(i) else {
+            st.empty_cells = 1;
+            st.duplicate_sites = 1;
+            return (self.empty(i), CellMesh::default(), st);
+        };
+        let pts = self.tri.points();
+        let site = pts[i as usize];
+        // circumcentres from sorted vertex indices (canonical)
+        let quads: Vec<[u32; 4]> = vc
+            .tets
+            .iter()
+            .map(|&t| {
+                let mut q = self.tri.tet(t);
+                q.sort_unstable();
+                q
+            })
+            .collect();
+        let verts: Vec<DVec3> = quads
+            .iter()
+            .map(|q| {
+                let p = |k: usize| pts[q[k] as usize];
+                circumcenter(p(0), p(1), p(2), p(3))
+            })
+            .collect();
+        let fv: Vec<f64> = verts.iter().map(|&v| self.f(v)).collect();
+        let inside: Vec<bool> = fv.iter().map(|&x| x < 0.0).collect();
+        let my_features = &self.features[i as usize];
+        let all_inside = inside.iter().all(|&b| b);
+        if vc.bounded && all_inside {
+            st.interior_cells = 1;
+            let mut m = Moments3::ZERO;
+            let mut mesh = CellMesh::default();
+            for face in &vc.faces {
+                let l = &face.vertices;
+                for k in 1..l.len().saturating_sub(1) {
+                    let (a, b, c) = (l[0] as usize, l[k] as usize, l[k + 1] as usize);
+                    m.add_tet(verts[a] - site, verts[b] - site, verts[c] - site);
+                    if self.opts.meshes {
+                        mesh.triangles.push([l[0], l[k], l[k + 1]]);
+                        mesh.support.push(Support::Bisector(face.neighbor));
+                    }
+                }
+            }
+            if self.opts.meshes {
+                mesh.vertices = verts.clone();
+                mesh.keys = quads.iter().map(|&q| VertexKey::Voronoi(q)).collect();
+            }
+            let faces = vc.faces.len() as u32;
+            return (self.finish(i, &m, 0.0, faces, false), mesh, st);
+        }
+        // A cell without an inside vertex is empty, even with feature points in it: their hull
+        // would be a closed blob unconnected to the neighbours' surface (which passes the cell
+        // by). Those feature points are lost (thesis limitation: the cell is missed).
+        if !inside.iter().any(|&b| b) {
+            st.empty_cells = 1;
+            return (self.empty(i), CellMesh::default(), st);
+        }
+        // ---- boundary cell
+        let mut hp: Vec<HullPoint> = Vec::with_capacity(verts.len() * 2);
+        let mut vmask = vec![0u128; verts.len()];
+        for (fi, face) in vc.faces.iter().enumerate() {
+            for &l in &face.vertices {
+                vmask[l as usize] |= bit(fi);
+            }
+        }
+        for (l, &ins) in inside.iter().enumerate() {
+            if ins {
+                hp.push(HullPoint {
+                    p: verts[l],
+                    key: VertexKey::Voronoi(quads[l]),
+                    mask: vmask[l],
+                });
+            }
+        }
+        // edges with a sign change: (key, from, f_from, to, f_to, face)
+        struct Crossing {
+            key: VertexKey,
+            /// Local vertex indices of the ends (`usize::MAX` for a ray's far point).
+            ends: [usize; 2],
+            a: DVec3,
+            fa: f64,
+            b: DVec3,
+            fb: f64,
+            face: usize,
+        }
+        let mut cr: Vec<Crossing> = Vec::new();
+        let push_edge = |a: usize, b: usize, face: usize, cr: &mut Vec<Crossing>| {
+            if inside[a] == inside[b] {
+                return;
+            }
+            let (a, b) = if lex_lt(verts[b], verts[a]) {
+                (b, a)
+            } else {
+                (a, b)
+            };
+            cr.push(Crossing {
+                key: VertexKey::Edge(bits(verts[a]), bits(verts[b])),
+                ends: [a, b],
+                a: verts[a],
+                fa: fv[a],
+                b: verts[b],
+                fb: fv[b],
+                face,
+            });
+        };
+        for (fi, face) in vc.faces.iter().enumerate() {
+            let l = &face.vertices;
+            let m = l.len();
+            if face.bounded {
+                for k in 0..m {
+                    push_edge(l[k] as usize, l[(k + 1) % m] as usize, fi, &mut cr);
+                }
+            } else {
+                for k in 0..m.saturating_sub(1) {
+                    push_edge(l[k] as usize, l[k + 1] as usize, fi, &mut cr);
+                }
+                // rays at both chain ends
+                let mut ends = vec![];
+                if let Some(&e) = l.first() {
+                    ends.push(e as usize);
+                }
+                if m > 1 {
+                    ends.push(l[m - 1] as usize);
+                }
+                for e in ends {
+                    if !inside[e] {
+                        continue;
+                    }
+                    let t = vc.tets[e];
+                    let q = self.tri.tet(t);
+                    for f in 0..4 {
+                        let nb = self.tri.neighbor(t, f);
+                        if !self.tri.is_infinite(nb) {
+                            continue;
+                        }
+                        let mut tr = [q[(f + 1) % 4], q[(f + 2) % 4], q[(f + 3) % 4]];
+                        if !(tr.contains(&i) && tr.contains(&face.neighbor)) {
+                            continue;
+                        }
+                        tr.sort_unstable();
+                        let [a, b, c] = tr.map(|k| pts[k as usize]);
+                        let mut n = (b - a).cross(c - a);
+                        if n.dot(pts[q[f] as usize] - a) > 0.0 {
+                            n = -n;
+                        }
+                        let nl = n.length();
+                        if !(nl > 0.0 && nl.is_finite()) {
+                            continue;
+                        }
+                        let o = verts[e];
+                        let far = o + n * ((self.radius * 1.01 + (o - self.center).length()) / nl);
+                        let ff = self.f(far);
+                        if ff < 0.0 {
+                            continue;
+                        }
+                        cr.push(Crossing {
+                            key: VertexKey::Edge(bits(o), bits(far)),
+                            ends: [e, usize::MAX],
+                            a: o,
+                            fa: fv[e],
+                            b: far,
+                            fb: ff,
+                            face: fi,
+                        });
+                    }
+                }
+            }
+        }
+        cr.sort_by(|x, y| x.key.cmp(&y.key).then(x.face.cmp(&y.face)));
+        let mut k = 0;
+        while k < cr.len() {
+            let mut mask = bit(cr[k].face);
+            let mut j = k + 1;
+            while j < cr.len() && cr[j].key == cr[k].key {
+                mask |= bit(cr[j].face);
+                j += 1;
+            }
+            let c = &cr[k];
+            let (p, e) = self.root(c.a, c.fa, c.b, c.fb);
+            st.crossings += 1;
+            st.evaluations += e;
+            // A root at an end of the edge (that Voronoi vertex is within the tolerance of
+            // S) is that vertex: same key and faces in every cell, whichever of its edges
+            // found it, so neighbouring cells keep agreeing on it.
+            let at_end = if p == c.a {
+                Some(c.ends[0])
+            } else if p == c.b {
+                Some(c.ends[1])
+            } else {
+                None
+            };
+            match at_end {
+                Some(l) if l != usize::MAX => hp.push(HullPoint {
+                    p,
+                    key: VertexKey::Voronoi(quads[l]),
+                    mask: vmask[l],
+                }),
+                _ => hp.push(HullPoint {
+                    p,
+                    key: c.key,
+                    mask,
+                }),
+            }
+            k = j;
+        }
+        // merge points of the same key (a vertex reached by several edges, or an inside
+        // vertex within the tolerance of S): the first position, all faces
+        hp.sort_by_key(|x| x.key);
+        hp.dedup_by(|later, first| {
+            if later.key == first.key {
+                first.mask |= later.mask;
+                true
+            } else {
+                false
+            }
+        });
+        // sharp features
+        let face_of = |w: u32| vc.faces.iter().position(|f| f.neighbor == w);
+        for (fi, tied) in my_features {
+            let mut mask = 0u128;
+            for &w in tied {
+                if let Some(k) = face_of(w) {
+                    mask |= bit(k);
+                }
+            }
+            hp.push(HullPoint {
+                p: self.opts.features[*fi as usize],
+                key: VertexKey::Feature(*fi),
+                mask,
+            });
+            st.feature_points += 1;
+        }
+        let positions: Vec<DVec3> = hp.iter().map(|h| h.p).collect();
+        if hb.build(&positions).is_err() {
+            st.empty_cells = 1;
+            st.flat_hulls = 1;
+            let mut c = self.empty(i);
+            c.boundary = true;
+            return (c, CellMesh::default(), st);
+        }
+        // On a bisector when the three points share a face (combinatorial), or, for points
+        // whose face memberships are incomplete (coincident or nearly coincident
+        // circumcentres of co-spherical sites, each knowing only its own tetrahedron's
+        // faces), when they all lie on one bisector plane to within 1e-9 of the sites'
+        // distance (a classification of an output triangle, not a decision of the hull).
+        let classify = |hp: &[HullPoint], t: [u32; 3]| -> Support {
+            let common = hp[t[0] as usize].mask & hp[t[1] as usize].mask & hp[t[2] as usize].mask;
+            if common != 0 {
+                return Support::Bisector(vc.faces[common.trailing_zeros() as usize].neighbor);
+            }
+            for f in &vc.faces {
+                let w = pts[f.neighbor as usize];
+                let d = w - site;
+                let m = (site + w) * 0.5;
+                let tol = 1e-9 * d.length_squared();
+                if t.iter()
+                    .all(|&v| (hp[v as usize].p - m).dot(d).abs() <= tol)
+                {
+                    return Support::Bisector(f.neighbor);
+                }
+            }
+            Support::Surface
+        };
+        if self.opts.method == Method::Cvt2 {
+            let mut rays: Vec<(DVec3, DVec3)> = Vec::new();
+            let (mut ac, mut an, mut aw) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+            for t in hb.triangles() {
+                if classify(&hp, t) != Support::Surface {
+                    continue;
+                }
+                let [a, b, c] = t.map(|v| hp[v as usize].p);
+                let nv = (b - a).cross(c - a);
+                let area = nv.length();
+                let cen = (a + b + c) / 3.0;
+                match self.opts.cvt2_rays {
+                    Cvt2Rays::PerFacet => {
+                        if area > 0.0 {
+                            rays.push((cen, nv / area));
+                        }
+                    }
+                    Cvt2Rays::PerCell => {
+                        ac += cen * area;
+                        an += nv;
+                        aw += area;
+                    }
+                }
+            }
+            if self.opts.cvt2_rays == Cvt2Rays::PerCell && aw > 0.0 && an.length() > 0.0 {
+                rays.push((ac / aw, an.normalize()));
+            }
+            let reach = hp
+                .iter()
+                .map(|h| (h.p - site).length())
+                .fold(0.0f64, f64::max)
+                * 2.0;
+            let mut added = 0u32;
+            for (o, n) in rays {
+                let Some((x, e)) = self.ray_hit(o, n, reach) else {
+                    continue;
+                };
+                st.evaluations += e;
+                // strictly inside the Voronoi cell, so the faces shared with the neighbours
+                // are unchanged
+                let strictly_inside = vc.faces.iter().all(|f| {
+                    let w = pts[f.neighbor as usize];
+                    let d = w - site;
+                    (x - (site + w) * 0.5).dot(d) < -1e-9 * d.length_squared()
+                });
+                if strictly_inside {
+                    hp.push(HullPoint {
+                        p: x,
+                        key: VertexKey::Cvt2 { site: i, k: added },
+                        mask: 0,
+                    });
+                    added += 1;
+                }
+            }
+            if added > 0 {
+                st.cvt2_points += added as usize;
+                let positions: Vec<DVec3> = hp.iter().map(|h| h.p).collect();
+                if hb.build(&positions).is_err() {
+                    st.empty_cells = 1;
+                    st.flat_hulls = 1;
+                    let mut c = self.empty(i);
+                    c.boundary = true;
+                    return (c, CellMesh::default(), st);
+                }
+            }
+        }
+        st.boundary_cells = 1;
+        let tris: Vec<[u32; 3]> = hb.triangles().collect();
+        let support: Vec<Support> = tris.iter().map(|&t| classify(&hp, t)).collect();
+        let positions: Vec<DVec3> = hp.iter().map(|h| h.p).collect();
+        let m = mesh_moments(&positions, &tris, site);
+        let mut area = 0.0;
+        let mut used: Vec<u32> = Vec::new();
+        for (t, s) in tris.iter().zip(&support) {
+            let [a, b, c] = t.map(|v| positions[v as usize]);
+            let ar = 0.5 * (b - a).cross(c - a).length();
+            match s {
+                Support::Surface => area += ar,
+                Support::Bisector(w) => {
+                    if ar > 0.0 && !used.contains(w) {
+                        used.push(*w);
+                    }
+                }
+            }
+        }
+        let mesh = if self.opts.meshes {
+            CellMesh {
+                keys: hp.iter().map(|h| h.key).collect(),
+                vertices: positions,
+                triangles: tris,
+                support,
+            }
+        } else {
+            CellMesh::default()
+        };
+        (self.finish(i, &m, area, used.len() as u32, true), mesh, st)
+    }
+}
+
+/// The root in `(ta, tb)` of the cubic Hermite interpolant of `(fa, da)`, `(fb, db)`
+/// (derivatives with respect to `t`), by bisection on the cubic (no evaluation of `f`).
+fn hermite_root(ta: f64, fa: f64, da: f64, tb: f64, fb: f64, db: f64) -> f64 {
+    let h = tb - ta;
+    let p = |s: f64| {
+        let s2 = s * s;
+        let s3 = s2 * s;
+        (2.0 * s3 - 3.0 * s2 + 1.0) * fa
+            + (s3 - 2.0 * s2 + s) * h * da
+            + (-2.0 * s3 + 3.0 * s2) * fb
+            + (s3 - s2) * h * db
+    };
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    let neg_lo = fa < 0.0;
+    for _ in 0..48 {
+        let mid = 0.5 * (lo + hi);
+        if (p(mid) < 0.0) == neg_lo {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    ta + 0.5 * (lo + hi) * h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::Sphere;
+
+    fn sites(n: usize, seed: u64, half: f64) -> Vec<DVec3> {
+        let mut r = crate::SplitMix64::new(seed);
+        (0..n)
+            .map(|_| {
+                DVec3::new(
+                    r.range(-half, half),
+                    r.range(-half, half),
+                    r.range(-half, half),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn root_finders_agree() {
+        let s = Sphere {
+            center: DVec3::ZERO,
+            r: 1.0,
+        };
+        let sites = sites(300, 7, 1.2);
+        let mut vols = Vec::new();
+        for root in [
+            RootFinder::Bisection,
+            RootFinder::FalsePosition,
+            RootFinder::Hermite,
+            RootFinder::BisectionThenHermite,
+        ] {
+            let c = clip_implicit(
+                &s,
+                &sites,
+                &ClipOptions {
+                    root,
+                    tolerance: 1e-12,
+                    ..Default::default()
+                },
+            )
+            .expect("clip");
+            vols.push((root, c.volume(), c.stats.evaluations));
+        }
+        for w in &vols {
+            assert!((w.1 - vols[0].1).abs() < 1e-9, "{vols:?}");
+        }
+        // Hermite needs far fewer evaluations than bisection on a distance function
+        assert!(vols[2].2 * 2 < vols[0].2, "{vols:?}");
+    }
+
+    #[test]
+    fn errors() {
+        let s = Sphere {
+            center: DVec3::ZERO,
+            r: 1.0,
+        };
+        let o = ClipOptions::default();
+        assert_eq!(clip_implicit(&s, &[], &o).err(), Some(ClipError::NoSites));
+        let mut p = sites(10, 1, 1.0);
+        p[3].y = f64::NAN;
+        assert!(matches!(
+            clip_implicit(&s, &p, &o),
+            Err(ClipError::InvalidSite {
+                index: 3,
+                axis: 1,
+                ..
+            })
+        ));
+        assert!(matches!(
+            clip_implicit(&s, &[DVec3::ZERO, DVec3::X, DVec3::Y], &o),
+            Err(ClipError::Delaunay(_))
+        ));
+        let bad = ClipOptions {
+            tolerance: -1.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            clip_implicit(&s, &sites(10, 1, 1.0), &bad),
+            Err(ClipError::BadTolerance(_))
+        ));
+    }
+
+    #[test]
+    fn thread_count_does_not_change_the_result() {
+        let s = Sphere {
+            center: DVec3::ZERO,
+            r: 1.0,
+        };
+        let p = sites(500, 3, 1.1);
+        let a = clip_implicit(
+            &s,
+            &p,
+            &ClipOptions {
+                threads: 1,
+                method: Method::Cvt2,
+                ..Default::default()
+            },
+        )
+        .expect("1");
+        let b = clip_implicit(
+            &s,
+            &p,
+            &ClipOptions {
+                threads: 2,
+                method: Method::Cvt2,
+                ..Default::default()
+            },
+        )
+        .expect("2");
+        // Debug text compares NaN (empty cells' G) as equal, and every f64 bit for bit
+        assert!(format!("{:?}", a.cells) == format!("{:?}", b.cells));
+    }
+}

@@ -1,0 +1,292 @@
+//! Implicit shapes on the command line (`--implicit SPEC`, `--sdf-mesh FILE`, `--points FILE`)
+//! for `vcvt sample`, `vcvt clip` and `vcvt cvt`, through crate `implicit-clip` (thesis 5.2).
+//!
+//! - `--implicit SPEC`: an analytic shape of `implicit_clip::spec` (`sphere(r)`, `torus(R,r)`,
+//!   `box(hx,hy,hz)`, `capsule(h,r)`, `gyroid(period,t,radius)`, `union(A,B)`,
+//!   `intersection(A,B)`, `difference(A,B)`), all centred at the origin;
+//! - `--sdf-mesh FILE`: the signed distance to a closed triangle mesh (sign by fast generalised
+//!   winding numbers, so small holes and flipped triangles are tolerated);
+//! - `--points FILE`: the implicit surface (IMLS) of an oriented point cloud (`.ply` with
+//!   normals, or `.xyz` lines `x y z nx ny nz`).
+//!
+//! Clipping options: `--clip-method cvt1|cvt2` (thesis 5.2.2 b / c), `--root` (the root finder
+//! on the cell edges), `--tolerance t` (absolute, in the shape's units; default 1e-6 of the
+//! bounding box's diagonal), `--features` (the sharp-feature points of an analytic shape, about
+//! one cell size apart, thesis 5.2.2.3).
+
+use crate::output::CellRow;
+use crate::{
+    load_mesh, output, render, write_output, ClipOutputs, ClipSummary, Failure, Log, Progress,
+    SitesFrom,
+};
+use clap::{Args, ValueEnum};
+use glam::DVec3;
+use implicit_clip::{
+    clip_implicit, AnalyticShape, ClipError, ClipOptions, Implicit, ImplicitClip, Method,
+    RootFinder,
+};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The implicit-shape arguments shared by `sample`, `clip` and `cvt`.
+#[derive(Args, Debug, Clone)]
+pub struct ImplicitArgs {
+    /// An analytic implicit shape, e.g. `sphere(1)`, `torus(1,0.3)`, `box(1,0.5,0.5)`,
+    /// `difference(box(1,1,1),sphere(1.2))`.
+    #[arg(long, value_name = "SPEC")]
+    pub implicit: Option<String>,
+    /// The signed distance to this closed triangle mesh as the implicit shape (.obj, .gltf,
+    /// .glb, .off, .ply).
+    #[arg(long = "sdf-mesh", value_name = "FILE")]
+    pub sdf_mesh: Option<PathBuf>,
+    /// The implicit surface (IMLS) reconstructed from this oriented point cloud (.ply with
+    /// normals, or .xyz with `x y z nx ny nz` lines).
+    #[arg(long, value_name = "FILE")]
+    pub points: Option<PathBuf>,
+    /// Implicit clipping: cvt1 (hull of the inside vertices and the edge crossings) or cvt2
+    /// (plus the points where rays along the boundary facets' normals meet the surface).
+    #[arg(long = "clip-method", value_enum, default_value_t = ClipMethod::Cvt1)]
+    pub clip_method: ClipMethod,
+    /// Root finder on the cell edges (implicit shapes).
+    #[arg(long, value_enum, default_value_t = Root::Bisection)]
+    pub root: Root,
+    /// Absolute tolerance of the edge crossings (implicit shapes; default 1e-6 of the
+    /// bounding box's diagonal).
+    #[arg(long, value_name = "t")]
+    pub tolerance: Option<f64>,
+    /// Add the sharp-feature points of an analytic shape (the box's edges and corners) to the
+    /// cells that contain them (thesis 5.2.2.3).
+    #[arg(long)]
+    pub features: bool,
+}
+
+/// `--clip-method`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ClipMethod {
+    /// Thesis 5.2.2 b.
+    Cvt1,
+    /// Thesis 5.2.2 c.
+    Cvt2,
+}
+
+/// `--root`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Root {
+    /// Bisection (the thesis's choice).
+    Bisection,
+    /// False position (Illinois).
+    FalsePosition,
+    /// Cubic Hermite with the gradient, where the shape has one.
+    Hermite,
+    /// Bisection to 1/16 of the edge, then Hermite.
+    BisectionHermite,
+}
+
+/// A loaded implicit shape.
+pub struct ImplicitShape {
+    /// The function.
+    pub shape: Arc<dyn Implicit>,
+    /// The analytic shape, for its exact volume and sharp features.
+    pub analytic: Option<Arc<dyn AnalyticShape>>,
+    /// What it is, for messages (`sphere(1)`, the file name).
+    pub name: String,
+}
+
+impl ImplicitShape {
+    /// The exact volume where known (analytic shapes in closed form).
+    pub fn exact_volume(&self) -> Option<f64> {
+        self.analytic.as_ref().and_then(|a| a.exact_volume())
+    }
+
+    /// The clip options of `args` for `n` sites (the feature spacing is the mean cell size).
+    pub fn options(&self, args: &ImplicitArgs, n: usize, threads: usize) -> ClipOptions {
+        let (lo, hi) = self.shape.bbox();
+        let diag = (hi - lo).length();
+        let mut o = ClipOptions {
+            method: match args.clip_method {
+                ClipMethod::Cvt1 => Method::Cvt1,
+                ClipMethod::Cvt2 => Method::Cvt2,
+            },
+            root: match args.root {
+                Root::Bisection => RootFinder::Bisection,
+                Root::FalsePosition => RootFinder::FalsePosition,
+                Root::Hermite => RootFinder::Hermite,
+                Root::BisectionHermite => RootFinder::BisectionThenHermite,
+            },
+            tolerance: args.tolerance.unwrap_or(1e-6 * diag),
+            threads,
+            ..ClipOptions::default()
+        };
+        if args.features {
+            if let Some(a) = &self.analytic {
+                let v = self.exact_volume().unwrap_or((hi - lo).element_product());
+                let spacing = (v / n.max(1) as f64).cbrt();
+                o.features = a.feature_points(spacing);
+            }
+        }
+        o
+    }
+}
+
+/// Loads the implicit shape of `args` (`None` when none was given). Errors name the spec's
+/// column or the file and its line or element (bad input).
+pub fn load(
+    args: &ImplicitArgs,
+    progress: &Progress,
+    log: &Log,
+) -> Result<Option<ImplicitShape>, Failure> {
+    if let Some(t) = args.tolerance {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(Failure::Input(format!(
+                "--tolerance {t}: must be finite and >= 0"
+            )));
+        }
+    }
+    if let Some(spec) = &args.implicit {
+        let shape: Arc<dyn AnalyticShape> = Arc::from(
+            implicit_clip::parse(spec)
+                .map_err(|e| Failure::Input(format!("--implicit {spec:?}: {e}")))?,
+        );
+        let as_implicit: Arc<dyn Implicit> = Arc::new(Analytic(shape.clone()));
+        return Ok(Some(ImplicitShape {
+            shape: as_implicit,
+            analytic: Some(shape),
+            name: spec.clone(),
+        }));
+    }
+    if let Some(path) = &args.sdf_mesh {
+        let (mesh, _) = load_mesh(path, progress, log)?;
+        progress.phase(format!(
+            "building the signed distance of {}",
+            path.display()
+        ));
+        let sdf = implicit_clip::mesh_sdf::MeshSdf::new(&mesh.vertices, &mesh.triangles)
+            .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+        return Ok(Some(ImplicitShape {
+            shape: Arc::new(sdf),
+            analytic: None,
+            name: path.display().to_string(),
+        }));
+    }
+    if let Some(path) = &args.points {
+        progress.phase(format!("reading {}", path.display()));
+        let t0 = Instant::now();
+        let cloud =
+            implicit_clip::points::read_points(path).map_err(|e| Failure::Input(e.to_string()))?;
+        let imls = implicit_clip::points::ImlsSurface::new(&cloud)
+            .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
+        progress.suspend(|| {
+            log.info(&format!(
+                "read {}: {} oriented points, implicit surface built in {:.3} s",
+                path.display(),
+                cloud.points.len(),
+                t0.elapsed().as_secs_f64()
+            ))
+        });
+        return Ok(Some(ImplicitShape {
+            shape: Arc::new(imls),
+            analytic: None,
+            name: path.display().to_string(),
+        }));
+    }
+    Ok(None)
+}
+
+/// An analytic shape seen as a plain [`Implicit`] (a trait object cannot be upcast on the
+/// supported toolchain).
+struct Analytic(Arc<dyn AnalyticShape>);
+
+impl Implicit for Analytic {
+    fn value(&self, p: DVec3) -> f64 {
+        self.0.value(p)
+    }
+    fn gradient(&self, p: DVec3) -> Option<DVec3> {
+        self.0.gradient(p)
+    }
+    fn bbox(&self) -> (DVec3, DVec3) {
+        self.0.bbox()
+    }
+}
+
+/// `n` uniform random points inside the shape (rejection in its bounding box); an error when
+/// the shape is empty or far smaller than its box.
+pub fn sample(shape: &ImplicitShape, n: usize, seed: u64) -> Result<Vec<[f64; 3]>, Failure> {
+    let pts = implicit_clip::sample_inside(shape.shape.as_ref(), n, seed, n.max(1000) * 10_000);
+    if pts.len() < n {
+        return Err(Failure::Input(format!(
+            "{}: only {} of {n} random points fell inside the shape (is it empty?)",
+            shape.name,
+            pts.len()
+        )));
+    }
+    Ok(pts.iter().map(|p| p.to_array()).collect())
+}
+
+/// The volume of the shape for the summary: exact where known, else the clipped volume.
+pub fn domain_volume(shape: &ImplicitShape, clipped: &ImplicitClip) -> f64 {
+    shape.exact_volume().unwrap_or_else(|| clipped.volume())
+}
+
+/// Clips `sites` to the implicit shape and writes `outputs`: `vcvt clip --implicit ...` and
+/// the final tessellation of `vcvt cvt --implicit ...`.
+pub fn clip_write(
+    shape: &ImplicitShape,
+    options: &ClipOptions,
+    sites: &[DVec3],
+    from: SitesFrom<'_>,
+    outputs: ClipOutputs,
+    shrink: f64,
+    progress: &Progress,
+    log: &Log,
+) -> Result<ClipSummary, Failure> {
+    let info = |msg: String| progress.suspend(|| log.info(&msg));
+    progress.phase(format!("clipping {} cells to {}", sites.len(), shape.name));
+    let mut opts = options.clone();
+    opts.meshes = outputs.need_geometry();
+    let t0 = Instant::now();
+    let clipped = clip_implicit(shape.shape.as_ref(), sites, &opts).map_err(|e| match e {
+        ClipError::InvalidSite { index, axis, error } => from.site(
+            index,
+            &format!(
+                "{} {error}",
+                ["x", "y", "z"].get(axis).copied().unwrap_or("a")
+            ),
+        ),
+        ClipError::NoSites | ClipError::Delaunay(_) => from.all(&e.to_string()),
+        e => Failure::Input(format!("{}: {e}", shape.name)),
+    })?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let cells = &clipped.cells;
+    let meshes: Vec<voronoi_clip::CellMesh> =
+        clipped.meshes.iter().map(|m| m.to_voronoi_clip()).collect();
+    let mut summary = ClipSummary::of(cells.iter().map(CellRow::from), 3);
+    summary.domain_volume = domain_volume(shape, &clipped);
+    summary.seconds = seconds;
+    info(format!(
+        "{} cells ({} on the boundary, {} empty) in {seconds:.3} s",
+        summary.cells, summary.boundary_cells, summary.empty_cells
+    ));
+    let ClipOutputs { csv, vtu, obj, png } = outputs;
+    let meshes = &meshes;
+    write_output(csv, "cells", progress, log, |f| {
+        output::write_csv(f, cells.iter().map(CellRow::from)).map(|()| cells.len())
+    })?;
+    write_output(vtu, "polyhedra", progress, log, |f| {
+        output::write_vtu3(f, cells, meshes)
+    })?;
+    write_output(obj, "cells", progress, log, |f| {
+        output::write_obj3(f, cells, meshes, shrink)
+    })?;
+    write_output(png, "cells in a picture", progress, log, |f| {
+        render::png3(f, cells, meshes)
+    })?;
+    Ok(summary)
+}
+
+/// Reads and checks a sites file for `vcvt clip --implicit`.
+pub fn read_sites(path: &Path) -> Result<Vec<DVec3>, Failure> {
+    let sites = crate::io::read_points3(path).map_err(|e| Failure::Input(e.to_string()))?;
+    crate::check_sites(path, &sites, geom_predicates::check_point3)?;
+    Ok(sites)
+}
