@@ -26,7 +26,10 @@ impl Shape {
     /// The shape called `name` in the RON configs: `square` (unit square), `star` (the
     /// thesis's five-branch star, `Polygon::try_star(5, 1.0, 0.382)`), `ball` (the thesis's
     /// ball.obj, or the generated icosphere of the same size when `../shared` is absent),
-    /// or a file of `../shared/models` (`None` with a note when it is absent).
+    /// or a file of `../shared/models` (`None` with a note when it is absent), centred at the
+    /// origin and scaled to a largest bounding-box side of 2 (the ball's). The scaling matters:
+    /// the thesis's stop rule `||g|| / ||X|| < 1e-10` has units of length^m, so without it a
+    /// model in millimetres would never stop and one in metres would stop at once.
     pub fn named(name: &str, notes: &mut Vec<String>) -> Result<Option<Shape>> {
         Ok(Some(match name {
             "square" => Shape::Polygon(Polygon::try_square(1.0)?),
@@ -53,7 +56,8 @@ impl Shape {
                     notes.push(format!("{} is absent: skipped", p.display()));
                     return Ok(None);
                 }
-                Shape::Mesh(load(&p)?)
+                let mesh = load(&p)?;
+                Shape::Mesh(normalised(mesh))
             }
         }))
     }
@@ -73,6 +77,25 @@ impl Shape {
             Shape::Mesh(_) => Dim::Three,
         }
     }
+}
+
+/// `mesh` centred at the origin (its box's centre) and scaled to a largest box side of 2.
+fn normalised(mut mesh: TriMesh) -> TriMesh {
+    let (lo, hi) = mesh
+        .vertices
+        .iter()
+        .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| {
+            (lo.min(p), hi.max(p))
+        });
+    let c = 0.5 * (lo + hi);
+    let side = (hi - lo).max_element();
+    if side > 0.0 && side.is_finite() {
+        let k = 2.0 / side;
+        for v in &mut mesh.vertices {
+            *v = (*v - c) * k;
+        }
+    }
+    mesh
 }
 
 fn load(p: &Path) -> Result<TriMesh> {

@@ -655,8 +655,9 @@ fn times_section(
         if ctx.quick { " (--quick)" } else { "" }
     )?;
     writeln!(md, "Standard = random + L-BFGS; hierarchical = random start, s = {} subdivisions (capped at floor(log_a n)); both to `||g||/||X|| < 1e-10`. Seconds on this machine (2 threads; the thesis: one 3.3 GHz core), median of the runs. Speed-up = thesis seconds / ours (issue targets: 20x in 2D, 200x in 3D).\n", t.subdivisions)?;
-    writeln!(md, "| shape | sites | runs | standard (ours / thesis) | speed-up | hierarchical (ours / thesis) | speed-up | hierarchical / standard (ours / thesis) |")?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "The stop rule is the thesis's, `||g|| / ||X||` with `g_i = 2 m_i (x_i - c_i)`: it has units of length^m (m_i is a volume), so the same 1e-10 is a tighter rule on a large shape than on a small one. Models from `../shared/models` are therefore centred and scaled to a largest box side of 2, the ball's (homer.obj as stored is 0.47 x 0.84 x 0.27: its runs would stop after a few iterations). Iterations: standard; hierarchical all levels / the last one.\n")?;
+    writeln!(md, "| shape | sites | runs | standard (ours / thesis) | speed-up | iterations | hierarchical (ours / thesis) | speed-up | iterations (all / last level) | hierarchical / standard (ours / thesis) |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
     for row in &t.rows {
         let n = match (ctx.quick, row.quick_sites) {
             (false, _) => row.sites,
@@ -695,9 +696,12 @@ fn times_section(
                 if r >= target { "held" } else { "not held" }
             )
         };
+        let it_std = std.trace.last().map_or(0, |p| p.0 as usize);
+        let it_all: usize = hier.levels.iter().map(|l| l.iterations).sum();
+        let it_last = hier.levels.last().map_or(0, |l| l.iterations);
         writeln!(
             md,
-            "| {} | {n} | {runs} | {:.2} / {:.2} | {} | {:.2} / {:.2} | {} | {:.2} / {:.2} |",
+            "| {} | {n} | {runs} | {:.2} / {:.2} | {} | {it_std} | {:.2} / {:.2} | {} | {it_all} / {it_last} | {:.2} / {:.2} |",
             row.shape,
             std.seconds,
             row.thesis_standard,
@@ -1051,14 +1055,25 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
     };
     let mut md = String::new();
     let mut got = Measured::default();
+    // the partial results are written after every section (a long run stopped halfway keeps
+    // what it measured)
+    let partial = |md: &str| -> Result<()> {
+        std::fs::create_dir_all(&md_dir)?;
+        let text =
+            format!("# Thesis chapter 4, reproduced (partial: the run is not finished)\n{md}");
+        std::fs::write(md_dir.join("ch4.md"), text)?;
+        Ok(())
+    };
     for t in &cfg.tables {
         if selected(only, &t.name) {
             method_table(&mut ctx, t, &mut md, &mut got)?;
+            partial(&md)?;
         }
     }
     for l in &cfg.levels {
         if selected(only, &l.name) {
             levels_section(&mut ctx, l, &mut md, &mut got)?;
+            partial(&md)?;
         }
     }
     if let Some(t) = cfg
@@ -1067,16 +1082,20 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
         .filter(|t| selected(only, &t.name))
     {
         subdivisions_section(&mut ctx, t, &mut md, &mut got)?;
+        partial(&md)?;
     }
     if let Some(t) = cfg.times.as_ref().filter(|t| selected(only, &t.name)) {
         times_section(&mut ctx, t, &mut md, &mut got)?;
+        partial(&md)?;
     }
     if let Some(c) = cfg.convergence.as_ref().filter(|c| selected(only, &c.name)) {
         convergence_section(&mut ctx, c, &mut md, &mut got)?;
+        partial(&md)?;
     }
     for mc in &cfg.models {
         if selected(only, &mc.name) {
             model_section(&mut ctx, mc, &mut md)?;
+            partial(&md)?;
         }
     }
     claims(&got, quick, &mut md)?;
