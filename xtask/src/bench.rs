@@ -9,8 +9,8 @@ use serde::{Deserialize, Serialize};
 use xshell::{cmd, Shell};
 
 use crate::harness::{
-    self, failure_note, fmt_ratio, fmt_s, human, median, num_after, ratio, target, workspace_root,
-    QuietWait, Result, TargetResult,
+    self, dpkg_has, failure_note, fmt_ratio, fmt_s, human, median, newer, num_after, ratio, target,
+    workspace_root, QuietWait, Result, TargetResult,
 };
 use crate::measure::{self, Measured};
 use crate::points;
@@ -241,20 +241,6 @@ struct Bins {
     cgal_seq: Option<PathBuf>,
     cgal_tbb: Option<PathBuf>,
     ours: Option<PathBuf>,
-}
-
-fn newer(src: &Path, bin: &Path) -> bool {
-    let m = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
-    matches!((m(src), m(bin)), (Some(s), Some(b)) if s > b)
-}
-
-fn dpkg_has(sh: &Shell, pkg: &str) -> bool {
-    cmd!(sh, "dpkg -s {pkg}")
-        .quiet()
-        .ignore_stdout()
-        .ignore_stderr()
-        .run()
-        .is_ok()
 }
 
 fn is_root() -> bool {

@@ -44,6 +44,23 @@ pub fn target_dir(root: &Path) -> PathBuf {
         .unwrap_or_else(|| root.join("target"))
 }
 
+/// Is `src` newer than `bin` (both exist and `src`'s modification time is later)? Decides
+/// whether a peer program must be rebuilt.
+pub fn newer(src: &Path, bin: &Path) -> bool {
+    let m = |p: &Path| std::fs::metadata(p).and_then(|m| m.modified()).ok();
+    matches!((m(src), m(bin)), (Some(s), Some(b)) if s > b)
+}
+
+/// Is the Debian package `pkg` installed (`dpkg -s` succeeds)?
+pub fn dpkg_has(sh: &xshell::Shell, pkg: &str) -> bool {
+    xshell::cmd!(sh, "dpkg -s {pkg}")
+        .quiet()
+        .ignore_stdout()
+        .ignore_stderr()
+        .run()
+        .is_ok()
+}
+
 /// `1M`, `250k` or the plain number: the short size in the names of the point sets.
 pub fn human(n: usize) -> String {
     if n % 1_000_000 == 0 {

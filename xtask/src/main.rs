@@ -6,6 +6,8 @@ mod bench;
 mod bench_clip;
 mod bench_cvt;
 mod bench_implicit;
+#[allow(dead_code)] // used by its tests; `reproduce ch5` will call it
+mod cgal_mesh3;
 mod figures;
 mod harness;
 mod measure;

@@ -20,6 +20,7 @@ pub mod points;
 use glam::DVec3;
 
 pub mod clip;
+pub mod dual;
 pub mod hull;
 pub mod shapes;
 pub mod spec;
