@@ -6,7 +6,9 @@ mod bench;
 mod bench_clip;
 mod bench_cvt;
 mod bench_implicit;
-#[allow(dead_code)] // used by its tests; `reproduce ch5` will call it
+// the Box and Grid shapes, `write_grid` and `check_mesh` serve the chapter 5 data sets still
+// to come (and the tests)
+#[allow(dead_code)]
 mod cgal_mesh3;
 mod figures;
 mod harness;
@@ -15,6 +17,7 @@ mod points;
 mod reproduce;
 mod reproduce_ch3;
 mod reproduce_ch4;
+mod reproduce_ch5;
 
 use std::process::ExitCode;
 
