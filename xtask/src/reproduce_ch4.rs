@@ -1061,7 +1061,12 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
         std::fs::create_dir_all(&md_dir)?;
         let text =
             format!("# Thesis chapter 4, reproduced (partial: the run is not finished)\n{md}");
-        std::fs::write(md_dir.join("ch4.md"), text)?;
+        let name = if only.is_empty() {
+            "ch4.md".to_string()
+        } else {
+            format!("ch4-{}.md", only.join("-"))
+        };
+        std::fs::write(md_dir.join(name), text)?;
         Ok(())
     };
     for t in &cfg.tables {
@@ -1120,7 +1125,12 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
     }
     let text = head + &md;
     std::fs::create_dir_all(&md_dir)?;
-    let file = md_dir.join("ch4.md");
+    // a run of some experiments (--only) does not overwrite the full chapter's results
+    let file = md_dir.join(if only.is_empty() {
+        "ch4.md".to_string()
+    } else {
+        format!("ch4-{}.md", only.join("-"))
+    });
     std::fs::write(&file, &text)?;
     print!("{text}");
     eprintln!("wrote {}", file.display());

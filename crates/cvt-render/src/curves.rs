@@ -94,8 +94,23 @@ pub fn render(plot: &CurvePlot<'_>) -> Result<Vec<u8>, String> {
         .iter()
         .flat_map(|s| s.points.iter())
         .all(|&(_, y)| !y.is_finite() || y > 0.0);
-    let r = if plot.log_y && positive && y0 > 0.0 {
-        draw_log(plot, &mut rgb, (x0, x1), (y0, y1))
+    // a logarithmic axis spans the positive data with a margin of a factor 1.25 each side
+    // (the linear range's 4% margin can go below zero)
+    let log_range = || -> Option<(f64, f64)> {
+        let ys = plot
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .map(|p| p.1)
+            .chain(plot.references.iter().map(|r| r.1))
+            .filter(|y| y.is_finite() && *y > 0.0);
+        let (lo, hi) = ys.fold((f64::INFINITY, 0.0f64), |(lo, hi), y| {
+            (lo.min(y), hi.max(y))
+        });
+        (lo <= hi).then_some((lo / 1.25, hi * 1.25))
+    };
+    let r = if let Some(yr) = log_range().filter(|_| plot.log_y && positive) {
+        draw_log(plot, &mut rgb, (x0, x1), yr)
     } else {
         draw(plot, &mut rgb, (x0, x1), (y0, y1))
     };
