@@ -407,3 +407,53 @@ fn cell_volumes_sum_to_the_surface_volume() {
         }
     }
 }
+
+#[test]
+fn volume_converges_with_tolerance_10k_sites() {
+    // (a) as the issue asks: sphere, torus and box, 10k sites sampled inside each; the volume
+    // sequence over shrinking tolerances is printed, its distance to the limit must shrink
+    // monotonically, and the limit sits below the exact volume by the hull's O(h^2) error
+    // (the box: the cells along its edges and corners are cut off without feature points)
+    let cases: Vec<(&str, Box<dyn AnalyticShape>)> = vec![
+        ("sphere", Box::new(sphere())),
+        ("torus", Box::new(Torus { big_r: 1.0, r: 0.4 })),
+        (
+            "box",
+            Box::new(implicit_clip::BoxShape {
+                half: DVec3::new(1.0, 0.7, 0.5),
+            }),
+        ),
+    ];
+    for (name, s) in cases {
+        let exact = s.exact_volume().expect("volume");
+        let sites = implicit_clip::sample_inside(s.as_ref(), 10_000, 5, 100_000_000);
+        assert_eq!(sites.len(), 10_000);
+        let mut seq = Vec::new();
+        for tol in [1e-1, 1e-2, 1e-3, 1e-5, 1e-8, 1e-12] {
+            let c = clip_implicit(
+                s.as_ref(),
+                &sites,
+                &ClipOptions {
+                    tolerance: tol,
+                    ..Default::default()
+                },
+            )
+            .expect("clip");
+            seq.push(c.volume());
+        }
+        let limit = *seq.last().expect("seq");
+        let errs: Vec<f64> = seq.iter().map(|v| (v - limit).abs()).collect();
+        let rel = (limit - exact) / exact;
+        println!(
+            "{name}: volumes {seq:?}, distance to the limit {errs:?}, limit vs exact {rel:+.3e}"
+        );
+        for k in 0..errs.len() - 1 {
+            assert!(errs[k + 1] <= errs[k], "{name}: not monotone: {errs:?}");
+        }
+        assert!(errs[errs.len() - 2] < 1e-7, "{name}: {errs:?}");
+        assert!(
+            rel < 0.0 && rel > -0.03,
+            "{name}: limit {limit} vs exact {exact}"
+        );
+    }
+}
