@@ -15,10 +15,7 @@
 //! one cell size apart, thesis 5.2.2.3).
 
 use crate::output::CellRow;
-use crate::{
-    load_mesh, output, render, write_output, ClipOutputs, ClipSummary, Failure, Log, Progress,
-    SitesFrom,
-};
+use crate::{load_mesh, ClipOutputs, ClipSummary, Failure, Log, Progress, SitesFrom};
 use clap::{Args, ValueEnum};
 use glam::DVec3;
 use implicit_clip::{
@@ -267,20 +264,7 @@ pub fn clip_write(
         "{} cells ({} on the boundary, {} empty) in {seconds:.3} s",
         summary.cells, summary.boundary_cells, summary.empty_cells
     ));
-    let ClipOutputs { csv, vtu, obj, png } = outputs;
-    let meshes = &meshes;
-    write_output(csv, "cells", progress, log, |f| {
-        output::write_csv(f, cells.iter().map(CellRow::from)).map(|()| cells.len())
-    })?;
-    write_output(vtu, "polyhedra", progress, log, |f| {
-        output::write_vtu3(f, cells, meshes)
-    })?;
-    write_output(obj, "cells", progress, log, |f| {
-        output::write_obj3(f, cells, meshes, shrink)
-    })?;
-    write_output(png, "cells in a picture", progress, log, |f| {
-        render::png3(f, cells, meshes)
-    })?;
+    crate::write_cells3(outputs, cells, &meshes, shrink, progress, log)?;
     Ok(summary)
 }
 

@@ -961,9 +961,28 @@ fn clip3_write(
         "{} cells ({} on the boundary, {} empty) in {seconds:.3} s on {} threads",
         summary.cells, summary.boundary_cells, summary.empty_cells, summary.threads
     ));
+    write_cells3(
+        outputs,
+        &clipped.cells,
+        &clipped.meshes,
+        shrink,
+        progress,
+        log,
+    )?;
+    Ok(summary)
+}
+
+/// Writes the 3D outputs (CSV, VTU, OBJ shrunk by `shrink`, PNG) of clipped cells: the mesh
+/// clip's and the implicit clip's (`implicit::clip_write`).
+fn write_cells3(
+    outputs: ClipOutputs,
+    cells: &[voronoi_clip::Cell],
+    meshes: &[voronoi_clip::CellMesh],
+    shrink: f64,
+    progress: &Progress,
+    log: &Log,
+) -> Result<(), Failure> {
     let ClipOutputs { csv, vtu, obj, png } = outputs;
-    let cells = &clipped.cells;
-    let meshes = &clipped.meshes;
     write_output(csv, "cells", progress, log, |f| {
         output::write_csv(f, cells.iter().map(CellRow::from)).map(|()| cells.len())
     })?;
@@ -975,8 +994,7 @@ fn clip3_write(
     })?;
     write_output(png, "cells in a picture", progress, log, |f| {
         render::png3(f, cells, meshes)
-    })?;
-    Ok(summary)
+    })
 }
 
 /// Sites equal to an earlier one (`-0.0 == 0.0`).
