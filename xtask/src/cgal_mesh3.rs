@@ -14,6 +14,7 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::Mutex;
+use std::time::Duration;
 
 use glam::DVec3;
 use regularity::quality::{tet_mesh_quality, tri_mesh_quality};
@@ -231,33 +232,51 @@ pub fn ensure_built(root: &Path) -> Result<PathBuf> {
 }
 
 /// Meshes `shape` with the exporter `bin`, writing its output to `out` (kept), and parses it.
+/// The exporter is killed after `timeout` (`None`: no limit), which is an error naming the
+/// limit (thesis 5.3.5.3: CGAL did not finish GARGOYLE and SKULL in 18 hours).
 pub fn mesh_with(
     bin: &Path,
     shape: &CgalShape,
     criteria: &Criteria,
     out: &Path,
+    timeout: Option<Duration>,
 ) -> Result<CgalMesh> {
-    let o = Command::new(bin)
-        .args(shape.args())
-        .args(criteria.args())
-        .arg("--out")
-        .arg(out)
-        .output()?;
-    if !o.status.success() {
+    let mut args = shape.args();
+    args.extend(criteria.args());
+    args.push("--out".into());
+    args.push(out.display().to_string());
+    let cwd = out.parent().unwrap_or(Path::new("."));
+    let limit = timeout.unwrap_or(Duration::from_secs(u64::MAX / 4));
+    let m = crate::measure::run(bin, &args, cwd, limit, false)?;
+    if m.timed_out {
+        return Err(format!(
+            "{} stopped after the {:.0} s limit",
+            bin.display(),
+            limit.as_secs_f64()
+        )
+        .into());
+    }
+    if !m.success() {
         return Err(format!(
             "{} failed ({}): {}",
             bin.display(),
-            o.status,
-            String::from_utf8_lossy(&o.stderr).trim()
+            m.describe_exit(),
+            m.stderr.trim()
         )
         .into());
     }
     parse(&fs::read_to_string(out)?)
 }
 
-/// Builds the exporter if needed ([`ensure_built`]) and meshes `shape`; the output file is a
-/// temporary in `target/cgal/`, removed after parsing.
-pub fn mesh(root: &Path, shape: &CgalShape, criteria: &Criteria) -> Result<CgalMesh> {
+/// Builds the exporter if needed ([`ensure_built`]) and meshes `shape` (killed after
+/// `timeout`, see [`mesh_with`]); the output file is a temporary in `target/cgal/`, removed
+/// after parsing.
+pub fn mesh(
+    root: &Path,
+    shape: &CgalShape,
+    criteria: &Criteria,
+    timeout: Option<Duration>,
+) -> Result<CgalMesh> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     static N: AtomicUsize = AtomicUsize::new(0);
     let bin = ensure_built(root)?;
@@ -266,7 +285,7 @@ pub fn mesh(root: &Path, shape: &CgalShape, criteria: &Criteria) -> Result<CgalM
         std::process::id(),
         N.fetch_add(1, Ordering::Relaxed)
     ));
-    let r = mesh_with(&bin, shape, criteria, &out);
+    let r = mesh_with(&bin, shape, criteria, &out, timeout);
     let _ = fs::remove_file(&out);
     r
 }
@@ -538,6 +557,7 @@ mod tests {
             &workspace_root(),
             &CgalShape::Sphere { r: 1.0 },
             &Criteria::new(0.2),
+            None,
         )
         .unwrap();
         assert!(m.tets.len() > 1000, "{} tets", m.tets.len());
@@ -597,7 +617,12 @@ mod tests {
         let torus = implicit_clip::Torus { big_r: 1.0, r: 0.4 };
         let e = DVec3::new(1.6, 1.6, 0.6);
         write_grid(&path, [65, 65, 25], -e, e, |p| torus.value(p)).unwrap();
-        let m = mesh(&root, &CgalShape::Grid(path.clone()), &Criteria::new(0.15));
+        let m = mesh(
+            &root,
+            &CgalShape::Grid(path.clone()),
+            &Criteria::new(0.15),
+            None,
+        );
         let _ = fs::remove_file(&path);
         let m = m.unwrap();
         let c = check_mesh(&m.vertices, &m.tets, &m.boundary);
@@ -659,7 +684,7 @@ mod tests {
             });
         let mut sphere_vertices = Vec::new();
         for (shape, cs) in &sizes {
-            let m = mesh(&root, shape, &Criteria::new(*cs)).unwrap();
+            let m = mesh(&root, shape, &Criteria::new(*cs), None).unwrap();
             let c = check_mesh(&m.vertices, &m.tets, &m.boundary);
             let q = mesh_quality(&m.vertices, &m.tets, &m.boundary).unwrap();
             let reference = match shape {

@@ -80,7 +80,7 @@ impl Shape {
 }
 
 /// `mesh` centred at the origin (its box's centre) and scaled to a largest box side of 2.
-fn normalised(mut mesh: TriMesh) -> TriMesh {
+pub(crate) fn normalised(mut mesh: TriMesh) -> TriMesh {
     let (lo, hi) = mesh
         .vertices
         .iter()
@@ -98,7 +98,7 @@ fn normalised(mut mesh: TriMesh) -> TriMesh {
     mesh
 }
 
-fn load(p: &Path) -> Result<TriMesh> {
+pub(crate) fn load(p: &Path) -> Result<TriMesh> {
     Ok(load_validated(p)
         .map_err(|e| format!("{}: {e}", p.display()))?
         .0)

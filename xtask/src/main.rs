@@ -10,6 +10,7 @@ mod bench_implicit;
 // to come (and the tests)
 #[allow(dead_code)]
 mod cgal_mesh3;
+mod ch5_data;
 mod figures;
 mod harness;
 mod measure;

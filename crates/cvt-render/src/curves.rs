@@ -17,8 +17,9 @@ pub const WIDTH: u32 = 960;
 /// Height of the picture in pixels.
 pub const HEIGHT: u32 = 600;
 
-/// Colours of successive series (colour-blind safe, Okabe–Ito).
-const PALETTE: [RGBColor; 7] = [
+/// Colours of successive series (colour-blind safe, Okabe–Ito); also the bars of
+/// [`crate::bars`].
+pub(crate) const PALETTE: [RGBColor; 7] = [
     RGBColor(0, 114, 178),
     RGBColor(213, 94, 0),
     RGBColor(0, 158, 115),

@@ -6,12 +6,17 @@
 //!   colour bar; 2D cells filled, 3D a cut (cells whose centroid lies behind a plane),
 //!   flat-shaded with a light, from a fixed camera — thesis Figures 3.6, 3.8, 3.9, 4.4-4.9;
 //! - [`histogram`]: the histogram of G over fixed bins (Figures 3.7, 4.5, 4.6);
-//! - [`curves`]: line charts with labelled axes (Figure 4.10).
+//! - [`curves`]: line charts with labelled axes (Figure 4.10);
+//! - [`surface`]: a closed triangle surface coloured by one value per triangle, z-buffered and
+//!   flat-shaded, from a chosen [`surface::View`], with a colour bar (Figures 5.5, 5.6);
+//! - [`bars`]: grouped bar charts with a legend and optional error bars (Figure 5.7).
 //!
 //! Used by `vcvt` (`--png`) and by `cargo xtask reproduce`.
 
+pub mod bars;
 pub mod curves;
 pub mod histogram;
+pub mod surface;
 pub mod tessellation;
 
 /// Writes an RGB buffer as a PNG file at `path` (creating parent directories).

@@ -56,8 +56,9 @@ const OUTLINE: [u8; 3] = [0, 0, 0];
 /// Margin around the drawing, as a share of the drawing area.
 const MARGIN: f64 = 0.04;
 
-/// An RGB sample buffer with a depth buffer (larger depth = nearer the viewer).
-struct Canvas {
+/// An RGB sample buffer with a depth buffer (larger depth = nearer the viewer); also the
+/// rasteriser of [`crate::surface`].
+pub(crate) struct Canvas {
     w: usize,
     h: usize,
     rgb: Vec<[u8; 3]>,
@@ -78,7 +79,7 @@ fn edge(a: DVec2, b: DVec2, p: DVec2) -> f64 {
 }
 
 impl Canvas {
-    fn new(w: usize, h: usize) -> Canvas {
+    pub(crate) fn new(w: usize, h: usize) -> Canvas {
         Canvas {
             w,
             h,
@@ -89,7 +90,7 @@ impl Canvas {
 
     /// Fills the triangle `a b c` (sample coordinates `x, y`, depth `z`) where it is nearer
     /// than what is drawn.
-    fn triangle(&mut self, a: DVec3, b: DVec3, c: DVec3, color: [u8; 3]) {
+    pub(crate) fn triangle(&mut self, a: DVec3, b: DVec3, c: DVec3, color: [u8; 3]) {
         let (a2, b2, c2) = (a.truncate(), b.truncate(), c.truncate());
         let area = edge(a2, b2, c2);
         let finite = area.is_finite() && [a.z, b.z, c.z].iter().all(|z| z.is_finite());
@@ -195,7 +196,7 @@ impl Canvas {
     }
 
     /// The picture: each pixel the mean of its `s x s` samples, as RGB bytes.
-    fn downsample(&self, s: usize) -> Vec<u8> {
+    pub(crate) fn downsample(&self, s: usize) -> Vec<u8> {
         let (w, h) = (self.w / s, self.h / s);
         let mut out = Vec::with_capacity(3 * w * h);
         for y in 0..h {

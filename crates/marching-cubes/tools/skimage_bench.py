@@ -2,17 +2,19 @@
 sphere (R=1) and torus (R=1, r=0.4) SDF grids, n^3 over [-1.5, 1.5]^3: the grid definition
 of ../shared/anchors/skimage_mc.py, and the same grids as `examples/mc_bench.rs`.
 
-    python3 crates/marching-cubes/tools/skimage_bench.py
+    python3 crates/marching-cubes/tools/skimage_bench.py [n ...]   (default: 50 100 200)
 """
 import statistics
+import sys
 import time
 
 import numpy as np
 import skimage
 from skimage.measure import marching_cubes
 
+sizes = [int(a) for a in sys.argv[1:]] or [50, 100, 200]
 for shape in ["sphere", "torus"]:
-    for n in [50, 100, 200]:
+    for n in sizes:
         x = np.linspace(-1.5, 1.5, n)
         h = x[1] - x[0]
         X, Y, Z = np.meshgrid(x, x, x, indexing="ij")

@@ -693,6 +693,9 @@ const NEWTON_ITERATIONS: usize = 100;
 ///   like [`ImplicitSurface::sphere`] and [`ImplicitSurface::torus`]) the first step lands on
 ///   the exact closest point; otherwise the foot is a nearby surface point, not in general the
 ///   closest one (its error grows with the distance and with how far `|grad f|` varies).
+///   Where the iteration fails (a reconstruction whose gradient turns or vanishes away from
+///   the surface), the nearest sign change along the gradient line and the axis lines through
+///   the query point is bisected and polished instead (the thesis's search along the normal).
 /// - Evaluation points ([`Surface::sample`]): isotropic uniform random lines through the
 ///   bounding ball of the box are clipped to the box and marched in steps of
 ///   `diagonal / resolution`; every sign change of `f` is bisected to a root and polished by
@@ -896,8 +899,89 @@ impl ImplicitSurface {
                 point: x,
                 normal: g.normalize(),
             }),
-            _ => Err(SurfaceError::ProjectionFailed { point: p }),
+            _ => self
+                .bracket(p, accept)
+                .ok_or(SurfaceError::ProjectionFailed { point: p }),
         }
+    }
+
+    /// The fallback of [`ImplicitSurface::project`] where Newton's iteration fails (a field
+    /// that is not a distance, e.g. a reconstruction whose gradient turns or vanishes away
+    /// from the surface): the nearest sign change of `f` along the lines through `p` in the
+    /// direction of the gradient at `p` (the thesis's search along the normal, 5.3.3) and the
+    /// three axes, marched both ways in steps of `diagonal / resolution` up to a tenth of the
+    /// diagonal, bisected to a root, polished by Newton steps while they shrink the residual.
+    /// `None` when no line changes sign.
+    fn bracket(&self, p: DVec3, accept: f64) -> Option<SurfacePoint> {
+        let f0 = (self.f)(p);
+        if !f0.is_finite() {
+            return None;
+        }
+        let inside = f0 < 0.0;
+        let h = self.diagonal() / self.resolution as f64;
+        let reach = 0.1 * self.diagonal();
+        let g = (self.grad)(p);
+        let mut dirs = vec![DVec3::X, DVec3::Y, DVec3::Z];
+        if g.is_finite() && g.length_squared() > 0.0 {
+            dirs.insert(0, g.normalize());
+        }
+        let mut found: Option<(f64, DVec3)> = None;
+        for d in dirs {
+            for u in [d, -d] {
+                let limit = found.map_or(reach, |(t, _)| t);
+                let mut ta = 0.0;
+                let mut t = h.min(limit);
+                while t <= limit {
+                    let v = (self.f)(p + u * t);
+                    if v.is_finite() && (v < 0.0) != inside {
+                        let (mut l, mut r) = (ta, t);
+                        for _ in 0..200 {
+                            let mid = 0.5 * (l + r);
+                            if !(mid > l && mid < r) {
+                                break;
+                            }
+                            let fm = (self.f)(p + u * mid);
+                            if fm.is_finite() && (fm < 0.0) == inside {
+                                l = mid;
+                            } else {
+                                r = mid;
+                            }
+                        }
+                        found = Some((0.5 * (l + r), p + u * (0.5 * (l + r))));
+                        break;
+                    }
+                    ta = t;
+                    t += h;
+                }
+            }
+        }
+        let (_, mut x) = found?;
+        // polish: Newton steps while the residual shrinks
+        let mut res = f64::INFINITY;
+        let mut normal = DVec3::ZERO;
+        for _ in 0..NEWTON_ITERATIONS {
+            let (fx, gx) = ((self.f)(x), (self.grad)(x));
+            let g2 = gx.length_squared();
+            if !(fx.is_finite() && gx.is_finite() && g2 > 0.0) {
+                break;
+            }
+            let step = fx.abs() / g2.sqrt();
+            if step >= res {
+                break;
+            }
+            res = step;
+            normal = gx / g2.sqrt();
+            if step <= self.tolerance {
+                break;
+            }
+            let next = x - gx * (fx / g2);
+            if (next - x).length() > h {
+                break; // a wild step: keep the bisected root
+            }
+            x = next;
+        }
+        (res <= accept.max(h * 1e-6) && normal != DVec3::ZERO)
+            .then_some(SurfacePoint { point: x, normal })
     }
 
     /// Draws one isotropic uniform random line through the bounding ball of the box and calls
@@ -1154,12 +1238,40 @@ pub fn accuracy(
     if samples_per_surface == 0 {
         return Err(SurfaceError::NoSamples);
     }
+    let on_ref = reference.sample(samples_per_surface, reference_seed(seed))?;
+    accuracy_with_reference_samples(reconstructed, reference, &on_ref, samples_per_surface, seed)
+}
+
+/// The seed [`accuracy`] samples the reference surface with, for `seed`.
+pub fn reference_seed(seed: u64) -> u64 {
     let mut rng = Rng::new(seed);
-    let (s1, s2) = (rng.next_u64(), rng.next_u64());
+    rng.next_u64();
+    rng.next_u64()
+}
+
+/// [`accuracy`] with the reference's evaluation points given (`on_reference`, e.g.
+/// `reference.sample(n, reference_seed(seed))`, sampled once when several reconstructions are
+/// measured against one reference) and `samples_per_surface` points on the reconstruction.
+/// The same numbers as [`accuracy`] for the same points.
+///
+/// Errors: [`SurfaceError::NoSamples`] for zero points, and whatever sampling or a
+/// closest-point query returns.
+pub fn accuracy_with_reference_samples(
+    reconstructed: &dyn Surface,
+    reference: &dyn Surface,
+    on_reference: &[SurfacePoint],
+    samples_per_surface: usize,
+    seed: u64,
+) -> Result<Accuracy, SurfaceError> {
+    if samples_per_surface == 0 || on_reference.is_empty() {
+        return Err(SurfaceError::NoSamples);
+    }
+    let mut rng = Rng::new(seed);
+    let s1 = rng.next_u64();
     let on_rec = reconstructed.sample(samples_per_surface, s1)?;
-    let on_ref = reference.sample(samples_per_surface, s2)?;
+    let on_ref = on_reference;
     let a = sums(&on_rec, reference)?;
-    let b = sums(&on_ref, reconstructed)?;
+    let b = sums(on_ref, reconstructed)?;
     let all = a.merged(&b).finish();
     Ok(Accuracy {
         d_mean: all.d_mean,
@@ -1177,6 +1289,54 @@ pub fn accuracy(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn projection_falls_back_to_a_bracketed_root_where_newton_fails() {
+        // a unit sphere whose gradient vanishes away from the surface: Newton cannot start
+        let s = ImplicitSurface::new(
+            |x: DVec3| x.length() - 1.0,
+            |x: DVec3| {
+                if (x.length() - 1.0).abs() < 0.05 {
+                    x.normalize()
+                } else {
+                    DVec3::ZERO
+                }
+            },
+            DVec3::splat(-2.0),
+            DVec3::splat(2.0),
+        )
+        .unwrap();
+        let q = s.project(DVec3::new(1.3, 0.0, 0.0)).unwrap();
+        assert!((q.point - DVec3::X).length() < 1e-9, "{}", q.point);
+        assert!((q.normal - DVec3::X).length() < 1e-9);
+        let q = s.project(DVec3::new(0.0, -0.5, 0.0)).unwrap();
+        assert!((q.point + DVec3::Y).length() < 1e-9, "{}", q.point);
+        // no sign change within reach: still an error
+        let far = ImplicitSurface::new(
+            |_: DVec3| 1.0,
+            |_: DVec3| DVec3::ZERO,
+            DVec3::splat(-1.0),
+            DVec3::splat(1.0),
+        )
+        .unwrap();
+        assert!(matches!(
+            far.project(DVec3::ZERO),
+            Err(SurfaceError::ProjectionFailed { .. })
+        ));
+    }
+
+    #[test]
+    fn accuracy_with_given_reference_points_is_accuracy() {
+        let sphere = ImplicitSurface::sphere(DVec3::ZERO, 1.0).unwrap();
+        let big = ImplicitSurface::sphere(DVec3::ZERO, 1.1).unwrap();
+        let a = accuracy(&big, &sphere, 300, 5).unwrap();
+        let on_ref = sphere.sample(300, reference_seed(5)).unwrap();
+        let b = accuracy_with_reference_samples(&big, &sphere, &on_ref, 300, 5).unwrap();
+        assert_eq!(a.d_mean.to_bits(), b.d_mean.to_bits());
+        assert_eq!(a.n_rmse.to_bits(), b.n_rmse.to_bits());
+        assert!((a.d_mean - 0.1).abs() < 1e-6, "{}", a.d_mean);
+        assert!(accuracy_with_reference_samples(&big, &sphere, &[], 300, 5).is_err());
+    }
 
     fn tri() -> [DVec3; 3] {
         [DVec3::ZERO, DVec3::X, DVec3::Y]
