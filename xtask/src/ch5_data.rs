@@ -9,7 +9,11 @@
 //!   reference surface of the accuracy measures is the mesh itself.
 //! - **Point clouds** (`../shared/pointclouds/gargoyle.ply`, the thesis's GARGOYLE): the
 //!   implicit form is the IMLS reconstruction ([`implicit_clip::points::ImlsSurface`]) of the
-//!   cloud, centred and scaled to a largest side of 2; the reference surface is its zero set.
+//!   cloud, centred and scaled to a largest side of 2. IMLS has spurious small components
+//!   away from the data, so its table is kept as one solid
+//!   ([`GridField::keep_largest_solid`]: the largest inside component, cavities filled); the
+//!   reference surface is the zero set of that cleaned table's interpolant, the function all
+//!   three methods see.
 //!
 //! For meshes and point clouds the implicit form is tabulated once, on a grid twice as fine as
 //! MC's (spacing `h / 2`, every MC node a node of it), and CGAL (which cannot call our code:
@@ -34,8 +38,9 @@ use crate::cgal_mesh3::{self, CgalShape};
 pub const SUMMARY: &str = "analytic forms are evaluated exactly by CGAL and the CVT and sampled on MC's grid; \
 a mesh is its signed distance (winding-number sign) and a point cloud its IMLS reconstruction, each \
 tabulated once on a grid twice as fine as MC's, whose trilinear interpolant CGAL and the CVT both \
-evaluate and whose even nodes MC takes; accuracy is measured against the mesh itself, or the \
-reconstruction's zero set.";
+evaluate and whose even nodes MC takes (a point cloud's table kept as one solid: its largest inside \
+component, cavities filled); accuracy is measured against the mesh itself, or the zero set of the \
+cloud's cleaned table.";
 use crate::harness::{target_dir, Result};
 
 /// A data set ready for the methods.
@@ -151,6 +156,8 @@ struct Tabulated {
     origin: DVec3,
     /// MC's cube edge.
     h: f64,
+    /// What [`GridField::keep_largest_solid`] changed, when asked.
+    cleaning: Option<implicit_clip::grid::SolidCleaning>,
 }
 
 /// Tabulates `f_true` on the fine grid of MC's frame and takes MC's values from it (see the
@@ -161,13 +168,20 @@ fn tabulate(
     lo: DVec3,
     hi: DVec3,
     n: usize,
+    clean: bool,
 ) -> Result<Tabulated> {
     let (origin, h, dims) = mc_frame(lo, hi, n)?;
     let fine_dims = dims.map(|d| 2 * d - 1);
     let upper =
         origin + h * (DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64) - DVec3::ONE);
-    let fine = GridField::sample(f_true, origin, upper, fine_dims)
+    let mut fine = GridField::sample(f_true, origin, upper, fine_dims)
         .map_err(|e| format!("{name}: sampling the implicit form: {e}"))?;
+    let mut cleaning = None;
+    if clean {
+        let (c, r) = fine.keep_largest_solid();
+        fine = c;
+        cleaning = Some(r);
+    }
     let mut mc = Vec::with_capacity(dims[0] * dims[1] * dims[2]);
     for k in 0..dims[2] {
         for j in 0..dims[1] {
@@ -196,6 +210,7 @@ fn tabulate(
         mc_dims: dims,
         origin,
         h,
+        cleaning,
     })
 }
 
@@ -217,7 +232,8 @@ pub fn mesh(path: &Path, n: usize) -> Result<Prepared> {
         mc_dims,
         origin,
         h,
-    } = tabulate(&format!("psb{name}"), &sdf, lo, hi, n)?;
+        ..
+    } = tabulate(&format!("psb{name}"), &sdf, lo, hi, n, false)?;
     let volume = mesh_volume(&m.vertices, &m.triangles);
     let reference = TriSurface::new(m.vertices, m.triangles)?;
     Ok(Prepared {
@@ -261,13 +277,15 @@ pub fn points(path: &Path, name: &str, n: usize) -> Result<Prepared> {
         mc_dims,
         origin,
         h,
-    } = tabulate(name, imls.as_ref(), slo, shi, n)?;
-    let (fv, fg) = (imls.clone(), imls.clone());
+        cleaning,
+    } = tabulate(name, imls.as_ref(), slo, shi, n, true)?;
+    // the reference is the field every method sees: the cleaned table's interpolant
+    let (fv, fg) = (fine.clone(), fine.clone());
     let reference = ImplicitSurface::new(
-        move |x| fv.value_and_gradient(x).0,
-        move |x| fg.value_and_gradient(x).1,
-        blo,
-        bhi,
+        move |x| fv.value(x),
+        move |x| fg.gradient(x).unwrap_or(DVec3::ZERO),
+        fine.origin(),
+        fine.upper(),
     )?;
     Ok(Prepared {
         name: name.to_string(),
@@ -281,9 +299,14 @@ pub fn points(path: &Path, name: &str, n: usize) -> Result<Prepared> {
         volume: None,
         prepare_s: t0.elapsed().as_secs_f64(),
         describe: format!(
-            "IMLS reconstruction of {} points (h = {:.4}), fine grid",
+            "IMLS reconstruction of {} points (h = {:.4}), fine grid, kept as one solid ({})",
             cloud.len(),
-            imls.h()
+            imls.h(),
+            cleaning.map_or("-".to_string(), |r| format!(
+                "{} inside components, {} nodes of the smaller ones set outside, {} cavities \
+                 ({} nodes) filled",
+                r.inside_components, r.nodes_to_outside, r.cavities, r.nodes_to_inside
+            ))
         ),
         ref_points: OnceLock::new(),
     })
@@ -359,7 +382,15 @@ mod tests {
             center: DVec3::ZERO,
             r: 0.7,
         };
-        let t = tabulate("test-sphere", &s, DVec3::splat(-0.7), DVec3::splat(0.7), 12).unwrap();
+        let t = tabulate(
+            "test-sphere",
+            &s,
+            DVec3::splat(-0.7),
+            DVec3::splat(0.7),
+            12,
+            false,
+        )
+        .unwrap();
         let (fine, mc, dims, o, h) = (t.fine, t.mc_values, t.mc_dims, t.origin, t.h);
         for (idx, &v) in mc.iter().enumerate() {
             let (i, j, k) = (

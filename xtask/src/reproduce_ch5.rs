@@ -205,6 +205,25 @@ fn acc_of(v: &[DVec3], t: &[[u32; 3]], d: &Prepared, samples: usize) -> Result<A
     )?)
 }
 
+/// The accuracy, or `None` with the reason recorded in `d`'s notes (the method's other
+/// measures still count).
+fn acc_or_note(a: Result<Accuracy>, method: &str, d: &Prepared) -> Option<Accuracy> {
+    match a {
+        Ok(a) => Some(a),
+        Err(e) => {
+            let msg = format!("{}, {method}: accuracy not measured: {e}", d.name);
+            eprintln!("  {msg}");
+            if let Ok(mut n) = ACC_NOTES.lock() {
+                n.push(msg);
+            }
+            None
+        }
+    }
+}
+
+/// Accuracy measurements that failed, for the report's notes.
+static ACC_NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
+
 fn g_stats(gs: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (mut max, mut sum, mut n) = (f64::NEG_INFINITY, 0.0, 0usize);
     for g in gs.filter(|g| g.is_finite()) {
@@ -298,7 +317,7 @@ fn mc_row(
     Ok((
         Row {
             method: "MC",
-            acc: Some(acc_of(&mesh.vertices, &mesh.triangles, d, samples)?),
+            acc: acc_or_note(acc_of(&mesh.vertices, &mesh.triangles, d, samples), "MC", d),
             g: mc_g,
             vq: None,
             sq: Some(quality(&mesh.vertices, &[], &mesh.triangles)?.1),
@@ -334,7 +353,7 @@ fn cgal_row(d: &Prepared, samples: usize, timeout: Option<Duration>) -> Result<R
     let (vq, sq) = quality(&m.vertices, &m.tets, &m.boundary)?;
     Ok(Row {
         method: name,
-        acc: Some(acc_of(&m.vertices, &m.boundary, d, samples)?),
+        acc: acc_or_note(acc_of(&m.vertices, &m.boundary, d, samples), name, d),
         g: None,
         vq: Some(vq),
         sq: Some(sq),
@@ -368,7 +387,7 @@ fn cvt_rows(
         let (bv, bt) = c.boundary_surface();
         Ok(Row {
             method,
-            acc: Some(acc_of(&bv, &bt, d, samples)?),
+            acc: acc_or_note(acc_of(&bv, &bt, d, samples), method, d),
             g: g_stats(c.cells.iter().map(|c| c.g)),
             vq: dual.map(|d| d.0),
             sq: Some(match dual {
@@ -1468,6 +1487,9 @@ pub fn ch5(quick: bool, only: &[String]) -> Result<()> {
         "\nHow each method sees a data set: {}",
         ch5_data::SUMMARY
     )?;
+    if let Ok(acc) = ACC_NOTES.lock() {
+        notes.extend(acc.iter().cloned());
+    }
     for n in &notes {
         writeln!(head, "\nNote: {n}")?;
     }

@@ -109,6 +109,19 @@ impl fmt::Display for GridError {
 
 impl std::error::Error for GridError {}
 
+/// What [`GridField::keep_largest_solid`] changed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SolidCleaning {
+    /// Inside components (6-connected node sets with `value < 0`) before the cleaning.
+    pub inside_components: usize,
+    /// Nodes of the smaller inside components flipped to outside.
+    pub nodes_to_outside: usize,
+    /// Outside components not touching the grid's boundary (cavities), filled.
+    pub cavities: usize,
+    /// Nodes of the cavities flipped to inside.
+    pub nodes_to_inside: usize,
+}
+
 /// A scalar field on a regular grid (see the [module docs](self)): trilinear interpolation,
 /// the interpolant's gradient, positive outside the grid box.
 #[derive(Clone, Debug, PartialEq)]
@@ -291,6 +304,57 @@ impl GridField {
             v[base + sz + sy + 1],
         ]
     }
+
+    /// The field with its inside made one solid without cavities, on the nodes
+    /// (6-connectivity): the nodes of every inside component (`value < 0`) but the largest are
+    /// flipped to outside (`|value|`), then the nodes of every outside component that does not
+    /// touch the grid's boundary are flipped to inside (`-|value|`, a zero to the smallest
+    /// negative). For fields whose zero set
+    /// has spurious small components (a point-cloud reconstruction away from its data), so
+    /// that a tessellation of the field has the topology of the object. Node values keep
+    /// their magnitude, so the interpolant stays continuous.
+    pub fn keep_largest_solid(&self) -> (GridField, SolidCleaning) {
+        let [nx, ny, nz] = self.dims;
+        let n = self.values.len();
+        let mut report = SolidCleaning::default();
+        let mut values = self.values.clone();
+        let (lab, sizes) = node_components(self.dims, |v| values[v] < 0.0);
+        report.inside_components = sizes.len();
+        if let Some(big) = (0..sizes.len()).max_by_key(|&c| sizes[c]) {
+            for v in 0..n {
+                if lab[v] != u32::MAX && lab[v] as usize != big {
+                    values[v] = values[v].abs();
+                    report.nodes_to_outside += 1;
+                }
+            }
+        }
+        let (lab, sizes) = node_components(self.dims, |v| values[v] >= 0.0);
+        // outside components touching the grid's boundary stay outside
+        let mut touches = vec![false; sizes.len()];
+        for v in 0..n {
+            let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
+            let on_boundary =
+                i == 0 || j == 0 || k == 0 || i + 1 == nx || j + 1 == ny || k + 1 == nz;
+            if on_boundary && lab[v] != u32::MAX {
+                touches[lab[v] as usize] = true;
+            }
+        }
+        report.cavities = touches.iter().filter(|&&t| !t).count();
+        for v in 0..n {
+            if lab[v] != u32::MAX && !touches[lab[v] as usize] {
+                // a zero node must end strictly inside (`-0.0 < 0.0` is false)
+                values[v] = -values[v].abs().max(f64::MIN_POSITIVE);
+                report.nodes_to_inside += 1;
+            }
+        }
+        (
+            GridField {
+                values,
+                ..self.clone()
+            },
+            report,
+        )
+    }
 }
 
 /// `nx * ny * nz`, checking each is at least 2 and the product does not overflow.
@@ -307,6 +371,45 @@ fn node_count(dims: [usize; 3]) -> Result<usize, GridError> {
 }
 
 #[inline]
+/// The 6-connected components of the nodes `v` (x-fastest indices of a `dims` grid) with
+/// `member(v)`: a component label per node (`u32::MAX` for non-members) and the sizes.
+fn node_components(dims: [usize; 3], member: impl Fn(usize) -> bool) -> (Vec<u32>, Vec<usize>) {
+    let [nx, ny, nz] = dims;
+    let n = nx * ny * nz;
+    let mut lab = vec![u32::MAX; n];
+    let mut sizes = Vec::new();
+    let mut stack = Vec::new();
+    for s in 0..n {
+        if lab[s] != u32::MAX || !member(s) {
+            continue;
+        }
+        let c = sizes.len() as u32;
+        let mut size = 0usize;
+        lab[s] = c;
+        stack.push(s);
+        while let Some(v) = stack.pop() {
+            size += 1;
+            let (i, j, k) = (v % nx, (v / nx) % ny, v / (nx * ny));
+            let candidates = [
+                (i > 0).then(|| v - 1),
+                (i + 1 < nx).then(|| v + 1),
+                (j > 0).then(|| v - nx),
+                (j + 1 < ny).then(|| v + nx),
+                (k > 0).then(|| v - nx * ny),
+                (k + 1 < nz).then(|| v + nx * ny),
+            ];
+            for w in candidates.into_iter().flatten() {
+                if lab[w] == u32::MAX && member(w) {
+                    lab[w] = c;
+                    stack.push(w);
+                }
+            }
+        }
+        sizes.push(size);
+    }
+    (lab, sizes)
+}
+
 fn lerp(a: f64, b: f64, t: f64) -> f64 {
     a + (b - a) * t
 }
@@ -367,6 +470,40 @@ impl Implicit for GridField {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn keep_largest_solid_drops_islands_and_fills_cavities() {
+        // a ball of radius 0.6 with a cavity of radius 0.15, and an island ball of radius
+        // 0.12 at (0.85, 0.85, 0.85), on [-1, 1]^3
+        let f = |p: DVec3| {
+            let shell = (p.length() - 0.6).max(0.15 - p.length());
+            let island = (p - DVec3::splat(0.85)).length() - 0.12;
+            shell.min(island)
+        };
+        let n = 41;
+        let h = 2.0 / (n - 1) as f64;
+        let mut v = Vec::new();
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    v.push(f(DVec3::new(i as f64, j as f64, k as f64) * h - DVec3::ONE));
+                }
+            }
+        }
+        let g = GridField::new(DVec3::splat(-1.0), DVec3::splat(h), [n; 3], v).unwrap();
+        let (c, r) = g.keep_largest_solid();
+        assert_eq!(r.inside_components, 2);
+        assert_eq!(r.cavities, 1);
+        assert!(r.nodes_to_outside > 0 && r.nodes_to_inside > 0);
+        assert!(g.value(DVec3::splat(0.85)) < 0.0 && c.value(DVec3::splat(0.85)) > 0.0);
+        assert!(g.value(DVec3::ZERO) > 0.0 && c.value(DVec3::ZERO) < 0.0);
+        assert!(c.value(DVec3::new(0.4, 0.0, 0.0)) < 0.0);
+        assert!(c.value(DVec3::new(0.0, 0.8, 0.0)) > 0.0);
+        // already one solid: unchanged
+        let (c2, r2) = c.keep_largest_solid();
+        assert_eq!(r2.nodes_to_outside + r2.nodes_to_inside, 0);
+        assert_eq!(c2, c);
+    }
 
     #[test]
     fn constructor_errors() {

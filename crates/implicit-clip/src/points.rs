@@ -7,6 +7,7 @@
 //!   `vertex` must have the properties `x y z nx ny nz`, of any scalar type (`float` and
 //!   `double` in practice), in any order; other properties (colours, confidence, lists) and
 //!   other elements (faces, ...) are skipped. ASCII bodies have one element instance a line.
+//!   The reading is voronoi-clip's PLY reader ([`voronoi_clip::mesh::ply::for_each_vertex`]).
 //! - `.xyz` ([`parse_xyz`]): one point a line, `x y z nx ny nz` separated by white space;
 //!   further numbers on a line are ignored; empty lines and lines starting with `#` skipped.
 //!
@@ -66,6 +67,7 @@ use rayon::prelude::*;
 use regularity::bvh::{box_dist2, Bvh};
 use std::fmt;
 use std::path::{Path, PathBuf};
+use voronoi_clip::mesh::{ply, MeshError};
 
 /// Why a point cloud could not be read or reconstructed.
 #[derive(Clone, Debug, PartialEq)]
@@ -256,444 +258,59 @@ pub fn parse_xyz(path: &Path, bytes: &[u8]) -> Result<OrientedPoints, PointsErro
     Ok(cloud)
 }
 
-/// A PLY scalar type.
-#[derive(Copy, Clone, Debug, PartialEq)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    fn parse(s: &str) -> Option<Scalar> {
-        Some(match s {
-            "char" | "int8" => Scalar::I8,
-            "uchar" | "uint8" => Scalar::U8,
-            "short" | "int16" => Scalar::I16,
-            "ushort" | "uint16" => Scalar::U16,
-            "int" | "int32" => Scalar::I32,
-            "uint" | "uint32" => Scalar::U32,
-            "float" | "float32" => Scalar::F32,
-            "double" | "float64" => Scalar::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Scalar::I8 | Scalar::U8 => 1,
-            Scalar::I16 | Scalar::U16 => 2,
-            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
-            Scalar::F64 => 8,
-        }
-    }
-
-    fn is_integer(self) -> bool {
-        !matches!(self, Scalar::F32 | Scalar::F64)
-    }
-
-    /// Decodes `b` (exactly `size()` bytes).
-    fn decode(self, b: &[u8], little: bool) -> f64 {
-        let mut a = [0u8; 8];
-        let n = self.size().min(b.len());
-        a[..n].copy_from_slice(&b[..n]);
-        if !little {
-            a[..n].reverse();
-        }
-        match self {
-            Scalar::I8 => f64::from(a[0] as i8),
-            Scalar::U8 => f64::from(a[0]),
-            Scalar::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
-            Scalar::U16 => f64::from(u16::from_le_bytes([a[0], a[1]])),
-            Scalar::I32 => f64::from(i32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Scalar::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Scalar::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Scalar::F64 => f64::from_le_bytes(a),
-        }
-    }
-}
-
-/// A property of a PLY element.
-#[derive(Clone, Debug)]
-enum Prop {
-    Scalar(Scalar, String),
-    List(Scalar, Scalar, String),
-}
-
-/// An element declared in a PLY header.
-#[derive(Clone, Debug)]
-struct Element {
-    name: String,
-    count: usize,
-    props: Vec<Prop>,
-    /// Header line of its declaration.
-    line: usize,
-}
-
-#[derive(Copy, Clone, Debug, PartialEq)]
-enum Format {
-    Ascii,
-    Little,
-    Big,
-}
-
 /// The names of the six vertex properties a cloud needs.
 const NEEDED: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
 
-/// Parses a PLY file's bytes (`path` names it in errors); see the [module docs](self).
+/// Parses a PLY file's bytes (`path` names it in errors); see the [module docs](self). The
+/// reading is [`voronoi_clip::mesh::ply::for_each_vertex`]'s; its errors keep their file and
+/// line or element ([`PointsError::Parse`], [`PointsError::Invalid`]).
 pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<OrientedPoints, PointsError> {
-    let perr = |line: usize, message: String| PointsError::Parse {
-        path: path.to_path_buf(),
-        line,
-        message,
-    };
-    // ---- header
-    let mut pos = 0usize;
-    let mut line = 0usize;
-    let mut format = None;
-    let mut elements: Vec<Element> = Vec::new();
-    let mut ended = false;
-    while pos < bytes.len() {
-        let end = bytes[pos..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(bytes.len(), |e| pos + e);
-        let raw = &bytes[pos..end];
-        pos = (end + 1).min(bytes.len());
-        line += 1;
-        let text = std::str::from_utf8(raw)
-            .map_err(|_| perr(line, "the header is not ASCII text".into()))?
-            .trim();
-        let mut words = text.split_whitespace();
-        let first = words.next().unwrap_or("");
-        if line == 1 {
-            if text != "ply" {
-                return Err(perr(
-                    line,
-                    "not a PLY file (the first line is not \"ply\")".into(),
-                ));
-            }
-            continue;
+    let mut cloud = OrientedPoints::default();
+    let count = ply::for_each_vertex(path, bytes, &NEEDED, |_, v| {
+        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+            return Err(format!("{} = {} is not finite", NEEDED[i], v[i]));
         }
-        match first {
-            "" | "comment" | "obj_info" => {}
-            "format" => {
-                format = Some(match words.next() {
-                    Some("ascii") => Format::Ascii,
-                    Some("binary_little_endian") => Format::Little,
-                    Some("binary_big_endian") => Format::Big,
-                    other => {
-                        return Err(perr(
-                            line,
-                            format!("unknown format {:?}", other.unwrap_or("")),
-                        ))
-                    }
-                });
-            }
-            "element" => {
-                let (Some(name), Some(count)) = (words.next(), words.next()) else {
-                    return Err(perr(line, "expected \"element <name> <count>\"".into()));
-                };
-                let count = count
-                    .parse::<usize>()
-                    .map_err(|_| perr(line, format!("bad element count {count:?}")))?;
-                elements.push(Element {
-                    name: name.to_string(),
-                    count,
-                    props: Vec::new(),
-                    line,
-                });
-            }
-            "property" => {
-                let Some(el) = elements.last_mut() else {
-                    return Err(perr(line, "a property before any element".into()));
-                };
-                let words: Vec<&str> = words.collect();
-                let prop = match words.as_slice() {
-                    ["list", ct, it, name] => {
-                        let (Some(c), Some(i)) = (Scalar::parse(ct), Scalar::parse(it)) else {
-                            return Err(perr(line, format!("unknown list types {ct:?} {it:?}")));
-                        };
-                        if !c.is_integer() {
-                            return Err(perr(
-                                line,
-                                format!("list count type {ct:?} is not an integer type"),
-                            ));
-                        }
-                        Prop::List(c, i, name.to_string())
-                    }
-                    [ty, name] => {
-                        let Some(t) = Scalar::parse(ty) else {
-                            return Err(perr(line, format!("unknown property type {ty:?}")));
-                        };
-                        Prop::Scalar(t, name.to_string())
-                    }
-                    _ => return Err(perr(line, format!("malformed property line {text:?}"))),
-                };
-                el.props.push(prop);
-            }
-            "end_header" => {
-                ended = true;
-                break;
-            }
-            other => return Err(perr(line, format!("unknown header keyword {other:?}"))),
-        }
-    }
-    if !ended {
-        return Err(perr(line, "the header has no end_header line".into()));
-    }
-    let Some(format) = format else {
-        return Err(perr(line, "the header has no format line".into()));
-    };
-    let Some(vi) = elements.iter().position(|e| e.name == "vertex") else {
-        return Err(perr(line, "the header declares no vertex element".into()));
-    };
-    // property slots of x y z nx ny nz in the vertex element
-    let vertex = &elements[vi];
-    let mut slot = [usize::MAX; 6];
-    for (k, name) in NEEDED.iter().enumerate() {
-        let found = vertex.props.iter().position(|p| match p {
-            Prop::Scalar(_, n) | Prop::List(_, _, n) => n == name,
-        });
-        match found {
-            Some(i) if matches!(vertex.props[i], Prop::Scalar(..)) => slot[k] = i,
-            Some(_) => {
-                return Err(perr(
-                    vertex.line,
-                    format!("vertex property {name} is a list, a scalar is needed"),
-                ))
-            }
-            None => {
-                return Err(perr(
-                    vertex.line,
-                    format!(
-                        "the vertex element has no property {name} (x y z nx ny nz are needed)"
-                    ),
-                ))
-            }
-        }
-    }
-    if vertex.count == 0 {
+        cloud.points.push(DVec3::new(v[0], v[1], v[2]));
+        cloud.normals.push(DVec3::new(v[3], v[4], v[5]));
+        Ok(())
+    })
+    .map_err(|e| from_mesh_error(path, e))?;
+    if count == 0 {
         return Err(PointsError::Empty {
             path: Some(path.to_path_buf()),
         });
     }
-    let body = &bytes[pos..];
-    let cloud = match format {
-        Format::Ascii => ascii_body(path, body, line, &elements, vi, &slot)?,
-        Format::Little | Format::Big => {
-            binary_body(path, body, format == Format::Little, &elements, vi, &slot)?
-        }
-    };
     Ok(cloud)
 }
 
-/// Stores one vertex's six values, checking they are finite.
-fn push_vertex(
-    cloud: &mut OrientedPoints,
-    v: &[f64; 6],
-    bad: impl FnOnce(usize) -> PointsError,
-) -> Result<(), PointsError> {
-    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        return Err(bad(i));
-    }
-    cloud.points.push(DVec3::new(v[0], v[1], v[2]));
-    cloud.normals.push(DVec3::new(v[3], v[4], v[5]));
-    Ok(())
-}
-
-fn ascii_body(
-    path: &Path,
-    body: &[u8],
-    header_lines: usize,
-    elements: &[Element],
-    vi: usize,
-    slot: &[usize; 6],
-) -> Result<OrientedPoints, PointsError> {
-    let perr = |line: usize, message: String| PointsError::Parse {
-        path: path.to_path_buf(),
-        line,
-        message,
-    };
-    let mut lines = body
-        .split(|&b| b == b'\n')
-        .enumerate()
-        .map(|(k, l)| (header_lines + k + 1, l))
-        .filter(|(_, l)| l.iter().any(|b| !b.is_ascii_whitespace()));
-    let mut cloud = OrientedPoints::default();
-    let cap = elements[vi].count.min(body.len() / 12 + 1);
-    cloud.points.reserve(cap);
-    cloud.normals.reserve(cap);
-    for (e, el) in elements.iter().enumerate().take(vi + 1) {
-        for instance in 0..el.count {
-            let Some((line, raw)) = lines.next() else {
-                return Err(perr(
-                    header_lines + body.split(|&b| b == b'\n').count(),
-                    format!(
-                        "the file ends at {} {instance} of {} declared",
-                        el.name, el.count
-                    ),
-                ));
-            };
-            if e != vi {
-                continue; // elements before the vertices: one line each, skipped
-            }
-            let text = std::str::from_utf8(raw).map_err(|_| perr(line, "not UTF-8 text".into()))?;
-            let mut tokens = text.split_whitespace();
-            let mut v = [0.0f64; 6];
-            for (p, prop) in el.props.iter().enumerate() {
-                let mut next = |what: &str| -> Result<f64, PointsError> {
-                    let t = tokens.next().ok_or_else(|| {
-                        perr(
-                            line,
-                            format!("vertex {instance}: the line ends before property {what}"),
-                        )
-                    })?;
-                    t.parse::<f64>().map_err(|_| {
-                        perr(
-                            line,
-                            format!("vertex {instance}: {t:?} (property {what}) is not a number"),
-                        )
-                    })
-                };
-                match prop {
-                    Prop::Scalar(_, name) => {
-                        let x = next(name)?;
-                        if let Some(k) = slot.iter().position(|&s| s == p) {
-                            v[k] = x;
-                        }
-                    }
-                    Prop::List(_, _, name) => {
-                        let n = next(name)?;
-                        if !(n >= 0.0 && n.fract() == 0.0) {
-                            return Err(perr(
-                                line,
-                                format!("vertex {instance}: bad list length {n} of {name}"),
-                            ));
-                        }
-                        for _ in 0..n as usize {
-                            next(name)?;
-                        }
-                    }
-                }
-            }
-            push_vertex(&mut cloud, &v, |i| {
-                perr(
-                    line,
-                    format!("vertex {instance}: {} = {} is not finite", NEEDED[i], v[i]),
-                )
-            })?;
-        }
-    }
-    Ok(cloud)
-}
-
-fn binary_body(
-    path: &Path,
-    body: &[u8],
-    little: bool,
-    elements: &[Element],
-    vi: usize,
-    slot: &[usize; 6],
-) -> Result<OrientedPoints, PointsError> {
-    let ierr = |element: String, message: String| PointsError::Invalid {
-        path: path.to_path_buf(),
-        element,
-        message,
-    };
-    let truncated = |name: &str, i: usize| {
-        ierr(
-            format!("{name} {i}"),
-            "the file ends inside this element".into(),
-        )
-    };
-    let mut pos = 0usize;
-    for el in &elements[..vi] {
-        let fixed: Option<usize> = el
-            .props
-            .iter()
-            .map(|p| match p {
-                Prop::Scalar(t, _) => Some(t.size()),
-                Prop::List(..) => None,
-            })
-            .sum();
-        match fixed {
-            Some(size) => {
-                let total = size
-                    .checked_mul(el.count)
-                    .ok_or_else(|| truncated(&el.name, 0))?;
-                if body.len() - pos < total {
-                    return Err(truncated(&el.name, (body.len() - pos) / size.max(1)));
-                }
-                pos += total;
-            }
-            None => {
-                for i in 0..el.count {
-                    for p in &el.props {
-                        pos = skip_binary(body, pos, p, little)
-                            .ok_or_else(|| truncated(&el.name, i))?;
-                    }
-                }
-            }
-        }
-    }
-    let el = &elements[vi];
-    let mut cloud = OrientedPoints::default();
-    // at least one byte per vertex: never reserve more than the file can hold
-    let cap = el.count.min(body.len() - pos);
-    cloud.points.reserve(cap);
-    cloud.normals.reserve(cap);
-    for i in 0..el.count {
-        let mut v = [0.0f64; 6];
-        for (p, prop) in el.props.iter().enumerate() {
-            match prop {
-                Prop::Scalar(t, _) => {
-                    let s = t.size();
-                    let Some(b) = body.get(pos..pos + s) else {
-                        return Err(truncated("vertex", i));
-                    };
-                    if let Some(k) = slot.iter().position(|&q| q == p) {
-                        v[k] = t.decode(b, little);
-                    }
-                    pos += s;
-                }
-                Prop::List(..) => {
-                    pos = skip_binary(body, pos, prop, little)
-                        .ok_or_else(|| truncated("vertex", i))?;
-                }
-            }
-        }
-        push_vertex(&mut cloud, &v, |k| {
-            ierr(
-                format!("vertex {i}"),
-                format!("{} = {} is not finite", NEEDED[k], v[k]),
-            )
-        })?;
-    }
-    Ok(cloud)
-}
-
-/// Skips one property value at `pos`; the new position, `None` past the end.
-fn skip_binary(body: &[u8], pos: usize, prop: &Prop, little: bool) -> Option<usize> {
-    match prop {
-        Prop::Scalar(t, _) => {
-            let end = pos.checked_add(t.size())?;
-            (end <= body.len()).then_some(end)
-        }
-        Prop::List(ct, it, _) => {
-            let end = pos.checked_add(ct.size())?;
-            let n = ct.decode(body.get(pos..end)?, little);
-            if n < 0.0 {
-                return None;
-            }
-            let end = end.checked_add((n as usize).checked_mul(it.size())?)?;
-            (end <= body.len()).then_some(end)
-        }
+/// The [`PointsError`] of a PLY reading error, keeping its file, line or element and message.
+fn from_mesh_error(path: &Path, e: MeshError) -> PointsError {
+    match e {
+        MeshError::Io { path, message } => PointsError::Io { path, message },
+        MeshError::Parse {
+            path,
+            line,
+            message,
+        } => PointsError::Parse {
+            path,
+            line,
+            message,
+        },
+        MeshError::Invalid {
+            path,
+            element,
+            message,
+        } => PointsError::Invalid {
+            path,
+            element,
+            message,
+        },
+        MeshError::Unsupported { path, what } => PointsError::Unsupported { path, what },
+        // (not produced by the PLY reader)
+        other => PointsError::Unsupported {
+            path: path.to_path_buf(),
+            what: other.to_string(),
+        },
     }
 }
 
@@ -1138,7 +755,7 @@ mod tests {
             PointsError::Invalid {
                 path: p().into(),
                 element: "vertex 1".into(),
-                message: "the file ends inside this element".into()
+                message: "the file ends inside this element (truncated?)".into()
             }
         );
         let e = parse_ply(

@@ -910,8 +910,9 @@ impl ImplicitSurface {
     /// from the surface): the nearest sign change of `f` along the lines through `p` in the
     /// direction of the gradient at `p` (the thesis's search along the normal, 5.3.3) and the
     /// three axes, marched both ways in steps of `diagonal / resolution` up to a tenth of the
-    /// diagonal, bisected to a root, polished by Newton steps while they shrink the residual.
-    /// `None` when no line changes sign.
+    /// diagonal, bisected to a root, polished by Newton steps while they shrink the residual;
+    /// where `f` jumps across zero (no small residual), the bisected jump itself. `None` when
+    /// no line changes sign.
     fn bracket(&self, p: DVec3, accept: f64) -> Option<SurfacePoint> {
         let f0 = (self.f)(p);
         if !f0.is_finite() {
@@ -955,7 +956,8 @@ impl ImplicitSurface {
                 }
             }
         }
-        let (_, mut x) = found?;
+        let (_, root) = found?;
+        let mut x = root;
         // polish: Newton steps while the residual shrinks
         let mut res = f64::INFINITY;
         let mut normal = DVec3::ZERO;
@@ -980,8 +982,17 @@ impl ImplicitSurface {
             }
             x = next;
         }
-        (res <= accept.max(h * 1e-6) && normal != DVec3::ZERO)
-            .then_some(SurfacePoint { point: x, normal })
+        if res <= accept.max(h * 1e-6) && normal != DVec3::ZERO {
+            return Some(SurfacePoint { point: x, normal });
+        }
+        // a jump of f (a field that is not continuous, e.g. a reconstruction switching to a
+        // fallback away from its data): the bisected sign change is the surface point, with the
+        // gradient's direction there
+        let g = (self.grad)(root);
+        (g.is_finite() && g.length_squared() > 0.0).then(|| SurfacePoint {
+            point: root,
+            normal: g.normalize(),
+        })
     }
 
     /// Draws one isotropic uniform random line through the bounding ball of the box and calls
@@ -1311,6 +1322,18 @@ mod tests {
         assert!((q.normal - DVec3::X).length() < 1e-9);
         let q = s.project(DVec3::new(0.0, -0.5, 0.0)).unwrap();
         assert!((q.point + DVec3::Y).length() < 1e-9, "{}", q.point);
+        // an indicator-like field (a jump across zero, no small residual anywhere): the
+        // bisected jump
+        let jump = ImplicitSurface::new(
+            |x: DVec3| if x.length() < 1.0 { -1.0 } else { 1.0 },
+            |x: DVec3| x.normalize_or_zero(),
+            DVec3::splat(-2.0),
+            DVec3::splat(2.0),
+        )
+        .unwrap();
+        let q = jump.project(DVec3::new(0.0, 0.0, 1.2)).unwrap();
+        assert!((q.point - DVec3::Z).length() < 1e-9, "{}", q.point);
+        assert!((q.normal - DVec3::Z).length() < 1e-9);
         // no sign change within reach: still an error
         let far = ImplicitSurface::new(
             |_: DVec3| 1.0,

@@ -5,6 +5,8 @@
 //! - [`load`]: OBJ, glTF/GLB, OFF and PLY files; [`validate`]: the checks that make a mesh the
 //!   boundary of a volume (closed, manifold, consistently oriented, outward, non-zero volume);
 //!   [`load_validated`] does both.
+//! - [`ply`]: the PLY reader, also public for the scalar vertex properties of any PLY file
+//!   ([`ply::read_vertex_properties`], [`ply::for_each_vertex`]: e.g. oriented point clouds).
 //! - [`Inside`]: exact point-in-volume queries (ray parity with exact predicates and a symbolic
 //!   perturbation) and the generalized winding number.
 //! - [`sample_inside`]: uniform random points in the volume; [`self_intersections`]: exact
@@ -19,7 +21,7 @@ mod inside;
 mod intersect;
 mod obj;
 mod off;
-mod ply;
+pub mod ply;
 mod sample;
 mod shapes;
 mod text;

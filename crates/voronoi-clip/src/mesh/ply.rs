@@ -1,11 +1,20 @@
 //! Stanford PLY: `ascii`, `binary_little_endian`, `binary_big_endian`.
 //!
 //! The header declares elements in order, each with scalar properties (`property TYPE NAME`)
-//! and list properties (`property list COUNT_TYPE ITEM_TYPE NAME`). Read: element `vertex`
-//! (properties `x`, `y`, `z`, any numeric type) and element `face` (list `vertex_indices` or
-//! `vertex_index`, any integer types), fan-triangulated; every other element and property is
-//! skipped. ASCII bodies have one element a line. Errors name the line (header, ASCII body)
-//! or the element (`vertex 12`, `face 7` in a binary body).
+//! and list properties (`property list COUNT_TYPE ITEM_TYPE NAME`), of the scalar types
+//! `char uchar short ushort int uint float double` (or `int8 ... float64`). ASCII bodies have
+//! one element instance a line (empty lines skipped); binary bodies are read value by value.
+//!
+//! One reader serves two uses:
+//! - the mesh loader ([`super::load`]): element `vertex` (properties `x`, `y`, `z`, any numeric
+//!   type) and element `face` (list `vertex_indices` or `vertex_index`, any integer types),
+//!   fan-triangulated; every other element and property is skipped;
+//! - [`read_vertex_properties`] and [`for_each_vertex`]: any named scalar properties of the
+//!   `vertex` element (e.g. `x y z nx ny nz` of an oriented point cloud), everything else
+//!   skipped; the elements after `vertex` are not read.
+//!
+//! Every error is a [`MeshError`] naming the file and the line (`Parse`: header, ASCII body)
+//! or the element instance (`Invalid`, e.g. `vertex 12`, `face 7` in a binary body).
 
 use super::text::{self, fields, lines, show};
 use super::{MeshError, TriMesh};
@@ -65,6 +74,8 @@ struct Element {
     name: Vec<u8>,
     count: usize,
     props: Vec<Prop>,
+    /// Header line of its declaration.
+    line: usize,
 }
 
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -193,157 +204,436 @@ impl<'a> Body<'a> {
     }
 }
 
-/// Parses a PLY file (see [`super::load`]).
-pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
-    let perr = |line: usize, message: String| MeshError::Parse {
+/// A parse error at a 1-based line.
+fn perr(path: &Path, line: usize, message: String) -> MeshError {
+    MeshError::Parse {
         path: path.to_path_buf(),
         line,
         message,
-    };
-    // Header: text lines up to `end_header`.
-    let mut format = None;
-    let mut elements: Vec<Element> = Vec::new();
-    let mut body_start = None;
-    let mut header_lines = 0;
-    let mut offset = 0usize;
-    for (number, raw) in bytes.split_inclusive(|&b| b == b'\n').enumerate() {
-        let number = number + 1;
-        header_lines = number;
-        offset += raw.len();
-        let line = raw.strip_suffix(b"\n").unwrap_or(raw);
-        let line = line.strip_suffix(b"\r").unwrap_or(line);
-        let f: Vec<&[u8]> = fields(line).collect();
-        if number == 1 {
-            let magic = line.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(line);
-            if magic.trim_ascii() != b"ply" {
+    }
+}
+
+/// A parsed header.
+struct Header {
+    format: Format,
+    elements: Vec<Element>,
+    /// Byte offset of the body.
+    body_start: usize,
+    /// Number of header lines (up to and including `end_header`).
+    lines: usize,
+}
+
+impl Header {
+    /// Parses the header: text lines up to `end_header`.
+    fn parse(path: &Path, bytes: &[u8]) -> Result<Header, MeshError> {
+        let perr = |line: usize, message: String| perr(path, line, message);
+        let mut format = None;
+        let mut elements: Vec<Element> = Vec::new();
+        let mut body_start = None;
+        let mut header_lines = 0;
+        let mut offset = 0usize;
+        for (number, raw) in bytes.split_inclusive(|&b| b == b'\n').enumerate() {
+            let number = number + 1;
+            header_lines = number;
+            offset += raw.len();
+            let line = raw.strip_suffix(b"\n").unwrap_or(raw);
+            let line = line.strip_suffix(b"\r").unwrap_or(line);
+            let f: Vec<&[u8]> = fields(line).collect();
+            if number == 1 {
+                let magic = line.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(line);
+                if magic.trim_ascii() != b"ply" {
+                    return Err(perr(
+                        1,
+                        "not a PLY file: the first line must be `ply`".to_string(),
+                    ));
+                }
+                continue;
+            }
+            let Some(&keyword) = f.first() else { continue };
+            match keyword {
+                b"format" => {
+                    format = Some(match f.get(1).copied() {
+                        Some(b"ascii") => Format::Ascii,
+                        Some(b"binary_little_endian") => Format::Little,
+                        Some(b"binary_big_endian") => Format::Big,
+                        other => {
+                            return Err(perr(
+                                number,
+                                format!(
+                                    "unknown format '{}' (expected ascii, binary_little_endian or binary_big_endian)",
+                                    show(other.unwrap_or(b""))
+                                ),
+                            ))
+                        }
+                    });
+                }
+                b"comment" | b"obj_info" => {}
+                b"element" => {
+                    if f.len() != 3 {
+                        return Err(perr(number, "expected `element NAME COUNT`".to_string()));
+                    }
+                    let count = text::parse_i64(f[2])
+                        .ok()
+                        .and_then(|c| usize::try_from(c).ok())
+                        .ok_or_else(|| {
+                            perr(
+                                number,
+                                format!("element count '{}' is not a count", show(f[2])),
+                            )
+                        })?;
+                    elements.push(Element {
+                        name: f[1].to_vec(),
+                        count,
+                        props: Vec::new(),
+                        line: number,
+                    });
+                }
+                b"property" => {
+                    let Some(el) = elements.last_mut() else {
+                        return Err(perr(number, "a property before any element".to_string()));
+                    };
+                    let ty_err =
+                        |t: &[u8]| perr(number, format!("unknown property type '{}'", show(t)));
+                    let prop = if f.get(1) == Some(&&b"list"[..]) {
+                        if f.len() != 5 {
+                            return Err(perr(
+                                number,
+                                "expected `property list COUNT_TYPE ITEM_TYPE NAME`".to_string(),
+                            ));
+                        }
+                        let ct = Ty::parse(f[2]).ok_or_else(|| ty_err(f[2]))?;
+                        if !ct.is_int() {
+                            return Err(perr(
+                                number,
+                                format!("list count type '{}' is not an integer type", show(f[2])),
+                            ));
+                        }
+                        Prop {
+                            name: f[4].to_vec(),
+                            list: Some(ct),
+                            ty: Ty::parse(f[3]).ok_or_else(|| ty_err(f[3]))?,
+                        }
+                    } else {
+                        if f.len() != 3 {
+                            return Err(perr(number, "expected `property TYPE NAME`".to_string()));
+                        }
+                        Prop {
+                            name: f[2].to_vec(),
+                            list: None,
+                            ty: Ty::parse(f[1]).ok_or_else(|| ty_err(f[1]))?,
+                        }
+                    };
+                    el.props.push(prop);
+                }
+                b"end_header" => {
+                    body_start = Some(offset);
+                    break;
+                }
+                other => {
+                    return Err(perr(
+                        number,
+                        format!("unknown header keyword '{}'", show(other)),
+                    ))
+                }
+            }
+        }
+        let Some(body_start) = body_start else {
+            return Err(perr(
+                header_lines.max(1),
+                "the header has no `end_header` line".to_string(),
+            ));
+        };
+        let Some(format) = format else {
+            return Err(perr(2, "the header has no `format` line".to_string()));
+        };
+        Ok(Header {
+            format,
+            elements,
+            body_start,
+            lines: header_lines,
+        })
+    }
+
+    /// The index of the `vertex` element, and for each of its properties the index in `wanted`
+    /// of the scalar property it supplies (`None`: skipped).
+    fn vertex_slots(
+        &self,
+        path: &Path,
+        wanted: &[&str],
+    ) -> Result<(usize, Vec<Option<usize>>), MeshError> {
+        let Some(vi) = self.elements.iter().position(|e| e.name == b"vertex") else {
+            return Err(perr(
+                path,
+                self.lines,
+                "the header declares no `vertex` element".to_string(),
+            ));
+        };
+        let vertex = &self.elements[vi];
+        let mut slots = vec![None; vertex.props.len()];
+        for (k, name) in wanted.iter().enumerate() {
+            let Some(i) = vertex.props.iter().position(|p| p.name == name.as_bytes()) else {
                 return Err(perr(
-                    1,
-                    "not a PLY file: the first line must be `ply`".to_string(),
+                    path,
+                    vertex.line,
+                    format!(
+                        "the vertex element has no property {name} (needed: {})",
+                        wanted.join(" ")
+                    ),
+                ));
+            };
+            if vertex.props[i].list.is_some() {
+                return Err(perr(
+                    path,
+                    vertex.line,
+                    format!("vertex property {name} is a list, a scalar is needed"),
                 ));
             }
-            continue;
+            slots[i] = Some(k);
         }
-        let Some(&keyword) = f.first() else { continue };
-        match keyword {
-            b"format" => {
-                format = Some(match f.get(1).copied() {
-                    Some(b"ascii") => Format::Ascii,
-                    Some(b"binary_little_endian") => Format::Little,
-                    Some(b"binary_big_endian") => Format::Big,
-                    other => {
-                        return Err(perr(
-                            number,
-                            format!(
-                                "unknown format '{}' (expected ascii, binary_little_endian or binary_big_endian)",
-                                show(other.unwrap_or(b""))
-                            ),
-                        ))
-                    }
-                });
-            }
-            b"comment" | b"obj_info" => {}
-            b"element" => {
-                if f.len() != 3 {
-                    return Err(perr(number, "expected `element NAME COUNT`".to_string()));
-                }
-                let count = text::parse_i64(f[2])
-                    .ok()
-                    .and_then(|c| usize::try_from(c).ok())
-                    .ok_or_else(|| {
-                        perr(
-                            number,
-                            format!("element count '{}' is not a count", show(f[2])),
-                        )
-                    })?;
-                elements.push(Element {
-                    name: f[1].to_vec(),
-                    count,
-                    props: Vec::new(),
-                });
-            }
-            b"property" => {
-                let Some(el) = elements.last_mut() else {
-                    return Err(perr(number, "a property before any element".to_string()));
-                };
-                let ty_err =
-                    |t: &[u8]| perr(number, format!("unknown property type '{}'", show(t)));
-                let prop = if f.get(1) == Some(&&b"list"[..]) {
-                    if f.len() != 5 {
-                        return Err(perr(
-                            number,
-                            "expected `property list COUNT_TYPE ITEM_TYPE NAME`".to_string(),
-                        ));
-                    }
-                    let ct = Ty::parse(f[2]).ok_or_else(|| ty_err(f[2]))?;
-                    if !ct.is_int() {
-                        return Err(perr(
-                            number,
-                            format!("list count type '{}' is not an integer type", show(f[2])),
-                        ));
-                    }
-                    Prop {
-                        name: f[4].to_vec(),
-                        list: Some(ct),
-                        ty: Ty::parse(f[3]).ok_or_else(|| ty_err(f[3]))?,
-                    }
-                } else {
-                    if f.len() != 3 {
-                        return Err(perr(number, "expected `property TYPE NAME`".to_string()));
-                    }
-                    Prop {
-                        name: f[2].to_vec(),
-                        list: None,
-                        ty: Ty::parse(f[1]).ok_or_else(|| ty_err(f[1]))?,
-                    }
-                };
-                el.props.push(prop);
-            }
-            b"end_header" => {
-                body_start = Some(offset);
-                break;
-            }
-            other => {
-                return Err(perr(
-                    number,
-                    format!("unknown header keyword '{}'", show(other)),
-                ))
-            }
-        }
+        Ok((vi, slots))
     }
-    let Some(body_start) = body_start else {
-        return Err(perr(
-            header_lines.max(1),
-            "the header has no `end_header` line".to_string(),
-        ));
-    };
-    let Some(format) = format else {
-        return Err(perr(2, "the header has no `format` line".to_string()));
-    };
 
-    // Which properties carry the mesh.
-    let Some(vi) = elements.iter().position(|e| e.name == b"vertex") else {
-        return Err(perr(
-            header_lines,
-            "the header declares no `vertex` element".to_string(),
-        ));
-    };
-    let xyz: [usize; 3] = {
-        let find = |n: &[u8]| {
-            elements[vi]
-                .props
-                .iter()
-                .position(|p| p.name == n && p.list.is_none())
+    /// Reads the body: every instance of the elements `0..=last`, property by property.
+    /// `visit(element, instance, event)` sees the values of the elements in `interested` (the
+    /// others are read and dropped, or skipped in bulk when binary with a fixed size); its
+    /// error is located at the instance's line (ASCII) or as the element instance (binary).
+    fn walk(
+        &self,
+        path: &Path,
+        bytes: &[u8],
+        last: usize,
+        interested: &[usize],
+        mut visit: impl FnMut(usize, usize, Event) -> Result<(), Fail>,
+    ) -> Result<(), MeshError> {
+        let format = self.format;
+        let header_lines = self.lines;
+        let data = &bytes[self.body_start..];
+        let mut body = match format {
+            Format::Ascii => Body::Ascii {
+                lines: Box::new(lines(data).map(move |(n, l)| (n + header_lines, l))),
+                last: header_lines,
+            },
+            Format::Little | Format::Big => Body::Binary {
+                data,
+                pos: 0,
+                big: format == Format::Big,
+            },
         };
-        match (find(b"x"), find(b"y"), find(b"z")) {
-            (Some(x), Some(y), Some(z)) => [x, y, z],
-            _ => {
-                return Err(perr(
-                    header_lines,
-                    "the vertex element lacks one of the scalar properties x, y, z".to_string(),
-                ))
+        // Locates a failure: the line (ASCII) or the element (binary).
+        let locate =
+            |name: &[u8], index: usize, line: Option<usize>, last: usize, m: Fail| match line {
+                Some(line) => perr(path, line, format!("{} {index}: {m}", show(name))),
+                None if matches!(format, Format::Ascii) => {
+                    perr(path, last, format!("{} {index}: {m}", show(name)))
+                }
+                None => MeshError::Invalid {
+                    path: path.to_path_buf(),
+                    element: format!("{} {index}", show(name)),
+                    message: m,
+                },
+            };
+        let last_line = |b: &Body<'_>| match b {
+            Body::Ascii { last, .. } => *last,
+            Body::Binary { .. } => 0,
+        };
+        for (ei, el) in self
+            .elements
+            .iter()
+            .enumerate()
+            .take(last.saturating_add(1))
+        {
+            if el.props.is_empty() {
+                continue; // nothing to read (and a huge count must not spin)
+            }
+            let seen = interested.contains(&ei);
+            // an uninteresting binary element of fixed size: skipped at once
+            if let Body::Binary { data, pos, .. } = &mut body {
+                let fixed: Option<usize> = el
+                    .props
+                    .iter()
+                    .map(|p| p.list.is_none().then_some(p.ty.size()))
+                    .sum();
+                if let (false, Some(size)) = (seen, fixed) {
+                    let left = data.len() - *pos;
+                    match size.checked_mul(el.count) {
+                        Some(total) if total <= left => *pos += total,
+                        _ => {
+                            return Err(locate(
+                                &el.name,
+                                left / size,
+                                None,
+                                0,
+                                "the file ends inside this element (truncated?)".to_string(),
+                            ))
+                        }
+                    }
+                    continue;
+                }
+            }
+            for index in 0..el.count {
+                let mut line = None;
+                let result = (|| -> Result<(), Fail> {
+                    let (mut rec, l) = body.record()?;
+                    line = l;
+                    for (k, prop) in el.props.iter().enumerate() {
+                        match prop.list {
+                            None => {
+                                let v = rec.value(prop.ty)?;
+                                if seen {
+                                    visit(ei, index, Event::Scalar(k, v))?;
+                                }
+                            }
+                            Some(ct) => {
+                                // (count types are integer types: checked in the header)
+                                let n = match rec.value(ct)? {
+                                    Val::Int(n) => n,
+                                    Val::Float(x) => x as i64,
+                                };
+                                let n = usize::try_from(n)
+                                    .map_err(|_| format!("negative list length {n}"))?;
+                                if seen {
+                                    visit(ei, index, Event::List(k, n))?;
+                                }
+                                for _ in 0..n {
+                                    let v = rec.value(prop.ty)?;
+                                    if seen {
+                                        visit(ei, index, Event::Item(k, v))?;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    rec.finish()?;
+                    if seen {
+                        visit(ei, index, Event::End)?;
+                    }
+                    Ok(())
+                })();
+                if let Err(m) = result {
+                    return Err(locate(&el.name, index, line, last_line(&body), m));
+                }
             }
         }
-    };
+        Ok(())
+    }
+}
+
+/// What [`Header::walk`] reports of an element instance, in the order of the file.
+enum Event {
+    /// The value of scalar property `k`.
+    Scalar(usize, Val),
+    /// List property `k` has this many items (reported next as [`Event::Item`]).
+    List(usize, usize),
+    /// An item of list property `k`.
+    Item(usize, Val),
+    /// The instance is complete.
+    End,
+}
+
+/// Scalar properties of the `vertex` element of a PLY file, as read by
+/// [`read_vertex_properties`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PlyVertices {
+    /// The property names, in the order asked.
+    pub names: Vec<String>,
+    /// The values, vertex after vertex, each vertex's in the order of `names` (as read,
+    /// converted to `f64`; not checked to be finite).
+    pub values: Vec<f64>,
+}
+
+impl PlyVertices {
+    /// Number of vertices (`0` if no property was asked).
+    pub fn len(&self) -> usize {
+        self.values.len().checked_div(self.names.len()).unwrap_or(0)
+    }
+
+    /// No vertices?
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Vertex `i`'s values, in the order of [`names`](Self::names).
+    ///
+    /// # Panics
+    /// If `i >= self.len()`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let k = self.names.len();
+        &self.values[i * k..(i + 1) * k]
+    }
+
+    /// The vertices' values, vertex by vertex.
+    pub fn rows(&self) -> impl Iterator<Item = &[f64]> + '_ {
+        self.values.chunks_exact(self.names.len().max(1))
+    }
+}
+
+/// Reads the scalar properties `wanted` (by name, any order, any scalar type) of the `vertex`
+/// element of a PLY file's `bytes` (`path` names it in errors): `ascii`,
+/// `binary_little_endian` or `binary_big_endian`. Other vertex properties (lists included) and
+/// other elements are skipped; the elements after `vertex` are not read.
+///
+/// Errors ([`MeshError`], naming `path`): a malformed header or body (`Parse` with the 1-based
+/// line in the header or an ASCII body; `Invalid` naming the element instance, e.g.
+/// `vertex 17`, in a binary body), no `vertex` element, or a `wanted` property missing or a
+/// list (`Parse` at the line declaring the element, naming the property).
+///
+/// ```
+/// use std::path::Path;
+/// use voronoi_clip::mesh::ply::read_vertex_properties;
+/// let text = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty uchar red\n\
+///              property float y\nend_header\n1 255 2\n3 0 4\n";
+/// let v = read_vertex_properties(Path::new("a.ply"), text, &["y", "x"]).unwrap();
+/// assert_eq!(v.len(), 2);
+/// assert_eq!(v.row(1), &[4.0, 3.0]);
+/// ```
+pub fn read_vertex_properties(
+    path: &Path,
+    bytes: &[u8],
+    wanted: &[&str],
+) -> Result<PlyVertices, MeshError> {
+    let mut values = Vec::new();
+    for_each_vertex(path, bytes, wanted, |_, row| {
+        values.extend_from_slice(row);
+        Ok(())
+    })?;
+    Ok(PlyVertices {
+        names: wanted.iter().map(|s| s.to_string()).collect(),
+        values,
+    })
+}
+
+/// Like [`read_vertex_properties`], but hands each vertex's values (in the order of `wanted`)
+/// to `each(index, values)` as it is read, and returns the number of vertices. An `Err(message)`
+/// of `each` stops the reading and is returned located like the reader's own errors: a
+/// `Parse` error at the vertex's line (ASCII), or an `Invalid` error for element
+/// `vertex INDEX` (binary), the message prefixed by `vertex INDEX: ` in the ASCII case.
+pub fn for_each_vertex(
+    path: &Path,
+    bytes: &[u8],
+    wanted: &[&str],
+    mut each: impl FnMut(usize, &[f64]) -> Result<(), String>,
+) -> Result<usize, MeshError> {
+    let header = Header::parse(path, bytes)?;
+    let (vi, slots) = header.vertex_slots(path, wanted)?;
+    let mut row = vec![0.0f64; wanted.len()];
+    header.walk(path, bytes, vi, &[vi], |_, index, event| match event {
+        Event::Scalar(k, v) => {
+            if let Some(j) = slots[k] {
+                row[j] = v.as_f64();
+            }
+            Ok(())
+        }
+        Event::List(..) | Event::Item(..) => Ok(()),
+        Event::End => each(index, &row),
+    })?;
+    Ok(header.elements[vi].count)
+}
+
+/// Parses a PLY file into a mesh (see [`super::load`]).
+pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+    let header = Header::parse(path, bytes)?;
+    let (vi, slots) = header.vertex_slots(path, &["x", "y", "z"])?;
+    let elements = &header.elements;
     let fi = elements.iter().position(|e| e.name == b"face");
     let face_list = match fi {
         Some(fi) => {
@@ -355,7 +645,8 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
                 })
                 .ok_or_else(|| {
                     perr(
-                        header_lines,
+                        path,
+                        header.lines,
                         "the face element has no list property vertex_indices".to_string(),
                     )
                 })?;
@@ -377,107 +668,55 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
         });
     }
 
-    let data = &bytes[body_start..];
-    let mut body = match format {
-        Format::Ascii => Body::Ascii {
-            lines: Box::new(lines(data).map(move |(n, l)| (n + header_lines, l))),
-            last: header_lines,
-        },
-        Format::Little | Format::Big => Body::Binary {
-            data,
-            pos: 0,
-            big: format == Format::Big,
-        },
-    };
-    // Locates a failure: the line (ASCII) or the element (binary).
-    let locate = |name: &[u8], index: usize, line: Option<usize>, last: usize, m: Fail| match line {
-        Some(line) => perr(line, format!("{} {index}: {m}", show(name))),
-        None if matches!(format, Format::Ascii) => {
-            perr(last, format!("{} {index}: {m}", show(name)))
-        }
-        None => MeshError::Invalid {
-            path: path.to_path_buf(),
-            element: format!("{} {index}", show(name)),
-            message: m,
-        },
-    };
-    let last_line = |b: &Body<'_>| match b {
-        Body::Ascii { last, .. } => *last,
-        Body::Binary { .. } => 0,
-    };
-
     let mut vertices: Vec<DVec3> = Vec::with_capacity(nv.min(1 << 24));
     let mut triangles: Vec<[u32; 3]> = Vec::new();
     let mut poly: Vec<u32> = Vec::with_capacity(8);
-    for (ei, el) in elements.iter().enumerate() {
-        if el.props.is_empty() {
-            continue; // nothing to read (and a huge count must not spin)
-        }
-        for index in 0..el.count {
-            let mut line = None;
-            let result = (|| -> Result<(), Fail> {
-                let (mut rec, l) = body.record()?;
-                line = l;
-                let mut p = [0.0f64; 3];
-                for (k, prop) in el.props.iter().enumerate() {
-                    match prop.list {
-                        None => {
-                            let v = rec.value(prop.ty)?;
-                            if ei == vi {
-                                if let Some(axis) = xyz.iter().position(|&a| a == k) {
-                                    p[axis] = v.as_f64();
-                                }
-                            }
-                        }
-                        Some(ct) => {
-                            // (count types are integer types: checked in the header)
-                            let n = match rec.value(ct)? {
-                                Val::Int(n) => n,
-                                Val::Float(x) => x as i64,
-                            };
-                            let n = usize::try_from(n)
-                                .map_err(|_| format!("negative list length {n}"))?;
-                            let is_face = Some(ei) == fi && face_list == Some(k);
-                            if is_face {
-                                if n < 3 {
-                                    return Err(format!(
-                                        "a face needs at least 3 vertices, found {n}"
-                                    ));
-                                }
-                                poly.clear();
-                            }
-                            for _ in 0..n {
-                                let v = rec.value(prop.ty)?;
-                                if is_face {
-                                    let i = match v {
-                                        Val::Int(i) => i,
-                                        Val::Float(x) => x as i64,
-                                    };
-                                    if i < 0 || i as usize >= nv {
-                                        return Err(format!(
-                                            "vertex index {i} is out of range: the file has {nv} vertices (0-based indices)"
-                                        ));
-                                    }
-                                    poly.push(i as u32);
-                                }
-                            }
-                            if is_face {
-                                text::fan(&poly, &mut triangles);
-                            }
-                        }
+    let mut in_face = false;
+    let mut p = [0.0f64; 3];
+    let interested: Vec<usize> = std::iter::once(vi).chain(fi).collect();
+    let last = elements.len().saturating_sub(1);
+    header.walk(path, bytes, last, &interested, |ei, _, event| {
+        if ei == vi {
+            match event {
+                Event::Scalar(k, v) => {
+                    if let Some(axis) = slots[k] {
+                        p[axis] = v.as_f64();
                     }
                 }
-                rec.finish()?;
-                if ei == vi {
-                    vertices.push(text::point(p[0], p[1], p[2])?);
-                }
-                Ok(())
-            })();
-            if let Err(m) = result {
-                return Err(locate(&el.name, index, line, last_line(&body), m));
+                Event::End => vertices.push(text::point(p[0], p[1], p[2])?),
+                Event::List(..) | Event::Item(..) => {}
             }
         }
-    }
+        if Some(ei) == fi {
+            match event {
+                Event::List(k, n) if Some(k) == face_list => {
+                    if n < 3 {
+                        return Err(format!("a face needs at least 3 vertices, found {n}"));
+                    }
+                    poly.clear();
+                    in_face = true;
+                }
+                Event::Item(k, v) if Some(k) == face_list => {
+                    let i = match v {
+                        Val::Int(i) => i,
+                        Val::Float(x) => x as i64,
+                    };
+                    if i < 0 || i as usize >= nv {
+                        return Err(format!(
+                            "vertex index {i} is out of range: the file has {nv} vertices (0-based indices)"
+                        ));
+                    }
+                    poly.push(i as u32);
+                }
+                Event::End if in_face => {
+                    text::fan(&poly, &mut triangles);
+                    in_face = false;
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    })?;
     Ok(TriMesh {
         vertices,
         triangles,
@@ -512,5 +751,151 @@ mod tests {
         let m = parse(Path::new("t.ply"), text).unwrap();
         assert_eq!(m.vertices[1], DVec3::X);
         assert_eq!(m.triangles, vec![[0, 1, 2]]);
+    }
+
+    const NORMALS: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
+
+    #[test]
+    fn vertex_properties_ascii_any_order_lists_and_elements_skipped() {
+        let text = b"ply\nformat ascii 1.0\nelement camera 1\nproperty float a\n\
+            element vertex 2\nproperty double nz\nproperty float x\nproperty uchar red\n\
+            property float y\nproperty list uchar int idx\nproperty float z\n\
+            property float nx\nproperty short ny\nelement face 1\n\
+            property list uchar int vertex_indices\nend_header\n7\n\
+            1 0.5 255 0.25 2 9 9 0.125 0 0\n\n-1 1 0 2 0 3 0 1\nnot read\n";
+        let v = read_vertex_properties(Path::new("a.ply"), text, &NORMALS).unwrap();
+        assert_eq!(v.names, NORMALS);
+        assert_eq!(v.len(), 2);
+        assert_eq!(v.row(0), &[0.5, 0.25, 0.125, 0.0, 0.0, 1.0]);
+        assert_eq!(v.row(1), &[1.0, 2.0, 3.0, 0.0, 1.0, -1.0]);
+        assert_eq!(v.rows().count(), 2);
+        // nothing asked: just the count
+        let none = read_vertex_properties(Path::new("a.ply"), text, &[]).unwrap();
+        assert!(none.is_empty() && none.rows().next().is_none());
+        assert_eq!(
+            for_each_vertex(Path::new("a.ply"), text, &[], |_, _| Ok(())),
+            Ok(2)
+        );
+    }
+
+    /// A binary cloud: a list element first, vertices `x y` (float) `z` (double) `conf` (int)
+    /// `nx ny nz` (float), then faces.
+    fn binary(big: bool) -> Vec<u8> {
+        let fmt = if big {
+            "binary_big_endian"
+        } else {
+            "binary_little_endian"
+        };
+        let mut b = format!(
+            "ply\r\nformat {fmt} 1.0\r\nelement junk 2\r\nproperty list uchar short l\r\n\
+             element vertex 2\r\nproperty float x\r\nproperty float y\r\nproperty double z\r\n\
+             property int conf\r\nproperty float nx\r\nproperty float ny\r\nproperty float nz\r\n\
+             element face 1\r\nproperty list uchar int vertex_indices\r\nend_header\r\n"
+        )
+        .into_bytes();
+        let put = |b: &mut Vec<u8>, le: &[u8]| {
+            let mut v = le.to_vec();
+            if big {
+                v.reverse();
+            }
+            b.extend(v);
+        };
+        b.extend([1u8, 0, 0, 0]); // junk: lists of 1 and 0 shorts
+        for k in 0..2 {
+            let k = k as f32;
+            put(&mut b, &(1.0 + k).to_le_bytes());
+            put(&mut b, &2.0f32.to_le_bytes());
+            put(&mut b, &(3.0 + f64::from(k)).to_le_bytes());
+            put(&mut b, &(-5i32).to_le_bytes());
+            for n in [0.0f32, 1.0, 0.0] {
+                put(&mut b, &n.to_le_bytes());
+            }
+        }
+        b
+    }
+
+    #[test]
+    fn vertex_properties_binary_both_endians() {
+        for big in [false, true] {
+            let v = read_vertex_properties(Path::new("b.ply"), &binary(big), &NORMALS).unwrap();
+            assert_eq!(v.len(), 2, "big {big}");
+            assert_eq!(v.row(0), &[1.0, 2.0, 3.0, 0.0, 1.0, 0.0]);
+            assert_eq!(v.row(1), &[2.0, 2.0, 4.0, 0.0, 1.0, 0.0]);
+            let v = read_vertex_properties(Path::new("b.ply"), &binary(big), &["conf"]).unwrap();
+            assert_eq!(v.values, vec![-5.0, -5.0]);
+        }
+    }
+
+    #[test]
+    fn vertex_properties_errors_name_file_and_place() {
+        let path = Path::new("c.ply");
+        // a missing property: the line declaring the vertex element
+        let text = b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n\
+            property float y\nproperty float z\nend_header\n0 0 0\n";
+        let e = read_vertex_properties(path, text, &NORMALS).unwrap_err();
+        assert_eq!(
+            e,
+            MeshError::Parse {
+                path: path.into(),
+                line: 3,
+                message: "the vertex element has no property nx (needed: x y z nx ny nz)".into()
+            }
+        );
+        assert!(e.to_string().starts_with("c.ply:3: "), "{e}");
+        // a list where a scalar is wanted
+        let text = b"ply\nformat ascii 1.0\ncomment c\nelement vertex 1\n\
+            property list uchar float x\nend_header\n1 0\n";
+        let e = read_vertex_properties(path, text, &["x"]).unwrap_err();
+        assert!(matches!(e, MeshError::Parse { line: 4, .. }), "{e}");
+        assert!(e.to_string().contains("x is a list"), "{e}");
+        // no vertex element
+        let e = read_vertex_properties(path, b"ply\nformat ascii 1.0\nend_header\n", &["x"]);
+        assert!(e.unwrap_err().to_string().contains("no `vertex` element"));
+        // a bad ASCII value: its line and vertex
+        let text = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\n\
+            end_header\n1\nzz\n";
+        let e = read_vertex_properties(path, text, &["x"]).unwrap_err();
+        assert!(matches!(e, MeshError::Parse { line: 7, .. }), "{e}");
+        assert!(
+            e.to_string().contains("vertex 1: 'zz' is not a number"),
+            "{e}"
+        );
+        // a truncated binary body: the element
+        let mut b = binary(false);
+        b.truncate(b.len() - 3);
+        let e = read_vertex_properties(path, &b, &NORMALS).unwrap_err();
+        assert_eq!(
+            e,
+            MeshError::Invalid {
+                path: path.into(),
+                element: "vertex 1".into(),
+                message: "the file ends inside this element (truncated?)".into()
+            }
+        );
+        // a truncated fixed-size element skipped in bulk
+        let text = b"ply\nformat binary_little_endian 1.0\nelement junk 3\nproperty int a\n\
+            element vertex 1\nproperty float x\nend_header\n\x01\x00\x00\x00\x02\x00";
+        let e = read_vertex_properties(path, text, &["x"]).unwrap_err();
+        assert!(
+            matches!(&e, MeshError::Invalid { element, .. } if element == "junk 1"),
+            "{e}"
+        );
+        // the callback's error, located
+        let e = for_each_vertex(path, &binary(true), &["z"], |i, v| {
+            if v[0] > 3.5 {
+                Err(format!("z = {} too big at {i}", v[0]))
+            } else {
+                Ok(())
+            }
+        })
+        .unwrap_err();
+        assert_eq!(
+            e,
+            MeshError::Invalid {
+                path: path.into(),
+                element: "vertex 1".into(),
+                message: "z = 4 too big at 1".into()
+            }
+        );
     }
 }
