@@ -169,6 +169,76 @@ struct FigureSurfaces {
     cvt1_g: Option<Painted>,
     /// CVT2 (10 it.) surface with the distance of each triangle to the reference.
     cvt2_d: Option<Painted>,
+    /// MC's cells (inner cubes and clipped boundary cubes) for the cut of Figure 5.6.
+    mc_cells: Option<CutCells>,
+    /// CVT1 (10 it.)'s clipped cells for the cut of Figure 5.6.
+    cvt1_cells: Option<CutCells>,
+}
+
+/// Cells with their closed boundaries, for `cvt_render::tessellation::render3`.
+struct CutCells {
+    cells: Vec<voronoi_clip::Cell>,
+    meshes: Vec<voronoi_clip::CellMesh>,
+}
+
+/// MC's cells as `voronoi_clip` cells with closed boundaries (`marching_cubes::cell_triangles`;
+/// vertices merged by position, triangles on a cube face supported by that face, the others
+/// on the surface), for the cut picture.
+fn mc_cut_cells(grid: &marching_cubes::Grid<'_>, tess: &marching_cubes::Tessellation) -> CutCells {
+    let h = tess.spacing;
+    let g_inner = tess.inner_g();
+    let inner_m = tess.inner_moments();
+    let mut cells = Vec::new();
+    let mut meshes = Vec::new();
+    let cubes = tess
+        .inner
+        .iter()
+        .map(|&c| (c, None))
+        .chain(tess.boundary.iter().map(|b| (b.cube, Some(b))));
+    for (cube, b) in cubes {
+        let Some(tris) = marching_cubes::cell_triangles(grid, 0.0, cube) else {
+            continue;
+        };
+        let corner = tess.origin + h * DVec3::new(cube[0] as f64, cube[1] as f64, cube[2] as f64);
+        let mut index: HashMap<[u64; 3], u32> = HashMap::new();
+        let mut m = voronoi_clip::CellMesh::default();
+        for t in &tris {
+            let ids = t.map(|p| {
+                *index
+                    .entry(p.to_array().map(f64::to_bits))
+                    .or_insert_with(|| {
+                        m.vertices.push(p);
+                        (m.vertices.len() - 1) as u32
+                    })
+            });
+            // on a cube face when all three share that face's coordinate
+            let q = t.map(|p| (p - corner) / h);
+            let face = (0..3).find_map(|a| {
+                [0.0, 1.0]
+                    .into_iter()
+                    .position(|side| q.iter().all(|v| v[a] == side))
+                    .map(|side| (2 * a + side) as u32)
+            });
+            m.triangles.push(ids);
+            m.support.push(face.unwrap_or(voronoi_clip::ON_SURFACE));
+        }
+        let (volume, centroid, g) = match b {
+            Some(b) => (b.volume(), b.centroid(), b.g()),
+            None => (inner_m.volume, corner + 0.5 * h, g_inner),
+        };
+        cells.push(voronoi_clip::Cell {
+            site: cells.len() as u32,
+            volume,
+            centroid,
+            second: glam::DMat3::ZERO,
+            surface_area: 0.0,
+            faces: 0,
+            boundary: b.is_some(),
+            g,
+        });
+        meshes.push(m);
+    }
+    CutCells { cells, meshes }
 }
 
 /// (closed oriented 2-manifold, Euler characteristic) of a triangle surface, by
@@ -288,6 +358,7 @@ fn mc_row(
         ),
     );
     if figures {
+        surf.mc_cells = Some(mc_cut_cells(&grid, &tess));
         let by_cube: HashMap<[u32; 3], f64> =
             tess.boundary.iter().map(|c| (c.cube, c.g())).collect();
         let g: Vec<f64> = mesh
@@ -324,8 +395,11 @@ fn mc_row(
             manifold: Some(topology(&mesh.vertices, &mesh.triangles)),
             seconds: t_mc,
             size: format!(
-                "{}x{}x{} grid, {inner} inner cubes",
-                dims[0], dims[1], dims[2]
+                "{}x{}x{} grid, {inner} inner cubes, {} surface vertices",
+                dims[0],
+                dims[1],
+                dims[2],
+                mesh.vertices.len()
             ),
             failed: None,
         },
@@ -359,7 +433,17 @@ fn cgal_row(d: &Prepared, samples: usize, timeout: Option<Duration>) -> Result<R
         sq: Some(sq),
         manifold: Some(topology(&m.vertices, &m.boundary)),
         seconds: m.refine_s + m.lloyd_s,
-        size: format!("{} tets", m.tets.len()),
+        size: {
+            let mut on_s: Vec<u32> = m.boundary.iter().flatten().copied().collect();
+            on_s.sort_unstable();
+            on_s.dedup();
+            format!(
+                "{} tets, {} vertices ({} on the surface)",
+                m.tets.len(),
+                m.vertices.len(),
+                on_s.len()
+            )
+        },
         failed: None,
     })
 }
@@ -396,7 +480,7 @@ fn cvt_rows(
             }),
             manifold: Some(topology(&bv, &bt)),
             seconds: secs,
-            size: format!("{} cells", c.cells.len()),
+            size: format!("{} cells, {} surface vertices", c.cells.len(), bv.len()),
             failed: None,
         })
     };
@@ -492,6 +576,10 @@ fn cvt_rows(
         if figures {
             let (bv, bt) = c.boundary_surface();
             if method == Method::Cvt1 {
+                surf.cvt1_cells = Some(CutCells {
+                    cells: c.cells.clone(),
+                    meshes: c.meshes.iter().map(|m| m.to_voronoi_clip()).collect(),
+                });
                 let g = cell_g_per_surface_triangle(&c);
                 if g.len() == bt.len() {
                     surf.cvt1_g = Some(Painted {
@@ -830,6 +918,29 @@ fn quantile(v: &[f64], q: f64) -> f64 {
 /// Figures 5.5 and 5.6 of data set `name`; returns the markdown image lines.
 fn figures_of(name: &str, s: FigureSurfaces, dir: &Path) -> Result<Vec<String>> {
     let mut out = Vec::new();
+    // Figure 5.6 as cuts: the cells behind the middle plane, coloured by G
+    for (cut, m) in [(&s.mc_cells, "MC"), (&s.cvt1_cells, "CVT1 (10 it.)")] {
+        let Some(cut) = cut else { continue };
+        let (mut rgb, _) = cvt_render::tessellation::render3(&cut.cells, &cut.meshes)?;
+        cvt_render::tessellation::draw_title(
+            &mut rgb,
+            &format!("{name}, {m}: cell regularity G, cut"),
+        )?;
+        let file = dir.join(format!(
+            "fig5_6-{name}-{}-cut.png",
+            m.split(' ').next().unwrap_or(m).to_lowercase()
+        ));
+        cvt_render::save_png(
+            &file,
+            &rgb,
+            cvt_render::tessellation::WIDTH,
+            cvt_render::tessellation::HEIGHT,
+        )?;
+        out.push(format!(
+            "![Figure 5.6, {m}, cut](ch5/{})",
+            file.file_name().unwrap_or_default().to_string_lossy()
+        ));
+    }
     let (Some((mc_d, mc_g)), Some(c1), Some(c2)) = (s.mc, s.cvt1_g, s.cvt2_d) else {
         return Ok(out);
     };
@@ -1070,7 +1181,7 @@ fn thesis_tables(md: &mut String, ours: &[&Dataset], thesis: &[ThesisRow]) -> Re
         }
     }
     // Table 5.4
-    writeln!(md, "\n### Table 5.4: computation times (s)\n\nOurs on {} (CVT: clipping and 10 Lloyd iterations, including the final clip); the thesis's on its machine (C++, one core).\n", crate::reproduce_ch4::machine())?;
+    writeln!(md, "\n### Table 5.4: computation times (s)\n\nOurs on {} (CVT: clipping and 10 Lloyd iterations, including the final clip; the dual's optimisation is timed in its own table; CGAL: Mesh_3's refinement and 10 Lloyd iterations as it reports them, without reading its output); the thesis's on its machine (C++, one core).\n", crate::reproduce_ch4::machine())?;
     let mut cols: Vec<String> = ours.iter().map(|d| format!("ours: {}", d.name)).collect();
     let mut tds: Vec<String> = Vec::new();
     for t in thesis {
@@ -1144,8 +1255,21 @@ fn claims(md: &mut String, d: &Dataset) -> Result<()> {
                 // better; 3 and 4: larger is better
                 let v = b[0] >= a[0] && b[1] <= a[1] && b[2] >= a[2] && b[3] >= a[3];
                 let s = sb[0] >= sa[0] && sb[1] <= sa[1] && sb[2] >= sa[2] && sb[3] >= sa[3];
-                writeln!(md, "- The CVT's dual tetrahedra and boundary triangles beat CGAL's (VQ, SQ; {shape}): **{}** — VQ1-4 {:.2}/{:.2}/{:.3}/{:.3} against CGAL's {:.2}/{:.2}/{:.3}/{:.3}; SQ1-4 {:.2}/{:.2}/{:.3}/{:.3} against {:.2}/{:.2}/{:.3}/{:.3}.",
+                let dual_s = d.duals.last().map_or(0.0, |v| v.seconds);
+                writeln!(md, "- The CVT's dual tetrahedra and boundary triangles beat CGAL's (VQ, SQ; {shape}): **{}** — VQ1-4 {:.2}/{:.2}/{:.3}/{:.3} against CGAL's {:.2}/{:.2}/{:.3}/{:.3}; SQ1-4 {:.2}/{:.2}/{:.3}/{:.3} against {:.2}/{:.2}/{:.3}/{:.3} (the dual: 10 iterations of Yan et al.'s optimisation after the 10 Lloyd iterations, {dual_s:.2} s).",
                     held(v && s), b[0], b[1], b[2], b[3], a[0], a[1], a[2], a[3], sb[0], sb[1], sb[2], sb[3], sa[0], sa[1], sa[2], sa[3])?;
+                // the control: only the surface sites move in the dual's optimisation
+                if let Some(ctl) = d
+                    .duals
+                    .iter()
+                    .find(|x| !x.label.contains("all sites") && x.label.starts_with("10 it."))
+                {
+                    let (cv, cs) = (ctl.vq, ctl.sq);
+                    let v2 = cv[0] >= a[0] && cv[1] <= a[1] && cv[2] >= a[2] && cv[3] >= a[3];
+                    let s2 = cs[0] >= sa[0] && cs[1] <= sa[1] && cs[2] >= sa[2] && cs[3] >= sa[3];
+                    writeln!(md, "  - Control, only the surface sites moving in the dual's optimisation ({shape}): SQ **{}**, VQ **{}** against CGAL (VQ1-4 {:.2}/{:.2}/{:.3}/{:.3}) — the VQ gain of the full optimisation comes from the interior sites' 10 further Lloyd steps (20 in all against CGAL's 10), the SQ gain from the constrained surface step.",
+                        if s2 { "beats" } else { "does not beat" }, if v2 { "beats" } else { "does not beat" }, cv[0], cv[1], cv[2], cv[3])?;
+                }
             }
             writeln!(md, "- CVT is faster than CGAL ({shape}): **{}** — CVT1 (10 it.) {:.2} s, CGAL (10 it.) {:.2} s.", held(c1.seconds < cg.seconds), c1.seconds, cg.seconds)?;
         }
@@ -1283,7 +1407,7 @@ pub fn ch5(quick: bool, only: &[String]) -> Result<()> {
     }
     writeln!(md, "\nDmean, Drmse ×1e-2 (units of the shape; data sets scaled to a largest box side of 2), Nmean, Nrmse in degrees ({samples} evaluation points a surface, both directions); Gmax, Gmean ×1e-2 of the cells (MC: inner cubes and clipped boundary cubes, pieces below 1e-9 h^3 left out); VQ1-4 means of the tetrahedra (CGAL's; the CVT's dual tetrahedralisation, 5.3.4: boundary sites projected onto S, then 10 iterations of Yan et al.'s constrained optimisation, `implicit_clip::dual`); SQ1-4 means of the boundary triangles (CVT1 (10 it.): of the dual's boundary; the other CVT rows: of the clipped cells' surface); manifold = every edge in two triangles, oppositely oriented (Euler characteristic); seconds on {}.", crate::reproduce_ch4::machine())?;
     if !pictures.is_empty() {
-        writeln!(md, "\n### Figures 5.5 and 5.6\n\nFigure 5.5: the distance of each surface triangle (its centroid) to the implicit form, one blue-to-red scale for both pictures (up to the larger 99th percentile). Figure 5.6: the G of the cell each surface triangle bounds (MC: its clipped cube; CVT: its clipped Voronoi cell), on the G colour scale of the other chapters' pictures.\n")?;
+        writeln!(md, "\n### Figures 5.5 and 5.6\n\nFigure 5.5: the distance of each surface triangle (its centroid) to the implicit form, one blue-to-red scale for both pictures (up to the larger 99th percentile). Figure 5.6: cell regularity, as cuts (the cells whose centroid lies behind the middle plane, coloured by G, as the other chapters' cuts) and on the surface (the G of the cell each surface triangle bounds: MC its clipped cube, CVT its clipped Voronoi cell), on the G colour scale of the other chapters' pictures.\n")?;
         for p in &pictures {
             writeln!(md, "{p}")?;
         }

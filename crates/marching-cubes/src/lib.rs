@@ -44,7 +44,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 pub use mc::Lut;
-pub use tessellation::{box_moments, tessellate, BoundaryCell, Tessellation};
+pub use tessellation::{box_moments, cell_triangles, tessellate, BoundaryCell, Tessellation};
 
 /// Errors of [`marching_cubes`] and [`tessellate`].
 #[derive(Clone, Debug, PartialEq)]

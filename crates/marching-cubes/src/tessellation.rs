@@ -116,15 +116,42 @@ pub fn box_moments(h: DVec3) -> Moments3 {
 
 /// Faces not through corner 0 (`+x`, `+y`, `+z`): corners counter-clockwise seen from
 /// outside, and the edge code between corner `k` and corner `k + 1`.
+/// Cones from corner 0 over the faces through it are flat, so the moments skip those faces.
 const FACES: [([usize; 4], [usize; 4]); 3] = [
     ([1, 2, 6, 5], [1, 10, 5, 9]),
     ([3, 7, 6, 2], [11, 6, 10, 2]),
     ([4, 5, 6, 7], [4, 5, 6, 7]),
 ];
 
+/// All six faces (the three of [`FACES`], then `-x`, `-y`, `-z`), in the same convention:
+/// the closed boundary of a cell ([`cell_triangles`]).
+const ALL_FACES: [([usize; 4], [usize; 4]); 6] = [
+    FACES[0],
+    FACES[1],
+    FACES[2],
+    ([0, 4, 7, 3], [8, 7, 11, 3]),
+    ([0, 1, 5, 4], [0, 9, 4, 8]),
+    ([0, 3, 2, 1], [3, 2, 1, 0]),
+];
+
 /// The moments of the clipped polyhedron of one boundary cube, and `false` where a face
 /// walk was inconsistent (an exit without its isoline segment).
 fn boundary_cell(v: &[f64; 8], index: usize, h: DVec3) -> (Moments3, bool) {
+    let mut m = Moments3::ZERO;
+    let ok = boundary_cell_triangles(v, index, h, &FACES, |a, b, c| m.add_tet(a, b, c));
+    (m, ok)
+}
+
+/// The closed boundary of the clipped polyhedron of one boundary cube as triangles
+/// (outward, about the cube's min corner) passed to `tri`: the MC triangles of the cube and
+/// the inside parts of `faces`; `false` where a face walk was inconsistent.
+fn boundary_cell_triangles(
+    v: &[f64; 8],
+    index: usize,
+    h: DVec3,
+    faces: &[([usize; 4], [usize; 4])],
+    mut tri_out: impl FnMut(DVec3, DVec3, DVec3),
+) -> bool {
     let codes = mc::tiling(v, index);
     let mut pts = [DVec3::ZERO; 13];
     let mut have = [false; 13];
@@ -140,14 +167,13 @@ fn boundary_cell(v: &[f64; 8], index: usize, h: DVec3) -> (Moments3, bool) {
         }
         pts[c]
     };
-    let mut m = Moments3::ZERO;
     // directed edges of the cube's triangles; boundary edges are those without a reverse
     let mut dir = [(0u8, 0u8); 36];
     let mut nd = 0;
     for t in codes.chunks_exact(3) {
         let (a, b, c) = (t[0] as usize, t[1] as usize, t[2] as usize);
         let tri = crate::orient([a, b, c]);
-        m.add_tet(pt(tri[0]), pt(tri[1]), pt(tri[2]));
+        tri_out(pt(tri[0]), pt(tri[1]), pt(tri[2]));
         for k in 0..3 {
             dir[nd] = (tri[k] as u8, tri[(k + 1) % 3] as u8);
             nd += 1;
@@ -163,14 +189,14 @@ fn boundary_cell(v: &[f64; 8], index: usize, h: DVec3) -> (Moments3, bool) {
     }
     let inside = |c: usize| v[c] <= 0.0;
     let mut ok = true;
-    for (corners, edges) in FACES {
+    for &(corners, edges) in faces {
         let crossed: [bool; 4] =
             std::array::from_fn(|k| inside(corners[k]) != inside(corners[(k + 1) % 4]));
         if !crossed.iter().any(|&c| c) {
             if inside(corners[0]) {
                 let q = corners.map(|c| h * DVec3::from_array(mc::CORNER[c].map(|x| x as f64)));
-                m.add_tet(q[0], q[1], q[2]);
-                m.add_tet(q[0], q[2], q[3]);
+                tri_out(q[0], q[1], q[2]);
+                tri_out(q[0], q[2], q[3]);
             }
             continue;
         }
@@ -213,11 +239,44 @@ fn boundary_cell(v: &[f64; 8], index: usize, h: DVec3) -> (Moments3, bool) {
                 }
             }
             for i in 1..np - 1 {
-                m.add_tet(poly[0], poly[i], poly[i + 1]);
+                tri_out(poly[0], poly[i], poly[i + 1]);
             }
         }
     }
-    (m, ok)
+    ok
+}
+
+/// The closed, outward triangulated boundary (world coordinates) of the tessellation's cell
+/// of cube `cube` (its min node): the whole cube for an inner cube, the clipped polyhedron
+/// for a boundary cube (as [`tessellate`] integrates it), `None` for a cube outside, off the
+/// grid, or whose face walk was inconsistent. For pictures of the cells (thesis Figure 5.6).
+pub fn cell_triangles(grid: &Grid<'_>, iso: f64, cube: [u32; 3]) -> Option<Vec<[DVec3; 3]>> {
+    let [nx, ny, nz] = grid.dims;
+    let [x, y, z] = cube.map(|c| c as usize);
+    if x + 1 >= nx || y + 1 >= ny || z + 1 >= nz {
+        return None;
+    }
+    let v = grid.cube(x, y, z, iso);
+    let index = mc::cube_index(&v);
+    let corner = grid.world([x as f64, y as f64, z as f64]);
+    let h = grid.spacing;
+    let mut out = Vec::new();
+    if index == 0 {
+        for (corners, _) in ALL_FACES {
+            let q =
+                corners.map(|c| corner + h * DVec3::from_array(mc::CORNER[c].map(|x| x as f64)));
+            out.push([q[0], q[1], q[2]]);
+            out.push([q[0], q[2], q[3]]);
+        }
+        return Some(out);
+    }
+    if index == 255 {
+        return None;
+    }
+    let ok = boundary_cell_triangles(&v, index, h, &ALL_FACES, |a, b, c| {
+        out.push([corner + a, corner + b, corner + c]);
+    });
+    ok.then_some(out)
 }
 
 /// The MC tessellation of `value <= iso` over `grid` (parallel over z layers).
@@ -265,4 +324,35 @@ pub fn tessellate(grid: &Grid<'_>, iso: f64) -> Result<Tessellation, McError> {
         t.failed += f;
     }
     Ok(t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cell_triangles_bound_the_cells_volumes() {
+        let (v, o, h) = crate::sdf::chapter5_grid("sphere", 16);
+        let g = Grid::new(&v, [16; 3]).with_frame(o, h);
+        let t = tessellate(&g, 0.0).unwrap();
+        let vol = |tris: &[[DVec3; 3]]| -> f64 {
+            tris.iter().map(|[a, b, c]| a.dot(b.cross(*c)) / 6.0).sum()
+        };
+        let inner = cell_triangles(&g, 0.0, t.inner[0]).unwrap();
+        assert_eq!(inner.len(), 12);
+        assert!((vol(&inner) - h.x * h.y * h.z).abs() < 1e-12);
+        assert!(!t.boundary.is_empty());
+        for b in t.boundary.iter().take(200) {
+            let tris = cell_triangles(&g, 0.0, b.cube).unwrap();
+            assert!((vol(&tris) - b.volume()).abs() < 1e-12, "{:?}", b.cube);
+        }
+        // closed: the area vector of a closed surface vanishes
+        for b in t.boundary.iter().take(200) {
+            let tris = cell_triangles(&g, 0.0, b.cube).unwrap();
+            let a: DVec3 = tris.iter().map(|[p, q, r]| (*q - *p).cross(*r - *p)).sum();
+            assert!(a.length() < 1e-12, "{:?} {a}", b.cube);
+        }
+        assert!(cell_triangles(&g, 0.0, [0, 0, 0]).is_none()); // outside
+        assert!(cell_triangles(&g, 0.0, [15, 0, 0]).is_none()); // off the grid
+    }
 }
