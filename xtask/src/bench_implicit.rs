@@ -228,10 +228,13 @@ pub fn implicit(args: &ImplicitArgs) -> Result<()> {
     }
     print!("{md}");
     std::fs::create_dir_all(&md_dir)?;
+    // `--only` writes its rows apart, leaving the full run's file as it is
     let file = md_dir.join(if args.quick {
-        "implicit-quick.md"
+        "implicit-quick.md".to_string()
+    } else if args.only.is_empty() {
+        "implicit.md".to_string()
     } else {
-        "implicit.md"
+        format!("implicit-{}.md", args.only.join("-"))
     });
     std::fs::write(
         &file,
