@@ -6,8 +6,7 @@ mod bench;
 mod bench_clip;
 mod bench_cvt;
 mod bench_implicit;
-// the Box and Grid shapes, `write_grid` and `check_mesh` serve the chapter 5 data sets still
-// to come (and the tests)
+// the Box shape, `surface_accuracy` and `check_mesh` are used by the tests only
 #[allow(dead_code)]
 mod cgal_mesh3;
 mod ch5_data;
