@@ -234,7 +234,7 @@ pub fn mesh(path: &Path, n: usize) -> Result<Prepared> {
         h,
         ..
     } = tabulate(&format!("psb{name}"), &sdf, lo, hi, n, false)?;
-    let volume = mesh_volume(&m.vertices, &m.triangles);
+    let volume = regularity::mesh_moments(&m.vertices, &m.triangles, DVec3::ZERO).volume;
     let reference = TriSurface::new(m.vertices, m.triangles)?;
     Ok(Prepared {
         name,
@@ -256,11 +256,8 @@ pub fn mesh(path: &Path, n: usize) -> Result<Prepared> {
 pub fn points(path: &Path, name: &str, n: usize) -> Result<Prepared> {
     let t0 = Instant::now();
     let mut cloud = implicit_clip::points::read_points(path)?;
+    crate::figures::normalise_points(&mut cloud.points);
     let (lo, hi) = bbox(&cloud.points);
-    let (c, k) = (0.5 * (lo + hi), 2.0 / (hi - lo).max_element());
-    for p in &mut cloud.points {
-        *p = (*p - c) * k;
-    }
     let imls = Arc::new(
         implicit_clip::points::ImlsSurface::new(&cloud)
             .map_err(|e| format!("{}: {e}", path.display()))?,
@@ -268,7 +265,7 @@ pub fn points(path: &Path, name: &str, n: usize) -> Result<Prepared> {
     let (blo, bhi) = imls.bbox();
     // the surface lies within the cloud's box grown by the kernel's reach
     let grow = DVec3::splat(3.0 * imls.h());
-    let (slo, shi) = ((lo - c) * k - grow, (hi - c) * k + grow);
+    let (slo, shi) = (lo - grow, hi + grow);
     let (slo, shi) = (slo.max(blo), shi.min(bhi));
     let Tabulated {
         fine,
@@ -350,16 +347,6 @@ fn bbox(v: &[DVec3]) -> (DVec3, DVec3) {
         })
 }
 
-/// The enclosed volume of a closed outward triangle mesh (divergence theorem).
-fn mesh_volume(v: &[DVec3], t: &[[u32; 3]]) -> f64 {
-    let mut s = regularity::CompensatedSum::default();
-    for &[a, b, c] in t {
-        let (a, b, c) = (v[a as usize], v[b as usize], v[c as usize]);
-        s.add(a.dot(b.cross(c)) / 6.0);
-    }
-    s.value()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -402,27 +389,5 @@ mod tests {
             assert!((v - s.value(p)).abs() < 1e-12);
             assert!((fine.value(p) - v).abs() < 1e-12);
         }
-    }
-
-    #[test]
-    fn the_volume_of_a_unit_cube_mesh_is_one() {
-        let v: Vec<DVec3> = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64))
-            .collect();
-        let t = [
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        assert!((mesh_volume(&v, &t) - 1.0).abs() < 1e-12);
     }
 }

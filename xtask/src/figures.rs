@@ -81,8 +81,14 @@ impl Shape {
 
 /// `mesh` centred at the origin (its box's centre) and scaled to a largest box side of 2.
 pub(crate) fn normalised(mut mesh: TriMesh) -> TriMesh {
-    let (lo, hi) = mesh
-        .vertices
+    normalise_points(&mut mesh.vertices);
+    mesh
+}
+
+/// `points` centred at the origin (their box's centre) and scaled to a largest box side of 2
+/// (left as they are when the box is empty or not finite).
+pub(crate) fn normalise_points(points: &mut [DVec3]) {
+    let (lo, hi) = points
         .iter()
         .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), &p| {
             (lo.min(p), hi.max(p))
@@ -91,11 +97,10 @@ pub(crate) fn normalised(mut mesh: TriMesh) -> TriMesh {
     let side = (hi - lo).max_element();
     if side > 0.0 && side.is_finite() {
         let k = 2.0 / side;
-        for v in &mut mesh.vertices {
+        for v in points {
             *v = (*v - c) * k;
         }
     }
-    mesh
 }
 
 pub(crate) fn load(p: &Path) -> Result<TriMesh> {

@@ -112,6 +112,8 @@ struct Row {
     size: String,
     /// Why the method has no numbers (e.g. CGAL stopped at its time limit).
     failed: Option<String>,
+    /// Why its accuracy was not measured.
+    acc_note: Option<String>,
 }
 
 impl Row {
@@ -126,6 +128,7 @@ impl Row {
             seconds: f64::NAN,
             size: "–".into(),
             failed: Some(why),
+            acc_note: None,
         }
     }
 }
@@ -275,24 +278,21 @@ fn acc_of(v: &[DVec3], t: &[[u32; 3]], d: &Prepared, samples: usize) -> Result<A
     )?)
 }
 
-/// The accuracy, or `None` with the reason recorded in `d`'s notes (the method's other
-/// measures still count).
-fn acc_or_note(a: Result<Accuracy>, method: &str, d: &Prepared) -> Option<Accuracy> {
+/// The accuracy, or `None` and why (the method's other measures still count).
+fn acc_or_note(
+    a: Result<Accuracy>,
+    method: &str,
+    d: &Prepared,
+) -> (Option<Accuracy>, Option<String>) {
     match a {
-        Ok(a) => Some(a),
+        Ok(a) => (Some(a), None),
         Err(e) => {
             let msg = format!("{}, {method}: accuracy not measured: {e}", d.name);
             eprintln!("  {msg}");
-            if let Ok(mut n) = ACC_NOTES.lock() {
-                n.push(msg);
-            }
-            None
+            (None, Some(msg))
         }
     }
 }
-
-/// Accuracy measurements that failed, for the report's notes.
-static ACC_NOTES: std::sync::Mutex<Vec<String>> = std::sync::Mutex::new(Vec::new());
 
 fn g_stats(gs: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
     let (mut max, mut sum, mut n) = (f64::NEG_INFINITY, 0.0, 0usize);
@@ -385,10 +385,12 @@ fn mc_row(
         ));
     }
     let dims = d.mc_dims;
+    let (acc, acc_note) = acc_or_note(acc_of(&mesh.vertices, &mesh.triangles, d, samples), "MC", d);
     Ok((
         Row {
             method: "MC",
-            acc: acc_or_note(acc_of(&mesh.vertices, &mesh.triangles, d, samples), "MC", d),
+            acc,
+            acc_note,
             g: mc_g,
             vq: None,
             sq: Some(quality(&mesh.vertices, &[], &mesh.triangles)?.1),
@@ -425,9 +427,11 @@ fn cgal_row(d: &Prepared, samples: usize, timeout: Option<Duration>) -> Result<R
         }
     };
     let (vq, sq) = quality(&m.vertices, &m.tets, &m.boundary)?;
+    let (acc, acc_note) = acc_or_note(acc_of(&m.vertices, &m.boundary, d, samples), name, d);
     Ok(Row {
         method: name,
-        acc: acc_or_note(acc_of(&m.vertices, &m.boundary, d, samples), name, d),
+        acc,
+        acc_note,
         g: None,
         vq: Some(vq),
         sq: Some(sq),
@@ -469,9 +473,11 @@ fn cvt_rows(
                   dual: Option<([f64; 4], [f64; 4])>|
      -> Result<Row> {
         let (bv, bt) = c.boundary_surface();
+        let (acc, acc_note) = acc_or_note(acc_of(&bv, &bt, d, samples), method, d);
         Ok(Row {
             method,
-            acc: acc_or_note(acc_of(&bv, &bt, d, samples), method, d),
+            acc,
+            acc_note,
             g: g_stats(c.cells.iter().map(|c| c.g)),
             vq: dual.map(|d| d.0),
             sq: Some(match dual {
@@ -1242,9 +1248,8 @@ fn claims(md: &mut String, d: &Dataset) -> Result<()> {
             writeln!(md, "- CVT cells are far more regular than MC's ({shape}): **{}** — Gmax {:.4} against MC's {:.4}, Gmean {:.5} against {:.5}.", held(b.0 < a.0 && b.1 < a.1), b.0, a.0, b.1, a.1)?;
         }
     }
-    if let (Some(c1), Some(mc), Some(c0)) = (by("CVT1 (10 it.)"), by("MC"), by("CVT1 (0 it.)")) {
+    if let (Some(c1), Some(c0)) = (by("CVT1 (10 it.)"), by("CVT1 (0 it.)")) {
         if let (Some(a), Some(b)) = (c1.g, c0.g) {
-            let _ = mc;
             writeln!(md, "- Optimising the sites makes the cells more regular ({shape}): **{}** — Gmean {:.5} after 10 iterations, {:.5} before.", held(a.1 < b.1), a.1, b.1)?;
         }
     }
@@ -1611,9 +1616,13 @@ pub fn ch5(quick: bool, only: &[String]) -> Result<()> {
         "\nHow each method sees a data set: {}",
         ch5_data::SUMMARY
     )?;
-    if let Ok(acc) = ACC_NOTES.lock() {
-        notes.extend(acc.iter().cloned());
-    }
+    notes.extend(
+        main_sets
+            .iter()
+            .chain(&psb_sets)
+            .flat_map(|d| &d.rows)
+            .filter_map(|r| r.acc_note.clone()),
+    );
     for n in &notes {
         writeln!(head, "\nNote: {n}")?;
     }

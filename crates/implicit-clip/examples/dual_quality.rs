@@ -103,29 +103,6 @@ fn run(name: &str, shape: &dyn Implicit, n: usize, cgal: [f64; 8], its: &[usize]
         let vq = tet_mesh_quality(&m.vertices, &m.tets).expect("tets");
         let sq = tri_mesh_quality(&m.vertices, &m.boundary).expect("triangles");
         let (bad_edges, bad_tets, max_f) = check(shape, &m);
-        println!(
-            "| {:<8} | {:>6.2} | {:>6.2} | {:>6.3} | {:>6.3} | {:>6.2} | {:>6.2} | {:>6.3} | {:>6.3} | {:>7.2} | \
-             done {} tets {} tris {} bad edges {bad_edges} bad tets {bad_tets} max|f| {max_f:.1e} \
-             unprojected {} stuck {} reproj. failures {} VQ1 min {:.2} VQ2 max {:.2}",
-            format!("{it} {}", if keep == TetSelection::Centroid { "cen" } else { "cc" }),
-            vq.q[0].mean,
-            vq.q[1].mean,
-            vq.q[2].mean,
-            vq.q[3].mean,
-            sq.q[0].mean,
-            sq.q[1].mean,
-            sq.q[2].mean,
-            sq.q[3].mean,
-            secs,
-            m.iterations,
-            m.tets.len(),
-            m.boundary.len(),
-            m.unprojected,
-            m.stuck,
-            m.reprojection_failures,
-            vq.q[0].min,
-            vq.q[1].max,
-        );
         let ours = [
             vq.q[0].mean,
             vq.q[1].mean,
@@ -136,6 +113,29 @@ fn run(name: &str, shape: &dyn Implicit, n: usize, cgal: [f64; 8], its: &[usize]
             sq.q[2].mean,
             sq.q[3].mean,
         ];
+        println!(
+            "| {:<8} | {:>6.2} | {:>6.2} | {:>6.3} | {:>6.3} | {:>6.2} | {:>6.2} | {:>6.3} | {:>6.3} | {:>7.2} | \
+             done {} tets {} tris {} bad edges {bad_edges} bad tets {bad_tets} max|f| {max_f:.1e} \
+             unprojected {} stuck {} reproj. failures {} VQ1 min {:.2} VQ2 max {:.2}",
+            format!("{it} {}", if keep == TetSelection::Centroid { "cen" } else { "cc" }),
+            ours[0],
+            ours[1],
+            ours[2],
+            ours[3],
+            ours[4],
+            ours[5],
+            ours[6],
+            ours[7],
+            secs,
+            m.iterations,
+            m.tets.len(),
+            m.boundary.len(),
+            m.unprojected,
+            m.stuck,
+            m.reprojection_failures,
+            vq.q[0].min,
+            vq.q[1].max,
+        );
         // Q2 (largest angle): smaller is better; the others: larger is better.
         let beats: Vec<&str> = ours
             .iter()
