@@ -847,6 +847,101 @@ impl Triangulation {
         Adjacency::from_blocks(n, parts)
     }
 
+    /// Renumbers the tetrahedra in a canonical order: by their vertex ids sorted increasingly
+    /// (the infinite vertex last), compared lexicographically. Tetrahedron ids then depend only
+    /// on the triangulation, not on the insertion schedule (which varies with the thread
+    /// count), so anything iterated in id order ([`Self::stars`] included) sums in a
+    /// reproducible order. When the vertex ids follow a space-filling curve, the tetrahedra of
+    /// neighbouring vertices also end up close in memory.
+    ///
+    /// Cost: one counting pass by smallest vertex, a small sort per vertex, and one gather of
+    /// the tetrahedra (measured with 50k points on 2 cores: see `docs/decisions/0003-clipping.md`).
+    /// Each tetrahedron keeps its vertex rotation, so the orientation is unchanged.
+    pub fn sort_tets(&mut self) {
+        let m = self.tets.len();
+        let n = self.points.len();
+        let keys: Vec<[u32; 4]> = self
+            .tets
+            .par_iter()
+            .map(|t| {
+                let mut v = t.v;
+                v.sort_unstable();
+                v
+            })
+            .collect();
+        // bucket by smallest vertex (always finite), stable, then sort each bucket
+        let mut start = vec![0u32; n + 1];
+        for k in &keys {
+            start[k[0] as usize + 1] += 1;
+        }
+        for v in 0..n {
+            start[v + 1] += start[v];
+        }
+        let mut perm = vec![0u32; m];
+        {
+            let mut fill = start.clone();
+            for (t, k) in keys.iter().enumerate() {
+                let f = &mut fill[k[0] as usize];
+                perm[*f as usize] = t as u32;
+                *f += 1;
+            }
+        }
+        // the buckets' sorts in parallel, over blocks of vertices (disjoint slices of `perm`)
+        const BLOCK: usize = 2048;
+        let mut blocks: Vec<(usize, &mut [u32])> = Vec::with_capacity(n.div_ceil(BLOCK));
+        let mut rest: &mut [u32] = &mut perm;
+        for lo in (0..n).step_by(BLOCK) {
+            let hi = (lo + BLOCK).min(n);
+            let (b, r) = rest.split_at_mut((start[hi] - start[lo]) as usize);
+            blocks.push((lo, b));
+            rest = r;
+        }
+        blocks.into_par_iter().for_each(|(lo, b)| {
+            let base = start[lo];
+            let hi = (lo + BLOCK).min(n);
+            for v in lo..hi {
+                let s = &mut b[(start[v] - base) as usize..(start[v + 1] - base) as usize];
+                // the smallest vertex is the bucket's: compare the other three
+                let key = |t: u32| {
+                    let k = keys[t as usize];
+                    (k[1] as u128) << 64 | (k[2] as u128) << 32 | k[3] as u128
+                };
+                // insertion sort: buckets hold about 7 tetrahedra
+                for a in 1..s.len() {
+                    let x = s[a];
+                    let kx = key(x);
+                    let mut b = a;
+                    while b > 0 && key(s[b - 1]) > kx {
+                        s[b] = s[b - 1];
+                        b -= 1;
+                    }
+                    s[b] = x;
+                }
+            }
+        });
+        let mut new_id = vec![0u32; m];
+        for (k, &t) in perm.iter().enumerate() {
+            new_id[t as usize] = k as u32;
+        }
+        let old = &self.tets;
+        let tets: Vec<Tet> = perm
+            .par_iter()
+            .map(|&t| {
+                let mut x = old[t as usize];
+                for e in x.n.iter_mut() {
+                    *e = enc(new_id[tet_of(*e) as usize], insert::face_of(*e));
+                }
+                x
+            })
+            .collect();
+        self.tets = tets;
+        for t in self.vtet.iter_mut() {
+            if *t != insert::NO_TET {
+                *t = new_id[*t as usize];
+            }
+        }
+    }
+
     /// For every vertex, its incident tetrahedra (finite and infinite), in increasing id, as
     /// compressed lists: one counting pass over the tetrahedra, cheaper than
     /// [`Self::incident_tets`] per vertex when all stars are wanted (4 bytes a tetrahedron

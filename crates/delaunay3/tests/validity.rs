@@ -1153,3 +1153,64 @@ fn stars_adjacency_and_around_edges_agree_with_the_direct_queries() {
         }
     }
 }
+
+/// `sort_tets` keeps a valid triangulation and numbers the tetrahedra by their sorted vertex
+/// ids, identically whatever the insertion schedule (thread count, BRIO seed) that built them.
+#[test]
+fn sort_tets_is_canonical_and_valid() {
+    // enough points for parallel insertion rounds (4096 a thread); a lattice part as well
+    let mut pts = random_points(30_000, 17);
+    pts.extend(bcc(6, 0.05).into_iter().map(|p| p + DVec3::splat(0.3)));
+    let sorted_keys = |t: &Triangulation| -> Vec<[u32; 4]> {
+        (0..t.num_tets() as u32)
+            .map(|i| {
+                let mut q = t.tet(i);
+                q.sort_unstable();
+                q
+            })
+            .collect()
+    };
+    let mut first: Option<(Vec<[u32; 4]>, Vec<[u32; 4]>)> = None;
+    for (threads, seed) in [(1, 0), (3, 0), (2, 9)] {
+        let mut t = build_valid(&pts, threads, seed);
+        t.sort_tets();
+        if let Err(e) = t.validate() {
+            panic!("after sort_tets (threads {threads}, seed {seed}): {e}");
+        }
+        let keys = sorted_keys(&t);
+        assert!(
+            keys.windows(2).all(|w| w[0] < w[1]),
+            "threads {threads}, seed {seed}: tetrahedra not in increasing key order"
+        );
+        // every vertex's recorded incident tetrahedron was renumbered with it
+        let mut inc = Vec::new();
+        for v in 0..pts.len() as u32 {
+            if t.is_vertex(v) {
+                inc.clear();
+                t.incident_tets(v, &mut inc);
+                assert!(!inc.is_empty() && inc.iter().all(|&x| t.tet(x).contains(&v)));
+            }
+        }
+        // the neighbours (as key pairs) are the same for every schedule
+        let nbrs: Vec<[u32; 4]> = (0..t.num_tets() as u32)
+            .map(|i| [0, 1, 2, 3].map(|f| t.neighbor(i, f)))
+            .map(|mut n| {
+                n.sort_unstable();
+                n
+            })
+            .collect();
+        match &first {
+            None => first = Some((keys, nbrs)),
+            Some((k0, n0)) => {
+                assert!(
+                    *k0 == keys,
+                    "threads {threads}, seed {seed}: other numbering"
+                );
+                assert!(
+                    *n0 == nbrs,
+                    "threads {threads}, seed {seed}: other neighbours"
+                );
+            }
+        }
+    }
+}

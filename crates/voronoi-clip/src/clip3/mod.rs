@@ -114,7 +114,7 @@ pub struct Clipped {
 pub struct ClipTimes {
     /// Delaunay triangulation (with the ghost sites), stars and adjacency.
     pub delaunay: f64,
-    /// Surface pass (triangle floods, sorting the pieces) and circumcentres.
+    /// Surface pass (triangle floods, summing the pieces by cell) and circumcentres.
     pub surface: f64,
     /// Inside flags of the Voronoi vertices.
     pub flags: f64,
@@ -199,7 +199,6 @@ struct Crossing {
 #[derive(Copy, Clone, Debug)]
 struct Piece {
     cell: u32,
-    tri: u32,
     m: Moments3,
     area: f64,
 }
@@ -595,7 +594,6 @@ fn emit_piece(t: u32, ids: &[u32; 3], ctx: &CellCtx, poly: &[PV], out: &mut Surf
     }
     out.pieces.push(Piece {
         cell: ctx.site,
-        tri: t,
         m,
         area: 0.5 * area2.length(),
     });
@@ -636,33 +634,24 @@ fn emit_piece(t: u32, ids: &[u32; 3], ctx: &CellCtx, poly: &[PV], out: &mut Surf
 struct Star {
     edges: Vec<(u32, u32, u32, u32)>,
     met: Vec<u32>,
-    keyed: Vec<(u128, u32)>,
     local: Vec<(u32, u32, i32)>,
     off: Vec<i32>,
 }
 
 impl Star {
-    /// The edges of cell `i`; with the canonical keys, in an order that depends only on the
-    /// triangulation, not on its tetrahedron ids (those depend on the parallel insertion's
-    /// schedule): the summation order, and so the result, is then bitwise reproducible.
-    fn build(&mut self, tri: &Triangulation, stars: &Adjacency, i: u32, ckey: Option<&[u128]>) {
+    /// The edges of cell `i`, tetrahedron by tetrahedron in id order (the three edges of each
+    /// together). With `canonical`, each tetrahedron's edges are ordered by `j`: the order then
+    /// depends only on the triangulation (its tetrahedra are renumbered canonically, see
+    /// [`Triangulation::sort_tets`]), not on the vertex rotation that the parallel insertion's
+    /// schedule left in each tetrahedron, so the summation order, and the result, is bitwise
+    /// reproducible.
+    fn build(&mut self, tri: &Triangulation, stars: &Adjacency, i: u32, canonical: bool) {
         self.edges.clear();
-        let Some(ckey) = ckey else {
-            for &t in stars.of(i) {
-                for (j, nt, k) in tri.around_edges(t, i) {
-                    self.edges.push((t, nt, j, k));
-                }
-            }
-            return;
-        };
-        // tetrahedra by their canonical keys, then each one's edges by `j`
-        self.keyed.clear();
-        self.keyed
-            .extend(stars.of(i).iter().map(|&t| (ckey[t as usize], t)));
-        self.keyed.sort_unstable_by_key(|x| x.0);
-        for &(_, t) in &self.keyed {
+        for &t in stars.of(i) {
             let mut e = tri.around_edges(t, i);
-            e.sort_unstable_by_key(|x| x.0);
+            if canonical {
+                e.sort_unstable_by_key(|x| x.0);
+            }
             for (j, nt, k) in e {
                 self.edges.push((t, nt, j, k));
             }
@@ -750,7 +739,7 @@ pub fn clip_mesh(
         pts.push(cg + s * e);
     }
     let t_start = std::time::Instant::now();
-    let tri = Triangulation::build(
+    let mut tri = Triangulation::build(
         pts,
         &BuildOptions {
             threads: opts.threads,
@@ -767,6 +756,11 @@ pub fn clip_mesh(
             message: format!("{other:?}"),
         },
     })?;
+    // canonical tetrahedron ids (reproducible sums), and tetrahedra of nearby sites close in
+    // memory (the sites are in Hilbert order): the stars below are walked with far fewer
+    // cache misses
+    tri.sort_tets();
+    let tri = tri;
     let pts = tri.points();
     let stars = tri.stars();
     let adj = tri.adjacency_from_stars(&stars);
@@ -793,8 +787,11 @@ pub fn clip_mesh(
         })
         .collect();
     let (tri_order, tri_keys) = spatial_order(&hilbert, &centroids);
-    // small chunks: a few large triangles (a box) may each meet thousands of cells
-    let chunk = (triangles.len() / (16 * rayon::current_num_threads())).clamp(1, 256);
+    // small chunks: a few large triangles (a box) may each meet thousands of cells. The
+    // chunking depends on the mesh only, not on the thread count: the pieces then come out in
+    // an order that is a function of the input, and a stable bucketing by cell (below) gives
+    // each cell's sum a reproducible order without sorting the pieces.
+    let chunk = (triangles.len() / 32).clamp(1, 256);
     let outs: Vec<Result<SurfOut, ClipError>> = tri_order
         .par_chunks(chunk)
         .enumerate()
@@ -832,50 +829,51 @@ pub fn clip_mesh(
             Ok(out)
         })
         .collect();
-    let mut pieces = Vec::new();
-    let mut crossings = Vec::new();
-    let mut polys = Vec::new();
-    let mut exact = 0;
-    for o in outs {
-        let o = o?;
-        pieces.extend(o.pieces);
-        crossings.extend(o.crossings);
-        polys.extend(o.polys);
-        exact += o.exact;
+    let outs: Vec<SurfOut> = outs.into_iter().collect::<Result<_, _>>()?;
+    let exact: usize = outs.iter().map(|o| o.exact).sum();
+    // each cell's surface moments, summed in the order the pieces were produced (a function of
+    // the input only, see the chunking above)
+    let mut surf = vec![(Moments3::ZERO, 0.0f64, 0u32); n];
+    for p in outs.iter().flat_map(|o| &o.pieces) {
+        let s = &mut surf[p.cell as usize];
+        s.0.add(&p.m);
+        s.1 += p.area;
+        s.2 += 1;
     }
-    pieces.par_sort_unstable_by_key(|p| (p.cell, p.tri));
+    let n_pieces: usize = outs.iter().map(|o| o.pieces.len()).sum();
+    let (mut crossings, cross_range) =
+        bucket_by_cell(n, outs.iter().flat_map(|o| &o.crossings), |c| c.cell);
+    // each cell's crossings by (j, k, position): `crossings_on` looks them up by edge
+    for r in &cross_range {
+        crossings[r.clone()].sort_unstable_by(|a, b| {
+            (a.j, a.k)
+                .cmp(&(b.j, b.k))
+                .then(a.p.x.total_cmp(&b.p.x))
+                .then(a.p.y.total_cmp(&b.p.y))
+                .then(a.p.z.total_cmp(&b.p.z))
+        });
+    }
+    let mut polys: Vec<PiecePoly> = outs.into_iter().flat_map(|o| o.polys).collect();
     polys.par_sort_unstable_by_key(|p| (p.cell, p.tri));
     let poly_range = ranges(n, polys.iter().map(|p| p.cell));
-    crossings.par_sort_unstable_by(|a, b| {
-        (a.cell, a.j, a.k)
-            .cmp(&(b.cell, b.j, b.k))
-            .then(a.p.x.total_cmp(&b.p.x))
-            .then(a.p.y.total_cmp(&b.p.y))
-            .then(a.p.z.total_cmp(&b.p.z))
-    });
-    let piece_range = ranges(n, pieces.iter().map(|p| p.cell));
-    let cross_range = ranges(n, crossings.iter().map(|c| c.cell));
-    let boundary: Vec<bool> = piece_range.iter().map(|r| !r.is_empty()).collect();
+    let boundary: Vec<bool> = surf.iter().map(|s| s.2 > 0).collect();
 
     // circumcentres of all finite tetrahedra
-    // and each tetrahedron's canonical key (its sorted vertex ids), which orders the stars
-    // independently of the tetrahedron ids
-    let (cc, ckey): (Vec<DVec3>, Vec<u128>) = (0..tri.num_tets() as u32)
+    let cc: Vec<DVec3> = (0..tri.num_tets() as u32)
         .into_par_iter()
         .map(|t| {
-            let mut v = tri.tet(t);
-            v.sort_unstable();
-            let key = v.iter().fold(0u128, |k, &x| (k << 32) | x as u128);
             if tri.is_infinite(t) {
-                (DVec3::NAN, key)
+                DVec3::NAN
             } else {
                 // from the vertices in id order: a tetrahedron's vertex rotation depends on the
                 // insertion schedule, and the rounding of the formula on the rotation
+                let mut v = tri.tet(t);
+                v.sort_unstable();
                 let [a, b, c, d] = v.map(|v| pts[v as usize]);
-                (delaunay3::circumcenter(a, b, c, d), key)
+                delaunay3::circumcenter(a, b, c, d)
             }
         })
-        .unzip();
+        .collect();
 
     let t_surface = t_start.elapsed().as_secs_f64();
     // --- 2. inside flags of the Voronoi vertices. Breadth-first over the cells from the
@@ -985,7 +983,7 @@ pub fn clip_mesh(
                 }
                 let cr = &crossings[cross_range[i as usize].clone()];
                 let bnd = boundary[i as usize];
-                star.build(&tri, &stars, i, Some(&ckey));
+                star.build(&tri, &stars, i, true);
                 let mut along: Vec<(f64, i8, VKey, DVec3)> = Vec::new();
                 for &(ta, tb, j, k) in &star.edges {
                     let (a, bb) = (cc[ta as usize], cc[tb as usize]);
@@ -1063,14 +1061,9 @@ pub fn clip_mesh(
                 return empty;
             }
             let bnd = boundary[i as usize];
-            let mut m = Moments3::ZERO;
-            let mut area = 0.0;
-            for p in &pieces[piece_range[i as usize].clone()] {
-                m.add(&p.m);
-                area += p.area;
-            }
+            let (mut m, area, _) = surf[i as usize];
             let cr = &crossings[cross_range[i as usize].clone()];
-            star.build(&tri, &stars, i, Some(&ckey));
+            star.build(&tri, &stars, i, true);
             star.met.clear();
             for &(ta, tb, j, k) in &star.edges {
                 let o = (xi + pts[j as usize]) * 0.5 - xi;
@@ -1156,7 +1149,7 @@ pub fn clip_mesh(
     };
     let stats = ClipStats {
         boundary_cells: boundary.iter().filter(|&&b| b).count(),
-        pieces: pieces.len(),
+        pieces: n_pieces,
         crossings: crossings.len(),
         exact_tests: exact,
         duplicate_sites: tri.duplicates().len(),
@@ -1213,6 +1206,39 @@ fn spatial_order(h: &Hilbert, pts: &[DVec3]) -> (Vec<u32>, Vec<u32>) {
 /// Total exact side tests since the start of the process (for benchmarks).
 pub static EXACT_TESTS: AtomicUsize = AtomicUsize::new(0);
 
+/// The items grouped by cell (ids below `n`), stable (each cell's items keep their order in
+/// `items`): a counting sort, two passes and no comparisons. Returns the items and each cell's
+/// index range.
+fn bucket_by_cell<'a, T: Copy + 'a, I>(
+    n: usize,
+    items: I,
+    cell: impl Fn(&T) -> u32,
+) -> (Vec<T>, Vec<std::ops::Range<usize>>)
+where
+    I: Iterator<Item = &'a T> + Clone,
+{
+    let mut start = vec![0usize; n + 1];
+    for it in items.clone() {
+        start[cell(it) as usize + 1] += 1;
+    }
+    for c in 0..n {
+        start[c + 1] += start[c];
+    }
+    let ranges: Vec<_> = (0..n).map(|c| start[c]..start[c + 1]).collect();
+    let mut out: Vec<Option<T>> = vec![None; start[n]];
+    for it in items {
+        let f = &mut start[cell(it) as usize];
+        out[*f] = Some(*it);
+        *f += 1;
+    }
+    (
+        out.into_iter()
+            .map(|x| x.expect("every slot filled"))
+            .collect(),
+        ranges,
+    )
+}
+
 /// For keys sorted increasingly (cell ids below `n`), the index range of each cell.
 fn ranges(n: usize, keys: impl Iterator<Item = u32>) -> Vec<std::ops::Range<usize>> {
     let mut r = vec![0..0; n];
@@ -1264,50 +1290,43 @@ fn relative_flags(
     c: u32,
     cr: &[Crossing],
 ) -> Result<Relative, ()> {
-    star.build(tri, stars, c, None);
+    star.build(tri, stars, c, false);
     let tets = stars.of(c); // sorted
     let local = |t: u32| tets.binary_search(&t).expect("edge ends are in the star") as u32;
-    // each edge once: local ends and its jump sum
-    star.local.clear();
-    for &(t, nt, j, k) in &star.edges {
-        let jumps: i32 = crossings_on(cr, j, k).map(|(_, s)| s as i32).sum();
-        star.local.push((local(t), local(nt), jumps));
-    }
+    // Without canonical keys the star lists each tetrahedron's three edges together, in the
+    // order of `tets`: edges `3a..3a + 3` leave local tetrahedron `a`. Every Voronoi edge is
+    // listed once in each direction (in the rings of its two faces), so the edges leaving the
+    // tetrahedra reach the whole star: a breadth-first pass sets each offset once and checks
+    // every edge once.
+    debug_assert_eq!(star.edges.len(), 3 * tets.len());
     const UNSET: i32 = i32::MIN;
     let off = &mut star.off;
     off.clear();
     off.resize(tets.len(), UNSET);
-    if !off.is_empty() {
+    let order = &mut star.local;
+    order.clear();
+    if !tets.is_empty() {
         off[0] = 0;
+        order.push((0, 0, 0));
     }
-    loop {
-        let mut changed = false;
-        let mut unknown = false;
-        for &(a, b, jumps) in &star.local {
-            let (oa, ob) = (off[a as usize], off[b as usize]);
-            match (oa != UNSET, ob != UNSET) {
-                (true, true) => {
-                    if ob != oa + jumps {
-                        return Err(());
-                    }
-                }
-                (true, false) => {
-                    off[b as usize] = oa + jumps;
-                    changed = true;
-                }
-                (false, true) => {
-                    off[a as usize] = ob - jumps;
-                    changed = true;
-                }
-                (false, false) => unknown = true,
+    let mut head = 0;
+    while head < order.len() {
+        let a = order[head].0 as usize;
+        head += 1;
+        for &(_, nt, j, k) in &star.edges[3 * a..3 * a + 3] {
+            let jumps: i32 = crossings_on(cr, j, k).map(|(_, s)| s as i32).sum();
+            let b = local(nt) as usize;
+            let want = off[a] + jumps;
+            if off[b] == UNSET {
+                off[b] = want;
+                order.push((b as u32, 0, 0));
+            } else if off[b] != want {
+                return Err(());
             }
         }
-        if !unknown {
-            break;
-        }
-        if !changed {
-            return Err(());
-        }
+    }
+    if order.len() != tets.len() {
+        return Err(());
     }
     let mut rel = Relative {
         offs: tets.iter().copied().zip(off.iter().copied()).collect(),
