@@ -1170,7 +1170,8 @@ fn sort_tets_is_canonical_and_valid() {
             })
             .collect()
     };
-    let mut first: Option<(Vec<[u32; 4]>, Vec<[u32; 4]>)> = None;
+    type Numbering = (Vec<[u32; 4]>, Vec<[u32; 4]>);
+    let mut first: Option<Numbering> = None;
     for (threads, seed) in [(1, 0), (3, 0), (2, 9)] {
         let mut t = build_valid(&pts, threads, seed);
         t.sort_tets();
