@@ -167,19 +167,6 @@ impl SmallSet {
             h = (h + 1) & (Self::CAP - 1);
         }
     }
-
-    /// Empties the set; `items` is everything inserted since it was last empty (each
-    /// occupied run is cleared from an item's home slot on).
-    fn clear(&mut self, items: &[u32]) {
-        for &x in items {
-            let mut h = Self::home(x);
-            while self.slots[h] != u32::MAX {
-                self.slots[h] = u32::MAX;
-                h = (h + 1) & (Self::CAP - 1);
-            }
-        }
-        self.len = 0;
-    }
 }
 
 /// Compressed per-vertex lists: the Delaunay graph ([`Triangulation::adjacency`]: the
@@ -980,29 +967,32 @@ impl Triangulation {
         const BLOCK: usize = 4096;
         let parts: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(BLOCK))
             .into_par_iter()
-            .map(|b| {
-                let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
-                let mut nbrs = Vec::with_capacity((hi - lo) * 15);
-                let mut lens = Vec::with_capacity(hi - lo);
-                // each neighbour appears in several tetrahedra of the star: deduplicate with a
-                // small open-addressing set (cleared through the list of what was inserted),
-                // then sort the ~15 survivors
-                let mut set = SmallSet::new();
-                for v in lo as u32..hi as u32 {
-                    let s = nbrs.len();
-                    for &t in stars.of(v) {
-                        for &w in &self.tets[t as usize].v {
-                            if w != v && w != INF {
-                                set.insert(w, &mut nbrs, s);
+            .map_init(
+                // `seen[w] == v + 1`: `w` is already a neighbour of `v` (a stamp per vertex, so
+                // the array is never cleared; zeroed pages come lazily from the allocator)
+                || vec![0u32; n],
+                |seen, b| {
+                    let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(n));
+                    let mut nbrs = Vec::with_capacity((hi - lo) * 15);
+                    let mut lens = Vec::with_capacity(hi - lo);
+                    // each neighbour appears in several tetrahedra of the star: keep its first
+                    // appearance, then sort the ~15 survivors
+                    for v in lo as u32..hi as u32 {
+                        let s = nbrs.len();
+                        for &t in stars.of(v) {
+                            for &w in &self.tets[t as usize].v {
+                                if w != v && w != INF && seen[w as usize] != v + 1 {
+                                    seen[w as usize] = v + 1;
+                                    nbrs.push(w);
+                                }
                             }
                         }
+                        nbrs[s..].sort_unstable();
+                        lens.push((nbrs.len() - s) as u32);
                     }
-                    set.clear(&nbrs[s..]);
-                    nbrs[s..].sort_unstable();
-                    lens.push((nbrs.len() - s) as u32);
-                }
-                (nbrs, lens)
-            })
+                    (nbrs, lens)
+                },
+            )
             .collect();
         Adjacency::from_blocks(n, parts)
     }

@@ -634,8 +634,12 @@ fn emit_piece(t: u32, ids: &[u32; 3], ctx: &CellCtx, poly: &[PV], out: &mut Surf
 struct Star {
     edges: Vec<(u32, u32, u32, u32)>,
     met: Vec<u32>,
-    local: Vec<(u32, u32, i32)>,
+    local: Vec<u32>,
     off: Vec<i32>,
+    /// Edges with crossings of a boundary cell: (edge key, jump sum).
+    pairs: Vec<(u64, i32)>,
+    /// `seen[j] == i + 1`: site `j` already met while listing the neighbours of cell `i`.
+    seen: Vec<u32>,
 }
 
 impl Star {
@@ -901,6 +905,7 @@ pub fn clip_mesh(
     // the expensive part (stars and crossing lookups) in parallel, per boundary cell
     let rel: Vec<Relative> = (0..n_real)
         .into_par_iter()
+        .with_min_len(256)
         .map_init(Star::default, |star, c| {
             if !boundary[c as usize] {
                 return Ok(Relative::default());
@@ -1293,6 +1298,16 @@ fn relative_flags(
     star.build(tri, stars, c, false);
     let tets = stars.of(c); // sorted
     let local = |t: u32| tets.binary_search(&t).expect("edge ends are in the star") as u32;
+    // the jump sums of the edges that have crossings, by edge key (`cr` is sorted by edge)
+    let pairs = &mut star.pairs;
+    pairs.clear();
+    for x in cr {
+        let key = (x.j as u64) << 32 | x.k as u64;
+        match pairs.last_mut() {
+            Some(l) if l.0 == key => l.1 += x.jump as i32,
+            _ => pairs.push((key, x.jump as i32)),
+        }
+    }
     // Without canonical keys the star lists each tetrahedron's three edges together, in the
     // order of `tets`: edges `3a..3a + 3` leave local tetrahedron `a`. Every Voronoi edge is
     // listed once in each direction (in the rings of its two faces), so the edges leaving the
@@ -1307,19 +1322,30 @@ fn relative_flags(
     order.clear();
     if !tets.is_empty() {
         off[0] = 0;
-        order.push((0, 0, 0));
+        order.push(0);
     }
     let mut head = 0;
     while head < order.len() {
-        let a = order[head].0 as usize;
+        let a = order[head] as usize;
         head += 1;
         for &(_, nt, j, k) in &star.edges[3 * a..3 * a + 3] {
-            let jumps: i32 = crossings_on(cr, j, k).map(|(_, s)| s as i32).sum();
+            // the jump sum along the edge, in the direction of the face of `j`
+            let jumps = if pairs.is_empty() {
+                0
+            } else {
+                let key = (j.min(k) as u64) << 32 | j.max(k) as u64;
+                let s = pairs.iter().find(|p| p.0 == key).map_or(0, |p| p.1);
+                if j < k {
+                    s
+                } else {
+                    -s
+                }
+            };
             let b = local(nt) as usize;
             let want = off[a] + jumps;
             if off[b] == UNSET {
                 off[b] = want;
-                order.push((b as u32, 0, 0));
+                order.push(b as u32);
             } else if off[b] != want {
                 return Err(());
             }
@@ -1330,10 +1356,16 @@ fn relative_flags(
     }
     let mut rel = Relative {
         offs: tets.iter().copied().zip(off.iter().copied()).collect(),
-        nbr: Vec::new(),
+        nbr: Vec::with_capacity(20),
     };
+    // one tetrahedron of the star for each neighbour (first seen), by a stamp per site
+    let seen = &mut star.seen;
+    if seen.len() < tri.num_points() {
+        seen.resize(tri.num_points(), 0);
+    }
     for &(t, _, j, _) in &star.edges {
-        if !rel.nbr.iter().any(|x| x.0 == j) {
+        if seen[j as usize] != c + 1 {
+            seen[j as usize] = c + 1;
             rel.nbr.push((j, t));
         }
     }
