@@ -1067,17 +1067,37 @@ pub fn clip_mesh(
             }
             let bnd = boundary[i as usize];
             let (mut m, area, _) = surf[i as usize];
+            if !bnd {
+                // a cell that meets no triangle and is inside: the whole Voronoi cell, as the
+                // cones from the site over the fans (o_ij, c_t, c_next) of its faces; the same
+                // edges in the same order as `Star::build` gives them (canonical)
+                for &t in stars.of(i) {
+                    let a = cc[t as usize] - xi;
+                    let mut e = tri.around_edges(t, i);
+                    e.sort_unstable_by_key(|x| x.0);
+                    for (j, nt, _) in e {
+                        let o = (pts[j as usize] - xi) * 0.5;
+                        m.add_tet(o, a, cc[nt as usize] - xi);
+                    }
+                }
+                let c = m.centroid();
+                return Cell {
+                    site: i,
+                    volume: m.volume,
+                    centroid: xi + c,
+                    second: m.central_second(),
+                    surface_area: area,
+                    faces: adj.of(i).len() as u32,
+                    boundary: false,
+                    g: m.g(),
+                };
+            }
             let cr = &crossings[cross_range[i as usize].clone()];
             star.build(&tri, &stars, i, true);
             star.met.clear();
             for &(ta, tb, j, k) in &star.edges {
                 let o = (xi + pts[j as usize]) * 0.5 - xi;
                 let (a, b) = (cc[ta as usize] - xi, cc[tb as usize] - xi);
-                if !bnd {
-                    // a cell that meets no triangle and is inside: the whole Voronoi cell
-                    m.add_tet(o, a, b);
-                    continue;
-                }
                 // chi(A) [A, B] + sum_c jump_c [c, B], rewritten about a reference point R on
                 // the edge that is never a vertex outside V (those can be far away, towards
                 // the ghosts, and would only add cancellation):
@@ -1107,13 +1127,8 @@ pub fn clip_mesh(
                     star.met.push(j);
                 }
             }
-            let faces = if bnd {
-                star.met.sort_unstable();
-                star.met.dedup();
-                star.met.len() as u32
-            } else {
-                adj.of(i).len() as u32
-            };
+            star.met.sort_unstable();
+            star.met.dedup();
             let c = m.centroid();
             Cell {
                 site: i,
@@ -1121,8 +1136,8 @@ pub fn clip_mesh(
                 centroid: xi + c,
                 second: m.central_second(),
                 surface_area: area,
-                faces,
-                boundary: boundary[i as usize],
+                faces: star.met.len() as u32,
+                boundary: true,
                 g: m.g(),
             }
         })
@@ -1133,7 +1148,7 @@ pub fn clip_mesh(
         slot[i as usize] = k as u32;
     }
     let cells: Vec<Cell> = slot
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(input, &k)| Cell {
             site: input as u32,
@@ -1143,7 +1158,9 @@ pub fn clip_mesh(
     let meshes: Vec<CellMesh> = if meshes.is_empty() {
         meshes
     } else {
-        slot.iter().map(|&k| meshes[k as usize].clone()).collect()
+        slot.par_iter()
+            .map(|&k| meshes[k as usize].clone())
+            .collect()
     };
     let t_end = t_start.elapsed().as_secs_f64();
     let times = ClipTimes {
