@@ -781,8 +781,7 @@ pub fn clip_mesh(
 
     let t_delaunay = t_start.elapsed().as_secs_f64();
     // --- 1. surface pass
-    // Triangles in Hilbert order of their centroids (the order of the pieces does not matter:
-    // they are sorted by (cell, triangle) below): consecutive triangles then meet the same
+    // Triangles in Hilbert order of their centroids: consecutive triangles then meet the same
     // cells, and each chunk starts its nearest-site walk at a site with a nearby key.
     let centroids: Vec<DVec3> = triangles
         .par_iter()
@@ -1325,11 +1324,11 @@ fn relative_flags(
             _ => pairs.push((key, x.jump as i32)),
         }
     }
-    // Without canonical keys the star lists each tetrahedron's three edges together, in the
-    // order of `tets`: edges `3a..3a + 3` leave local tetrahedron `a`. Every Voronoi edge is
-    // listed once in each direction (in the rings of its two faces), so the edges leaving the
-    // tetrahedra reach the whole star: a breadth-first pass sets each offset once and checks
-    // every edge once.
+    // Built without the canonical order, the star lists the three edges of each tetrahedron
+    // together, in the order of `tets`: edges `3a..3a + 3` leave local tetrahedron `a`. Every
+    // Voronoi edge is listed once in each direction (in the rings of its two faces), so the
+    // edges leaving the tetrahedra reach the whole star: a breadth-first pass sets each offset
+    // once and checks every edge once.
     debug_assert_eq!(star.edges.len(), 3 * tets.len());
     const UNSET: i32 = i32::MIN;
     let off = &mut star.off;
