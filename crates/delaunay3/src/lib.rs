@@ -35,7 +35,7 @@ mod voronoi;
 pub const INF: u32 = u32::MAX;
 use insert::INF as IINF;
 pub use validate::ValidationError;
-pub use voronoi::{circumcenter, VoronoiCell, VoronoiFace};
+pub use voronoi::{circumcenter, circumcenter_stable, VoronoiCell, VoronoiFace};
 
 use geom_predicates::{collinear3, orient3d, InputError, Sign};
 use glam::DVec3;

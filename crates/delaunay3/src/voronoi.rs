@@ -19,6 +19,36 @@ pub fn circumcenter(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> DVec3 {
     a + num / den
 }
 
+/// [`circumcenter`] computed from an end of the tetrahedron's shortest edge (the first of the
+/// shortest edges in the order `(0,1), (0,2), (0,3), (1,2), (1,3), (2,3)`), with the other
+/// corners in their given order: a function of the four points in the given order only.
+///
+/// With two nearly coincident corners `p`, `q`, the circumcentre lies on their bisector, whose
+/// orientation is the direction `q - p`. From another base corner that direction is the
+/// difference of two long edge vectors, already rounded, and its relative error (and so the
+/// circumcentre's) can be of order one. From `p`, `q - p` is a single subtraction, exact when
+/// `p` and `q` agree to within a factor of two in every coordinate (Sterbenz). Measured
+/// (`delaunay3` test `stable_circumcentre_and_cells_with_given_centres`): with one pair one ulp
+/// apart, [`circumcenter`] from the first corner gave non-finite centres, this one centres
+/// equidistant from the four corners to 2e-14 relative. In `implicit-clip`, sites a few ulps
+/// apart on a sphere left 656 open edges in the boundary surface with the plain formula, 18
+/// with this one (decision 0009).
+pub fn circumcenter_stable(p: [DVec3; 4]) -> DVec3 {
+    let mut best = (f64::INFINITY, 0, 1);
+    for i in 0..4 {
+        for j in i + 1..4 {
+            let l = (p[j] - p[i]).length_squared();
+            if l < best.0 {
+                best = (l, i, j);
+            }
+        }
+    }
+    let (i, j) = (best.1, best.2);
+    let mut rest = (0..4).filter(|&k| k != i && k != j);
+    let (k, l) = (rest.next().unwrap_or(0), rest.next().unwrap_or(0));
+    circumcenter(p[i], p[j], p[k], p[l])
+}
+
 /// One face of a Voronoi cell: the part of the bisector of the site and `neighbor`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VoronoiFace {
@@ -50,10 +80,27 @@ pub struct VoronoiCell {
 impl Triangulation {
     /// The Voronoi cell of vertex `v` (`None` for a duplicate point).
     pub fn voronoi_cell(&self, v: u32) -> Option<VoronoiCell> {
+        let pts = self.points();
+        self.voronoi_cell_impl(v, |t| {
+            let q = self.tet(t);
+            let p = |i: usize| pts[q[i] as usize];
+            circumcenter(p(0), p(1), p(2), p(3))
+        })
+    }
+
+    /// [`Self::voronoi_cell`] with the vertex of each finite tetrahedron `t` taken from
+    /// `centres[t]` (e.g. circumcentres computed once for all cells, or canonical ones) instead
+    /// of being computed here.
+    pub fn voronoi_cell_with(&self, v: u32, centres: &[DVec3]) -> Option<VoronoiCell> {
+        assert_eq!(centres.len(), self.num_tets(), "one centre per tetrahedron");
+        self.voronoi_cell_impl(v, |t| centres[t as usize])
+    }
+
+    /// The cell, with `centre(t)` the vertex of finite tetrahedron `t`.
+    fn voronoi_cell_impl(&self, v: u32, centre: impl Fn(u32) -> DVec3) -> Option<VoronoiCell> {
         self.vertex_tet(v)?;
         let mut tets = Vec::with_capacity(32);
         self.incident_tets(v, &mut tets);
-        let pts = self.points();
         let mut local = Vec::with_capacity(tets.len());
         let mut vertices = Vec::with_capacity(tets.len());
         let mut vt = Vec::with_capacity(tets.len());
@@ -63,8 +110,7 @@ impl Triangulation {
                 local.push(u32::MAX);
             } else {
                 local.push(vertices.len() as u32);
-                let p = |i: usize| pts[q[i] as usize];
-                vertices.push(circumcenter(p(0), p(1), p(2), p(3)));
+                vertices.push(centre(t));
                 vt.push(t);
             }
         }

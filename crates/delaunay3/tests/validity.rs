@@ -1215,3 +1215,43 @@ fn sort_tets_is_canonical_and_valid() {
         }
     }
 }
+
+/// `circumcenter_stable` from the shortest edge: with two corners one ulp apart, the centre
+/// still lies on their bisector, equidistant from all four corners to rounding; and
+/// `voronoi_cell_with` given the cells' own circumcentres is `voronoi_cell`.
+#[test]
+fn stable_circumcentre_and_cells_with_given_centres() {
+    // random corners with one pair one ulp apart, the pair in the middle of the corner order
+    // (as a sorted quadruple may put it); the plain formula from the first corner gave
+    // non-finite centres on this sample (measured), the stable one a spread below 2e-14
+    let mut r = Rng::new(12345);
+    let mut f = || r.point() * 2.0 - DVec3::ONE;
+    for _ in 0..10_000 {
+        let p = f();
+        let q = DVec3::new(f64::from_bits(p.x.to_bits() + 1), p.y, p.z);
+        let (c, d) = (f(), f());
+        let x = delaunay3::circumcenter_stable([c, p, q, d]);
+        let r: Vec<f64> = [c, p, q, d].iter().map(|v| v.distance(x)).collect();
+        let (lo, hi) = r
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+        assert!(hi - lo <= 1e-12 * lo, "distances {r:?} from {x}");
+    }
+    // cells with precomputed centres
+    let pts = random_points(500, 3);
+    let t = build_valid(&pts, 1, 0);
+    let centres: Vec<DVec3> = (0..t.num_tets() as u32)
+        .map(|i| {
+            let v = t.tet(i);
+            if v.contains(&INF) {
+                DVec3::NAN
+            } else {
+                let p = v.map(|k| pts[k as usize]);
+                delaunay3::circumcenter(p[0], p[1], p[2], p[3])
+            }
+        })
+        .collect();
+    for v in 0..pts.len() as u32 {
+        assert_eq!(t.voronoi_cell(v), t.voronoi_cell_with(v, &centres));
+    }
+}

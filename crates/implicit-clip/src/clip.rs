@@ -36,8 +36,8 @@
 
 use crate::hull::HullBuilder;
 use crate::Implicit;
-use delaunay3::{circumcenter, BuildError, BuildOptions, Triangulation};
-use geom_predicates::{check_point3, InputError};
+use delaunay3::{circumcenter_stable, BuildError, BuildOptions, Triangulation, INF};
+use geom_predicates::{check_point3, insphere, orient3d, InputError};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 use regularity::{mesh_moments, Moments3};
@@ -433,6 +433,91 @@ struct Ctx<'a> {
     radius: f64,
     /// Per site: feature points `(index, tied neighbour sites)`.
     features: Vec<Vec<(u32, Vec<u32>)>>,
+    /// Per tetrahedron, the representative of its group (see [`canonical_reps`]).
+    rep: Vec<u32>,
+    /// Per tetrahedron, the circumcentre of its representative ([`circumcenter_stable`] of the
+    /// sorted vertices); `NaN` for an infinite one.
+    cc: Vec<DVec3>,
+    /// Per tetrahedron, `f` at [`Self::cc`] (`NaN` for an infinite one).
+    fv: Vec<f64>,
+}
+
+/// The vertex ids of tetrahedron `t` sorted increasingly, [`INF`] last.
+fn sorted_tet(tri: &Triangulation, t: u32) -> [u32; 4] {
+    let mut q = tri.tet(t);
+    q.sort_unstable();
+    q
+}
+
+/// Groups the tetrahedra that stand for one geometric element of the Voronoi diagram, and
+/// returns for each tetrahedron its group's representative (the member with the smallest
+/// sorted vertex ids):
+/// - finite tetrahedra with exactly the same circumsphere (adjacent ones whose opposite vertex
+///   lies exactly on it, chained): one Voronoi vertex of degree above 4, split by the
+///   symbolic perturbation into several tetrahedra whose `f64` circumcentres differ in the
+///   last bits;
+/// - infinite tetrahedra whose finite facets lie exactly in one plane (adjacent ones, chained):
+///   one direction of the Voronoi rays of a flat piece of the convex hull.
+///
+/// Every cell then computes such a vertex (and a ray's origin and direction) from the same
+/// representative, so neighbouring cells agree bit for bit on the points they share. Without
+/// it, each cell saw its own copies of a degenerate vertex, a cell's exact hull could keep a
+/// copy that its neighbour's dropped as not extreme, and the merged boundary surface had open
+/// edges. Measured on the projections of a 14^3 grid onto a sphere (2736 sites on `S`): 1414
+/// open edges before, 656 with the representatives, 18 with [`circumcenter_stable`] as well,
+/// all around sites a few ulps apart (none once those are removed; decision 0009). Exact
+/// predicates decide membership (`insphere`, `orient3d` equal to zero).
+fn canonical_reps(tri: &Triangulation) -> Vec<u32> {
+    let m = tri.num_tets();
+    let pts = tri.points();
+    let pairs: Vec<(u32, u32)> = (0..m as u32)
+        .into_par_iter()
+        .flat_map_iter(|t| {
+            let q = tri.tet(t);
+            let inf_t = q.contains(&INF);
+            (0..4).filter_map(move |f| {
+                let nb = tri.neighbor(t, f);
+                if nb <= t || inf_t != tri.is_infinite(nb) {
+                    return None;
+                }
+                let opp = tri.tet(nb)[tri.neighbor_face(t, f)];
+                if opp == INF {
+                    return None;
+                }
+                let e = pts[opp as usize];
+                let same = if inf_t {
+                    let mut tr = q.into_iter().filter(|&v| v != INF).map(|v| pts[v as usize]);
+                    let (a, b, c) = (tr.next()?, tr.next()?, tr.next()?);
+                    orient3d(a, b, c, e).is_zero()
+                } else {
+                    let [a, b, c, d] = q.map(|v| pts[v as usize]);
+                    insphere(a, b, c, d, e).is_zero()
+                };
+                same.then_some((t, nb))
+            })
+        })
+        .collect();
+    let mut parent: Vec<u32> = (0..m as u32).collect();
+    fn find(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            let p = parent[parent[x as usize] as usize];
+            parent[x as usize] = p;
+            x = p;
+        }
+        x
+    }
+    for &(a, b) in &pairs {
+        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
+        if ra != rb {
+            // the root is the member with the smaller sorted key
+            if sorted_tet(tri, ra) < sorted_tet(tri, rb) {
+                parent[rb as usize] = ra;
+            } else {
+                parent[ra as usize] = rb;
+            }
+        }
+    }
+    (0..m as u32).map(|t| find(&mut parent, t)).collect()
 }
 
 /// One point of a boundary cell's hull.
@@ -470,8 +555,33 @@ impl<'a> Ctx<'a> {
             center,
             radius,
             features: vec![Vec::new(); tri.num_points()],
+            rep: Vec::new(),
+            cc: Vec::new(),
+            fv: Vec::new(),
         };
         ctx.assign_features();
+        ctx.rep = canonical_reps(tri);
+        // each finite tetrahedron's circumcentre once (not once per incident cell), from its
+        // group's representative
+        let pts = tri.points();
+        let own: Vec<DVec3> = (0..tri.num_tets() as u32)
+            .into_par_iter()
+            .map(|t| {
+                let q = sorted_tet(tri, t);
+                if q[3] == INF {
+                    DVec3::NAN
+                } else {
+                    circumcenter_stable(q.map(|k| pts[k as usize]))
+                }
+            })
+            .collect();
+        ctx.cc = ctx.rep.par_iter().map(|&r| own[r as usize]).collect();
+        // and `f` there, once per tetrahedron (a Voronoi vertex belongs to four cells)
+        ctx.fv = ctx
+            .cc
+            .par_iter()
+            .map(|&c| if c.is_nan() { f64::NAN } else { shape.value(c) })
+            .collect();
         ctx
     }
 
@@ -672,31 +782,22 @@ impl<'a> Ctx<'a> {
 
     fn cell(&self, i: u32, hb: &mut HullBuilder) -> (Cell, CellMesh, ClipStats) {
         let mut st = ClipStats::default();
-        let Some(vc) = self.tri.voronoi_cell(i) else {
+        let Some(vc) = self.tri.voronoi_cell_with(i, &self.cc) else {
             st.empty_cells = 1;
             st.duplicate_sites = 1;
             return (self.empty(i), CellMesh::default(), st);
         };
         let pts = self.tri.points();
         let site = pts[i as usize];
-        // circumcentres from sorted vertex indices (canonical)
+        // the group representatives' keys and circumcentres (canonical: the same point in
+        // every cell, see `canonical_reps`)
         let quads: Vec<[u32; 4]> = vc
             .tets
             .iter()
-            .map(|&t| {
-                let mut q = self.tri.tet(t);
-                q.sort_unstable();
-                q
-            })
+            .map(|&t| sorted_tet(self.tri, self.rep[t as usize]))
             .collect();
-        let verts: Vec<DVec3> = quads
-            .iter()
-            .map(|q| {
-                let p = |k: usize| pts[q[k] as usize];
-                circumcenter(p(0), p(1), p(2), p(3))
-            })
-            .collect();
-        let fv: Vec<f64> = verts.iter().map(|&v| self.f(v)).collect();
+        let verts = &vc.vertices;
+        let fv: Vec<f64> = vc.tets.iter().map(|&t| self.fv[t as usize]).collect();
         let inside: Vec<bool> = fv.iter().map(|&x| x < 0.0).collect();
         let my_features = &self.features[i as usize];
         let all_inside = inside.iter().all(|&b| b);
@@ -807,14 +908,22 @@ impl<'a> Ctx<'a> {
                         if !self.tri.is_infinite(nb) {
                             continue;
                         }
-                        let mut tr = [q[(f + 1) % 4], q[(f + 2) % 4], q[(f + 3) % 4]];
+                        let tr = [q[(f + 1) % 4], q[(f + 2) % 4], q[(f + 3) % 4]];
                         if !(tr.contains(&i) && tr.contains(&face.neighbor)) {
                             continue;
                         }
-                        tr.sort_unstable();
-                        let [a, b, c] = tr.map(|k| pts[k as usize]);
+                        // the direction from the representative of the flat piece of the
+                        // hull that the facet belongs to (canonical, see `canonical_reps`)
+                        let r = self.rep[nb as usize];
+                        let rq = sorted_tet(self.tri, r);
+                        let [a, b, c] = [rq[0], rq[1], rq[2]].map(|k| pts[k as usize]);
+                        // inner side: the vertex of the representative's finite neighbour
+                        // opposite its hull facet
+                        let k = self.tri.tet(r).iter().position(|&v| v == INF).unwrap_or(0);
+                        let fin = self.tri.neighbor(r, k);
+                        let inner = self.tri.tet(fin)[self.tri.neighbor_face(r, k)];
                         let mut n = (b - a).cross(c - a);
-                        if n.dot(pts[q[f] as usize] - a) > 0.0 {
+                        if n.dot(pts[inner as usize] - a) > 0.0 {
                             n = -n;
                         }
                         let nl = n.length();

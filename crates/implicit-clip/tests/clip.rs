@@ -326,10 +326,22 @@ fn degenerate_sites() {
         );
         g
     };
+    // the projections without their near-duplicates: the projections of grid points on one
+    // ray from the centre land on the same point up to a few ulps (68 such points here)
+    let projections_apart: Vec<DVec3> = {
+        let mut out: Vec<DVec3> = Vec::new();
+        for &p in &grid_on_sphere[grid.len()..] {
+            if !out.iter().any(|q| q.distance(p) < 1e-15) {
+                out.push(p);
+            }
+        }
+        out
+    };
     for (name, sites) in [
         ("grid", grid),
         ("on the surface", on_surface),
         ("centre + surface + duplicate", mixed),
+        ("projections, no near-duplicates", projections_apart),
         ("grid + its projection", grid_on_sphere),
     ] {
         for method in [Method::Cvt1, Method::Cvt2] {
@@ -344,18 +356,31 @@ fn degenerate_sites() {
             )
             .expect("clip");
             let v = c.volume();
-            // the cells still tile the volume of their boundary surface, except in the last
-            // case: there near-coincident Voronoi vertices (grid sites and their projections,
-            // exactly co-spherical groups) get different keys in different cells, the merged
-            // surface has open edges (measured: 1061) and its volume is off by 0.2 %
+            // the cells tile the volume of their boundary surface, and the surface is closed:
+            // degenerate Voronoi vertices and flat pieces of the hull are computed once for
+            // all cells (canonical representatives), circumcentres from the shortest edge.
+            // Left open: sites a few ulps apart on S (the last case), whose roots on the
+            // Voronoi edges between them coincide up to rounding but not exactly.
             let (bv, bt) = c.boundary_surface();
             let mv = regularity::mesh_moments(&bv, &bt, DVec3::ZERO).volume;
-            println!("  cells {v:.12} boundary surface {mv:.12}");
-            if name != "grid + its projection" {
-                assert!(
-                    (v - mv).abs() <= 1e-10 * mv,
-                    "{name}: cells {v} vs surface {mv}"
-                );
+            let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+            for t in &bt {
+                for k in 0..3 {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    *edges.entry((a.min(b), a.max(b))).or_default() += 1;
+                }
+            }
+            let open = edges.values().filter(|&&m| m != 2).count();
+            println!("  cells {v:.12} boundary surface {mv:.12}, {open} edges not in two faces");
+            assert!(
+                (v - mv).abs() <= 1e-10 * mv,
+                "{name}: cells {v} vs surface {mv}"
+            );
+            if name == "grid + its projection" {
+                // measured: 18 of about 15,500 edges
+                assert!(open * 200 < edges.len(), "{name}: {open} open edges");
+            } else {
+                assert_eq!(open, 0, "{name}: open edges");
             }
             println!(
                 "{name} {method:?}: {} sites, volume rel. error {:+.3e}, {:?}",
