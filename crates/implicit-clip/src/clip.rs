@@ -43,6 +43,7 @@ use rayon::prelude::*;
 use regularity::{mesh_moments, Moments3};
 use std::collections::HashMap;
 use std::fmt;
+use std::sync::Mutex;
 
 /// CVT1 or CVT2 (thesis 5.3, "CVT1", "CVT2").
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
@@ -205,7 +206,8 @@ pub enum Support {
 /// Identity of a cell-boundary vertex, shared by all cells that have it.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum VertexKey {
-    /// A Voronoi vertex (circumcentre), by the sorted vertex indices of its tetrahedron.
+    /// A Voronoi vertex (circumcentre), by the sorted vertex indices of its tetrahedron (the
+    /// representative of its group of tetrahedra with exactly the same circumsphere).
     Voronoi([u32; 4]),
     /// The surface point on a Voronoi edge, by the bit patterns of the edge's endpoints in
     /// canonical order (the far point for a ray).
@@ -264,9 +266,10 @@ pub struct ClipStats {
     pub empty_cells: usize,
     /// Boundary cells whose hull was flat (volume 0).
     pub flat_hulls: usize,
-    /// Edge crossings computed (counted once per cell).
+    /// Edge crossings met (counted once per cell).
     pub crossings: usize,
-    /// Evaluations of `f` by the root finders.
+    /// Evaluations of `f` by the root finders (an edge's root is found once for all the cells
+    /// that share it, and counted once).
     pub evaluations: usize,
     /// CVT2 points added.
     pub cvt2_points: usize,
@@ -440,7 +443,13 @@ struct Ctx<'a> {
     cc: Vec<DVec3>,
     /// Per tetrahedron, `f` at [`Self::cc`] (`NaN` for an infinite one).
     fv: Vec<f64>,
+    /// The roots found so far, by edge key (a Voronoi edge belongs to three cells, and each
+    /// root costs tens of evaluations of `f`), in shards to keep the locks short.
+    roots: Vec<Mutex<HashMap<VertexKey, DVec3>>>,
 }
+
+/// Shards of [`Ctx::roots`].
+const ROOT_SHARDS: usize = 64;
 
 /// The vertex ids of tetrahedron `t` sorted increasingly, [`INF`] last.
 fn sorted_tet(tri: &Triangulation, t: u32) -> [u32; 4] {
@@ -558,6 +567,9 @@ impl<'a> Ctx<'a> {
             rep: Vec::new(),
             cc: Vec::new(),
             fv: Vec::new(),
+            roots: (0..ROOT_SHARDS)
+                .map(|_| Mutex::new(HashMap::new()))
+                .collect(),
         };
         ctx.assign_features();
         ctx.rep = canonical_reps(tri);
@@ -959,9 +971,34 @@ impl<'a> Ctx<'a> {
                 j += 1;
             }
             let c = &cr[k];
-            let (p, e) = self.root(c.a, c.fa, c.b, c.fb);
+            // the root of an edge is a function of the edge (its ends in canonical order and
+            // `f` there): computed once, by whichever cell gets there first; its evaluations
+            // are counted by the cell that stores it, so the total does not depend on the
+            // schedule
+            let shard = match c.key {
+                VertexKey::Edge(a, b) => {
+                    (a[0] ^ a[1].rotate_left(21) ^ b[0].rotate_left(42) ^ b[2]) as usize
+                        % ROOT_SHARDS
+                }
+                _ => 0,
+            };
+            let known = self.roots[shard]
+                .lock()
+                .ok()
+                .and_then(|m| m.get(&c.key).copied());
+            let p = match known {
+                Some(p) => p,
+                None => {
+                    let (p, e) = self.root(c.a, c.fa, c.b, c.fb);
+                    if let Ok(mut m) = self.roots[shard].lock() {
+                        if m.insert(c.key, p).is_none() {
+                            st.evaluations += e;
+                        }
+                    }
+                    p
+                }
+            };
             st.crossings += 1;
-            st.evaluations += e;
             // A root at an end of the edge (that Voronoi vertex is within the tolerance of
             // S) is that vertex: same key and faces in every cell, whichever of its edges
             // found it, so neighbouring cells keep agreeing on it.
