@@ -27,10 +27,10 @@ pub fn circumcenter(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> DVec3 {
 /// orientation is the direction `q - p`. From another base corner that direction is the
 /// difference of two long edge vectors, already rounded, and its relative error (and so the
 /// circumcentre's) can be of order one. From `p`, `q - p` is a single subtraction, exact when
-/// `p` and `q` agree to within a factor of two in every coordinate (Sterbenz). Measured
-/// (`delaunay3` test `stable_circumcentre_and_cells_with_given_centres`): with one pair one ulp
-/// apart, [`circumcenter`] from the first corner gave non-finite centres, this one centres
-/// equidistant from the four corners to 2e-14 relative. In `implicit-clip`, sites a few ulps
+/// `p` and `q` agree to within a factor of two in every coordinate (Sterbenz). Measured once on
+/// 100,000 random tetrahedra with one pair one ulp apart: [`circumcenter`] from the first
+/// corner gave non-finite centres, this one centres equidistant from the four corners to
+/// 2e-14 relative (the test `stable_circumcentre_and_cells_with_given_centres` asserts 1e-12). In `implicit-clip`, sites a few ulps
 /// apart on a sphere left 656 open edges in the boundary surface with the plain formula, 18
 /// with this one (decision 0009).
 pub fn circumcenter_stable(p: [DVec3; 4]) -> DVec3 {

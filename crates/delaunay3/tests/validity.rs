@@ -1222,8 +1222,9 @@ fn sort_tets_is_canonical_and_valid() {
 #[test]
 fn stable_circumcentre_and_cells_with_given_centres() {
     // random corners with one pair one ulp apart, the pair in the middle of the corner order
-    // (as a sorted quadruple may put it); the plain formula from the first corner gave
-    // non-finite centres on this sample (measured), the stable one a spread below 2e-14
+    // (as a sorted quadruple may put it). On a similar sample (100,000 such needles from
+    // another generator, measured once by hand) the plain formula from the first corner gave
+    // non-finite centres and the stable one a spread below 2e-14.
     let mut r = Rng::new(12345);
     let mut f = || r.point() * 2.0 - DVec3::ONE;
     for _ in 0..10_000 {
