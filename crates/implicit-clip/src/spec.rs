@@ -95,6 +95,31 @@ pub enum SpecProblem {
     TooDeep,
 }
 
+/// The most characters of a token a message shows ([`excerpt`]).
+const TOKEN_CHARS: usize = 40;
+
+/// The most characters of a whole spec a message should show ([`excerpt`]).
+pub const SPEC_CHARS: usize = 80;
+
+/// `text` for a message: whole if it has at most `max` characters (`max >= 8`), else a window
+/// of about `max` characters around the byte `column` (clamped to the text; `0`: the start)
+/// with `...` where it was cut and the full length, e.g. `...,1,1,1) (14086 characters)`.
+/// Never splits a character.
+pub fn excerpt(text: &str, column: usize, max: usize) -> String {
+    let n = text.chars().count();
+    let max = max.max(8);
+    if n <= max {
+        return text.to_string();
+    }
+    let at = text.char_indices().take_while(|&(b, _)| b < column).count();
+    let keep = max - 6;
+    let start = at.saturating_sub(keep / 2).min(n - keep);
+    let window: String = text.chars().skip(start).take(keep).collect();
+    let head = if start > 0 { "..." } else { "" };
+    let tail = if start + keep < n { "..." } else { "" };
+    format!("{head}{window}{tail} ({n} characters)")
+}
+
 /// A spec error: the problem and the byte column (0-based) where it was found.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpecError {
@@ -112,9 +137,12 @@ impl fmt::Display for SpecError {
             SpecProblem::Expected { what, found } => write!(f, "expected {what}, found {found:?}"),
             SpecProblem::UnknownShape(s) => write!(
                 f,
-                "unknown shape {s:?} (sphere, torus, box, capsule, gyroid, union, intersection, difference)"
+                "unknown shape {:?} (sphere, torus, box, capsule, gyroid, union, intersection, difference)",
+                excerpt(s, 0, TOKEN_CHARS)
             ),
-            SpecProblem::BadNumber(s) => write!(f, "not a number: {s:?}"),
+            SpecProblem::BadNumber(s) => {
+                write!(f, "not a number: {:?}", excerpt(s, 0, TOKEN_CHARS))
+            }
             SpecProblem::ArgumentCount {
                 shape,
                 expected,
@@ -469,6 +497,37 @@ mod tests {
         assert!(parse("capsule(0.5,0.2)").is_ok());
         assert!(parse("gyroid(1,0.3,1.5)").is_ok());
         assert!(parse("union(sphere(1),intersection(box(1,2,3),sphere(2e0)))").is_ok());
+    }
+
+    #[test]
+    fn excerpts_are_short() {
+        assert_eq!(excerpt("sphere(1)", 3, SPEC_CHARS), "sphere(1)");
+        let long = format!("sphere({})", vec!["1"; 7000].join(","));
+        let x = excerpt(&long, 0, SPEC_CHARS);
+        assert!(x.starts_with("sphere(1,1"), "{x}");
+        let total = format!(" ({} characters)", long.len());
+        assert!(x.ends_with(&format!("...{total}")), "{x}");
+        assert!(x.chars().count() < SPEC_CHARS + 30, "{x}");
+        let x = excerpt(&long, long.len(), SPEC_CHARS);
+        assert!(
+            x.starts_with("...") && x.ends_with(&format!("1,1){total}")),
+            "{x}"
+        );
+        let x = excerpt(&long, 7000, SPEC_CHARS);
+        assert!(
+            x.starts_with("...") && x.ends_with(&format!("...{total}")),
+            "{x}"
+        );
+        // multi-byte characters are never split
+        let wide = "é".repeat(500);
+        assert!(excerpt(&wide, 301, 40).starts_with("...é"));
+        for bad in [
+            format!("{}(1)", "x".repeat(10_000)),
+            format!("sphere({}x)", "1".repeat(10_000)),
+        ] {
+            let e = parse(&bad).err().expect("refused").to_string();
+            assert!(e.len() < 200 && e.contains("(10"), "{e}");
+        }
     }
 
     #[test]
