@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use cvt_opt::{lbfgs, Domain, MeshDomain, PolygonDomain, Stop};
+use cvt_opt::{lbfgs, Domain, GradStop, MeshDomain, PolygonDomain, Stop};
 use regularity::Criteria;
 use serde::Serialize;
 use voronoi_clip::clip2::Polygon;
@@ -280,7 +280,7 @@ fn run_row(spec: &Spec, n: usize, runs: usize, quiet: &QuietWait) -> Result<RowO
         let t0 = std::time::Instant::now();
         let stop = Stop {
             max_iters: MAX_ITERS,
-            grad_rel: 1e-10,
+            grad: GradStop::Thesis(cvt_opt::THESIS_TOL),
             rel_error: None,
         };
         let mut watch = |p: &cvt_opt::Progress| {

@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use cvt_opt::{lloyd, Domain, ImplicitDomain, Stop};
+use cvt_opt::{lloyd, Domain, GradStop, ImplicitDomain, Stop};
 use glam::DVec3;
 use implicit_clip::{clip_implicit, AnalyticShape, ClipOptions, Implicit, Method};
 use regularity::Criteria;
@@ -106,7 +106,7 @@ fn ten(
         &flat(x),
         Stop {
             max_iters: 10,
-            grad_rel: 0.0,
+            grad: GradStop::Off,
             rel_error: None,
         },
         |_| true,

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-use cvt_opt::{initial_sites, lbfgs, lloyd, Init, Stop};
+use cvt_opt::{initial_sites, lbfgs, lloyd, GradStop, Init, Stop};
 use regularity::Criteria;
 use serde::Deserialize;
 
@@ -54,7 +54,7 @@ pub struct Ch3Cvt {
 
 const STOP: Stop = Stop {
     max_iters: 100_000,
-    grad_rel: 1e-10,
+    grad: GradStop::Thesis(cvt_opt::THESIS_TOL),
     rel_error: None,
 };
 
@@ -87,7 +87,7 @@ pub fn run(
                     &x,
                     Stop {
                         max_iters: e.iterations,
-                        grad_rel: 0.0,
+                        grad: GradStop::Off,
                         rel_error: None,
                     },
                     |_| true,
@@ -184,7 +184,7 @@ pub fn run(
                 &x,
                 Stop {
                     max_iters: 100_000,
-                    grad_rel: 1e-10,
+                    grad: GradStop::Thesis(cvt_opt::THESIS_TOL),
                     rel_error: Some(e),
                 },
                 |_| true,

@@ -22,7 +22,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use cvt_opt::{initial_sites, lbfgs, monte_carlo, Domain, Init, MonteCarlo, Stop};
+use cvt_opt::{initial_sites, lbfgs, monte_carlo, Domain, GradStop, Init, MonteCarlo, Stop};
 use cvt_render::curves::{CurvePlot, Series};
 use hier_cvt::{hierarchical, HierOptions, Start};
 use regularity::Criteria;
@@ -168,7 +168,7 @@ struct MethodOut {
 
 const STOP: Stop = Stop {
     max_iters: 100_000,
-    grad_rel: 1e-10,
+    grad: GradStop::Thesis(cvt_opt::THESIS_TOL),
     rel_error: None,
 };
 

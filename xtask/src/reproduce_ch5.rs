@@ -21,7 +21,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use cvt_opt::{lloyd, ImplicitDomain, Stop};
+use cvt_opt::{lloyd, GradStop, ImplicitDomain, Stop};
 use glam::DVec3;
 use implicit_clip::{clip_implicit, ClipOptions, Implicit, ImplicitClip, Method, Support};
 use regularity::surface::{Accuracy, Surface};
@@ -517,7 +517,7 @@ fn cvt_rows(
             &flat,
             Stop {
                 max_iters: 10,
-                grad_rel: 0.0,
+                grad: GradStop::Off,
                 rel_error: None,
             },
             |_| true,

@@ -29,7 +29,7 @@ fn main() {
     let x0 = d.sample(n, seed);
 
     let t0 = std::time::Instant::now();
-    let ours = lbfgs(d.as_ref(), &x0, Stop::default(), |_| true).unwrap();
+    let ours = lbfgs(d.as_ref(), &x0, Stop::THESIS, |_| true).unwrap();
     println!(
         "ours     iters={} clips={} seconds={:.3} energy={:.12e} grad_rel={:.2e} g_mean={:.5e} stop={:?}",
         ours.progress.iter,

@@ -133,7 +133,7 @@ impl Domain for ImplicitDomain {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{evaluate, lbfgs, Stop};
+    use crate::{evaluate, lbfgs, GradStop, Stop};
     use implicit_clip::{AnalyticShape, Sphere};
 
     #[test]
@@ -154,7 +154,7 @@ mod tests {
             &x,
             Stop {
                 max_iters: 8,
-                grad_rel: 0.0,
+                grad: GradStop::Off,
                 rel_error: None,
             },
             |_| true,

@@ -23,7 +23,9 @@ pub const SAME_MINIMUM_REL: f64 = 1e-12;
 ///
 /// Defaults: `K = 200` perturbations (thesis 4.2.3, 4.2.4: "the parameter values advised in
 /// [Lu et al., 2012]. In particular, 200 updates"), amplitude `0.5` of the mean spacing, seed
-/// 0, the local stop rule [`Stop::default`] (`||g|| / ||X|| < 1e-10`, thesis 4.2.4).
+/// 0, the local stop rule [`Stop::default`] (the dimensionless gradient rule; the thesis's
+/// `||g|| / ||X|| < 1e-10` of 4.2.4 is [`Stop::THESIS`], which `cargo xtask reproduce ch4`
+/// passes).
 ///
 /// The paper's advised amplitude could not be checked here (its text was not available), so
 /// `0.5` is our choice, measured on the unit square with 50 random sites and `K = 20` (four

@@ -1,7 +1,9 @@
 //! The energy's gradient against finite differences, Lloyd's monotone descent and L-BFGS
 //! convergence, in 2D and 3D, on shapes the code generates.
 
-use cvt_opt::{evaluate, lbfgs, lloyd, Domain, MeshDomain, PolygonDomain, Stop, StopReason};
+use cvt_opt::{
+    evaluate, lbfgs, lloyd, Domain, GradStop, MeshDomain, PolygonDomain, Stop, StopReason,
+};
 use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::TriMesh;
 
@@ -65,7 +67,7 @@ fn lloyd_never_raises_the_energy() {
             &x,
             Stop {
                 max_iters: 25,
-                grad_rel: 0.0,
+                grad: GradStop::Off,
                 rel_error: None,
             },
             |p| {
@@ -89,7 +91,7 @@ fn lbfgs_converges_on_the_square() {
     let x = d.sample(300, 3);
     let out = lbfgs(&d, &x, Stop::default(), |_| true).unwrap();
     assert_eq!(out.reason, StopReason::Gradient, "{:?}", out.progress);
-    assert!(out.progress.grad_rel < 1e-10);
+    assert!(out.progress.grad_scaled < cvt_opt::SCALED_TOL);
     // a CVT: every site at its centroid, |x_i - c_i| = |g_i| / (2 m_i) <= ||g|| / (2 m_i)
     let gn = out.eval.grad_norm();
     for (i, c) in out.eval.cells.iter().enumerate() {
@@ -107,7 +109,7 @@ fn lbfgs_converges_on_the_square() {
         &x,
         Stop {
             max_iters: 25,
-            grad_rel: 0.0,
+            grad: GradStop::Off,
             rel_error: None,
         },
         |_| true,
@@ -131,7 +133,7 @@ fn relative_error_stop_rule() {
         &x,
         Stop {
             max_iters: 500,
-            grad_rel: 0.0,
+            grad: GradStop::Off,
             rel_error: Some(0.08),
         },
         |_| true,
@@ -204,7 +206,7 @@ fn density_moments_and_gradient() {
         &cu_l.sample(200, 2),
         Stop {
             max_iters: 30,
-            grad_rel: 0.0,
+            grad: GradStop::Off,
             rel_error: None,
         },
         |_| true,
@@ -282,4 +284,68 @@ fn lattice_energy_tends_to_the_optimum() {
     }
     assert!(errs3.last().unwrap().1 < 0.05, "{errs3:?}");
     eprintln!("hexagonal: {errs:?}\nBCC: {errs3:?}");
+}
+
+/// `TriMesh::l_shape` with every coordinate multiplied by `s`.
+fn l_shape_scaled(s: f64) -> MeshDomain {
+    let m = TriMesh::l_shape();
+    let v = m.vertices.iter().map(|p| *p * s).collect();
+    MeshDomain::new(TriMesh::new(v, m.triangles).unwrap(), 1)
+}
+
+/// Issue 16, class 3: the default stop rule is dimensionless. A CVT of the L-shaped prism and
+/// of the same mesh scaled by 1e-3 and by 1e3 (also the unit square in 2D) takes the same
+/// iterations to the same Gmean and relative error, up to rounding; the thesis's
+/// `||g|| / ||X||` does not (it scales with `length^m`).
+#[test]
+fn the_default_stop_rule_is_dimensionless() {
+    let run = |d: &dyn Domain, stop: Stop| {
+        let x = d.sample(120, 7);
+        let out = lbfgs(d, &x, stop, |_| true).unwrap();
+        let g_mean = out.eval.g_mean(d.dim());
+        (
+            out.reason,
+            out.progress.iter,
+            g_mean,
+            out.progress.rel_error,
+        )
+    };
+    for (name, a, b, c) in [
+        (
+            "L-shape",
+            &l_shape_scaled(1.0) as &dyn Domain,
+            &l_shape_scaled(1e-3) as &dyn Domain,
+            &l_shape_scaled(1e3) as &dyn Domain,
+        ),
+        (
+            "square",
+            &PolygonDomain::new(Polygon::try_square(1.0).unwrap()),
+            &PolygonDomain::new(Polygon::try_square(1e-3).unwrap()),
+            &PolygonDomain::new(Polygon::try_square(1e3).unwrap()),
+        ),
+    ] {
+        let base = run(a, Stop::default());
+        assert_eq!(base.0, StopReason::Gradient, "{name}: {base:?}");
+        assert!(base.1 > 10, "{name}: {base:?}");
+        for (scale, d) in [(1e-3, b), (1e3, c)] {
+            let r = run(d, Stop::default());
+            assert_eq!(
+                (r.0, r.1),
+                (base.0, base.1),
+                "{name} x{scale}: {r:?} vs {base:?}"
+            );
+            assert!(
+                (r.2 - base.2).abs() < 1e-9 * base.2,
+                "{name} x{scale}: {r:?} vs {base:?}"
+            );
+            assert!(
+                (r.3 - base.3).abs() < 1e-7 * base.3,
+                "{name} x{scale}: {r:?} vs {base:?}"
+            );
+        }
+        // the thesis's rule: the small copy stops (much) earlier than the large one
+        let small = run(b, Stop::THESIS);
+        let large = run(c, Stop::THESIS);
+        assert!(small.1 + 10 < large.1, "{name}: {small:?} vs {large:?}");
+    }
 }

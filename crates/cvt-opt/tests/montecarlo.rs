@@ -65,9 +65,9 @@ fn monte_carlo_lowers_the_energy_on_the_square() {
         );
         assert!(o.accepted >= 1);
         assert!(gain > 1e-6, "seed {seed}: {gain:e}");
-        // the result is a CVT too: a local minimum to the local stop rule
-        let g = evaluate(&d, &o.sites).unwrap().grad_norm() / cvt_opt::norm(&o.sites);
-        assert!(g < 1e-10, "{g:e}");
+        // the result is a CVT too: a local minimum to the local (default, dimensionless) rule
+        let g = cvt_opt::grad_scaled(&d, 50, evaluate(&d, &o.sites).unwrap().grad_norm());
+        assert!(g < cvt_opt::SCALED_TOL, "{g:e}");
     }
 }
 

@@ -1,7 +1,7 @@
 //! The schedule of thesis 4.1.2, the subdivision of optimal lattices, and whole hierarchies in
 //! 2D and 3D on generated shapes.
 
-use cvt_opt::{lbfgs, Domain, MeshDomain, PolygonDomain, Stop};
+use cvt_opt::{lbfgs, Domain, GradStop, MeshDomain, PolygonDomain, Stop};
 use hier_cvt::{delaunay_edges, hierarchical, schedule, HierOptions, Start};
 use regularity::Dim;
 use voronoi_clip::clip2::Polygon;
@@ -142,7 +142,7 @@ fn a_ball_hierarchy_in_3d() {
     // a looser stop than the thesis's 1e-10 keeps the test short
     let stop = Stop {
         max_iters: 2000,
-        grad_rel: 1e-7,
+        grad: GradStop::Thesis(1e-7),
         rel_error: None,
     };
     let opts = HierOptions {

@@ -24,7 +24,7 @@ use crate::{
     MeshShape, Progress, SitesFrom,
 };
 use clap::{ArgGroup, Args, ValueEnum};
-use cvt_opt::{CvtError, Domain, MeshDomain, Outcome, PolygonDomain, Stop, StopReason};
+use cvt_opt::{CvtError, Domain, GradStop, MeshDomain, Outcome, PolygonDomain, Stop, StopReason};
 use glam::{DVec2, DVec3};
 use regularity::criteria::{optimal_energy, relative_error, Criteria};
 use serde::Serialize;
@@ -218,7 +218,7 @@ fn hierarchical(
         seed: args.seed,
         coarse: Stop {
             max_iters: stop.max_iters,
-            grad_rel: stop.grad_rel,
+            grad: stop.grad,
             rel_error: None,
         },
         last: stop,
@@ -320,6 +320,7 @@ pub fn optimiser<'a>(method: Method, seed: u64, perturbations: usize) -> Optimis
                 energy: out.eval.energy,
                 grad_norm: gn,
                 grad_rel: cvt_opt::grad_rel(d, &out.sites, gn),
+                grad_scaled: cvt_opt::grad_scaled(d, n, gn),
                 rel_error: relative_error(out.eval.energy, e_m),
                 g_mean: out.eval.g_mean(d.dim()),
                 seconds: last.map_or(0.0, |p: Step| p.seconds),
@@ -493,7 +494,7 @@ fn run(
     let t0 = Instant::now();
     let stop = Stop {
         max_iters: args.iters,
-        grad_rel: GRAD_REL,
+        grad: GradStop::Thesis(GRAD_REL),
         rel_error: args.rel_error,
     };
     let method = value_name(args.method);
