@@ -528,7 +528,7 @@ mod tests {
 
     fn skip() -> bool {
         if let Some(m) = toolchain_missing() {
-            eprintln!("note: CGAL test skipped: {m}");
+            test_skip::skip_or_fail("cgal", &m);
             return true;
         }
         false

@@ -11,6 +11,7 @@ mod bench_implicit;
 mod cgal_mesh3;
 mod ch5_data;
 mod figures;
+mod fuzz;
 mod harness;
 mod measure;
 mod points;
@@ -50,6 +51,8 @@ enum Cmd {
         #[arg(long)]
         only: Vec<String>,
     },
+    /// Fuzz the readers and the clip (`fuzz/`): `cargo xtask fuzz [TARGET] --iters N`.
+    Fuzz(fuzz::FuzzArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -97,6 +100,7 @@ fn main() -> ExitCode {
             quick,
             only,
         } => exit(reproduce::reproduce(&chapter, quick, &only)),
+        Cmd::Fuzz(args) => exit(fuzz::fuzz(&args)),
     }
 }
 

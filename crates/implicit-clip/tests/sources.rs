@@ -26,7 +26,7 @@ fn shared(rel: &str) -> Option<PathBuf> {
     if p.exists() {
         Some(p)
     } else {
-        println!("note: {} is absent; skipping", p.display());
+        test_skip::skip_or_fail("shared", &format!("{} is absent", p.display()));
         None
     }
 }

@@ -108,7 +108,7 @@ fn compare(dir: &std::path::Path, name: &str, v: &[f64], dims: [usize; 3]) -> (u
 #[test]
 fn matches_scikit_image() {
     if !have_skimage() {
-        println!("NOTE: python3 with scikit-image not available; comparison skipped");
+        test_skip::skip_or_fail("skimage", "python3 with scikit-image not available");
         return;
     }
     let dir = std::env::temp_dir().join(format!("mc-skimage-{}", std::process::id()));

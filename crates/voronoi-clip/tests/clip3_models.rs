@@ -10,7 +10,8 @@ use voronoi_clip::{clip, ClipOptions};
 fn models() -> Option<Vec<PathBuf>> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/models");
     if !dir.is_dir() {
-        println!("note: {} not found, real-mesh cases skipped", dir.display());
+        let why = format!("{} not found, real-mesh cases skipped", dir.display());
+        test_skip::skip_or_fail("shared", &why);
         return None;
     }
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)

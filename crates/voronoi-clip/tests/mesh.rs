@@ -1285,7 +1285,7 @@ fn real_mesh_files() -> Option<Vec<PathBuf>> {
 #[test]
 fn real_meshes_load_and_validate() {
     let Some(files) = real_mesh_files() else {
-        eprintln!("note: shared/models not found: real-mesh test skipped");
+        test_skip::skip_or_fail("shared", "shared/models not found: real-mesh test skipped");
         return;
     };
     assert!(files.len() >= 30, "{} files", files.len());
@@ -1335,7 +1335,7 @@ fn real_meshes_load_and_validate() {
 #[test]
 fn real_mesh_inside_and_sampling() {
     let Some(files) = real_mesh_files() else {
-        eprintln!("note: shared/models not found: real-mesh test skipped");
+        test_skip::skip_or_fail("shared", "shared/models not found: real-mesh test skipped");
         return;
     };
     for name in ["bunny-3k.obj", "fertility.obj", "horse.obj"] {

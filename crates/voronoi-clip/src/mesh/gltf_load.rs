@@ -14,7 +14,7 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
         element: element.to_string(),
         message,
     };
-    let doc = gltf::Gltf::from_slice(bytes).map_err(|e| match e {
+    let gltf_error = |e| match e {
         gltf::Error::Deserialize(j) => MeshError::Parse {
             path: path.to_path_buf(),
             line: j.line().max(1),
@@ -22,8 +22,31 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
         },
         gltf::Error::Binary(b) => invalid("GLB container", b.to_string()),
         e => invalid("document", e.to_string()),
-    })?;
-    let gltf::Gltf { document, blob } = doc;
+    };
+    let gltf::Gltf { document, blob } =
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(gltf_error)?;
+    // gltf-json 1.4's validation indexes the accessors by POSITION unchecked (it panics on an
+    // index out of range): check the attributes' indices before validating.
+    let json = document.into_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            if let Some(a) = prim
+                .attributes
+                .values()
+                .find(|a| a.value() >= json.accessors.len())
+            {
+                return Err(invalid(
+                    &format!("mesh {m}, primitive {p}"),
+                    format!(
+                        "attribute accessor {} of {}",
+                        a.value(),
+                        json.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    let document = gltf::Document::from_json(json).map_err(gltf_error)?;
     let buffers = gltf::import_buffers(&document, path.parent(), blob).map_err(|e| {
         let uris: Vec<String> = document
             .buffers()
@@ -334,6 +357,18 @@ pub(crate) fn weld(mesh: TriMesh) -> TriMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Fuzz crash (fuzz/crashes/gltf/): a POSITION accessor out of range made gltf-json's
+    /// validation panic; it is an error naming the primitive.
+    #[test]
+    fn position_accessor_out_of_range_is_an_error() {
+        let json = br#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":3}}]}],"accessors":[]}"#;
+        let e = parse(Path::new("f.gltf"), json).unwrap_err().to_string();
+        assert!(
+            e.contains("mesh 0, primitive 0") && e.contains("accessor 3 of 0"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn weld_merges_equal_positions_in_first_occurrence_order() {

@@ -1,0 +1,97 @@
+//! Fuzz targets: every reader of the workspace and the mesh clip, each a function from bytes
+//! to a [`Verdict`]. The engine (mutation, time limits, corpus, crash files) is
+//! `xtask/src/fuzz.rs`, run by `cargo xtask fuzz [TARGET] --iters N`; see `fuzz/README.md`.
+//!
+//! A target must never panic: a reader returns its typed error for bad input (the verdict then
+//! names the error's kind, a coarse feature the engine uses to keep diverse inputs), and the
+//! clip target checks an oracle and returns [`Verdict::Fail`] when it does not hold.
+
+pub mod clip;
+pub mod readers;
+
+// `vcvt` is a binary crate: its readers are compiled here from their sources.
+#[path = "../../crates/vcvt/src/cells.rs"]
+#[allow(missing_docs)]
+pub mod cells;
+#[path = "../../crates/vcvt/src/io.rs"]
+#[allow(missing_docs)]
+pub mod io;
+
+/// The one item of `vcvt`'s `output` module that `cells.rs` needs (a test checks the copy).
+mod output {
+    /// The header of `vcvt`'s per-cell CSV.
+    pub const CSV_HEADER: &str = "index,volume,cx,cy,cz,boundary,g";
+}
+
+/// What one execution of a target found.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// The target behaved: accepted the input or refused it with a typed error; the string
+    /// is a coarse class of the outcome (the error's message with its numbers blanked).
+    Pass(String),
+    /// An oracle failed: the string says what was seen.
+    Fail(String),
+}
+
+/// One fuzz target.
+#[derive(Clone, Copy, Debug)]
+pub struct Target {
+    /// Its name (`cargo xtask fuzz NAME`, `fuzz/corpus/NAME/`).
+    pub name: &'static str,
+    /// What it exercises.
+    pub about: &'static str,
+    /// One execution.
+    pub run: fn(&[u8]) -> Verdict,
+    /// Tokens the mutator may insert (keywords of the format).
+    pub dict: &'static [&'static str],
+    /// A readable account of an input, written beside a crash (the clip's mesh and sites).
+    pub describe: Option<fn(&[u8]) -> String>,
+}
+
+/// Every target, in the order `cargo xtask fuzz` runs them.
+pub fn targets() -> Vec<Target> {
+    let mut t = readers::targets();
+    t.push(clip::target());
+    t
+}
+
+/// The outcome class of an error message: digits blanked, at most 60 characters.
+pub fn class_of(message: &str) -> String {
+    let mut s = String::new();
+    for c in message.chars() {
+        let c = if c.is_ascii_digit() { '#' } else { c };
+        if !(c == '#' && s.ends_with('#')) {
+            s.push(c);
+        }
+        if s.len() >= 60 {
+            break;
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_header_copy_matches_vcvt() {
+        let src = include_str!("../../crates/vcvt/src/output.rs");
+        let want = format!("pub const CSV_HEADER: &str = {:?};", output::CSV_HEADER);
+        assert!(src.contains(&want), "update fuzz/src/lib.rs: {want}");
+    }
+
+    #[test]
+    fn classes_blank_numbers() {
+        assert_eq!(class_of("f.obj:12: vertex 305"), "f.obj:#: vertex #");
+    }
+
+    #[test]
+    fn names_are_unique() {
+        let t = targets();
+        let mut names: Vec<_> = t.iter().map(|t| t.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), t.len());
+    }
+}
