@@ -55,10 +55,25 @@ pub fn targets() -> Vec<Target> {
     t
 }
 
-/// The outcome class of an error message: digits blanked, at most 60 characters.
+/// The outcome class of an error message: digits and quoted text blanked (`#`, `'_'`), at
+/// most 60 characters.
 pub fn class_of(message: &str) -> String {
     let mut s = String::new();
+    let mut quote = None;
     for c in message.chars() {
+        if let Some(q) = quote {
+            if c == q {
+                quote = None;
+                s.push(q);
+            }
+            continue;
+        }
+        if c == '\'' || c == '"' || c == '`' {
+            quote = Some(c);
+            s.push(c);
+            s.push('_');
+            continue;
+        }
         let c = if c.is_ascii_digit() { '#' } else { c };
         if !(c == '#' && s.ends_with('#')) {
             s.push(c);
@@ -84,6 +99,7 @@ mod tests {
     #[test]
     fn classes_blank_numbers() {
         assert_eq!(class_of("f.obj:12: vertex 305"), "f.obj:#: vertex #");
+        assert_eq!(class_of("bad token 'x1y' at 3"), "bad token '_' at #");
     }
 
     #[test]
