@@ -379,7 +379,20 @@ fn load_domain(
         Domain::Model(f) => root.join("../shared/models").join(f),
         Domain::Anchor(f) => root.join("../shared/anchors").join(f),
     };
-    let (m, report) = mesh::load_validated(&path).map_err(|e| e.to_string())?;
+    let (m, report) = match mesh::load_validated(&path) {
+        // dragon.obj folds through itself in a few places: timed as it is, and said so
+        Err(e @ mesh::MeshError::SelfIntersection { .. }) => {
+            let checks = mesh::Checks {
+                self_intersections: false,
+            };
+            let (m, mut r) = mesh::load_validated_with(&path, checks).map_err(|e| e.to_string())?;
+            r.warnings.push(format!(
+                "{e}: clipped as it is (refused by vcvt --mesh; cells of the signed volume)"
+            ));
+            (m, r)
+        }
+        other => other.map_err(|e| e.to_string())?,
+    };
     for w in &report.warnings {
         eprintln!("  mesh: {w}");
     }

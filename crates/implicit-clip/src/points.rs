@@ -749,14 +749,14 @@ mod tests {
     fn ply_errors_name_the_place() {
         let mut b = binary(true);
         b.truncate(b.len() - 3);
+        // (the declared count no longer fits: said at the header's line, with the count)
         let e = parse_ply(p(), &b).unwrap_err();
-        assert_eq!(
-            e,
-            PointsError::Invalid {
-                path: p().into(),
-                element: "vertex 1".into(),
-                message: "the file ends inside this element (truncated?)".into()
-            }
+        assert!(matches!(e, PointsError::Parse { .. }), "{e}");
+        assert!(
+            e.to_string().contains(
+                "element vertex declares 2 instances, but the body has room for at most 1"
+            ),
+            "{e}"
         );
         let e = parse_ply(
             p(),

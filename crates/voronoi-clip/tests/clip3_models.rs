@@ -4,7 +4,7 @@
 //! outward-oriented, and has the volume of the cell's moments.
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use voronoi_clip::mesh::{load_validated, sample_inside, TriMesh};
+use voronoi_clip::mesh::{load_validated_with, sample_inside, Checks, TriMesh};
 use voronoi_clip::{clip, ClipOptions};
 
 fn models() -> Option<Vec<PathBuf>> {
@@ -25,6 +25,13 @@ fn models() -> Option<Vec<PathBuf>> {
     v.sort();
     Some(v)
 }
+
+/// The checks of the real meshes: all but the self-intersection test (`dragon.obj` and
+/// `horse.obj` fold through themselves in a few places and are refused by `load_validated`;
+/// the clip's volume conservation is still tested on them).
+const CHECKS: Checks = Checks {
+    self_intersections: false,
+};
 
 fn check(name: &str, mesh: &TriMesh, counts: &[usize]) {
     let vol0 = mesh.volume();
@@ -96,7 +103,7 @@ fn real_meshes_conserve_volume() {
         "horse.obj",
     ];
     for p in paths {
-        let (mesh, report) = load_validated(&p).unwrap_or_else(|e| panic!("{e}"));
+        let (mesh, report) = load_validated_with(&p, CHECKS).unwrap_or_else(|e| panic!("{e}"));
         let name = p.file_name().unwrap().to_string_lossy().to_string();
         if name == "horse.obj" {
             assert!(report.flipped, "horse is inward and must be flipped");
@@ -117,7 +124,7 @@ fn real_meshes_conserve_volume() {
 fn real_meshes_conserve_volume_100k() {
     let Some(paths) = models() else { return };
     for p in paths {
-        let (mesh, _) = load_validated(&p).unwrap_or_else(|e| panic!("{e}"));
+        let (mesh, _) = load_validated_with(&p, CHECKS).unwrap_or_else(|e| panic!("{e}"));
         let name = p.file_name().unwrap().to_string_lossy().to_string();
         check(&name, &mesh, &[100_000]);
     }

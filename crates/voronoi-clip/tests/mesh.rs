@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 use voronoi_clip::mesh::{
-    check_self_intersections, load, load_validated, sample_inside, self_intersections, validate,
-    Inside, MeshError, MeshReport, TriMesh,
+    check_self_intersections, load, load_validated, load_validated_with, sample_inside,
+    self_intersections, validate, validate_with, Checks, Inside, MeshError, MeshReport, Origin,
+    TriMesh,
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -40,6 +41,13 @@ impl Drop for TempDir {
 
 fn v(x: f64, y: f64, z: f64) -> DVec3 {
     DVec3::new(x, y, z)
+}
+
+/// The validation's checks without the self-intersection test.
+fn no_si() -> Checks {
+    Checks {
+        self_intersections: false,
+    }
 }
 
 fn ok(mesh: TriMesh) -> (TriMesh, MeshReport) {
@@ -206,7 +214,12 @@ fn open_mesh_names_its_boundary_edges() {
     let mut cube = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
     let [a, b, c] = cube.triangles.remove(7);
     match validate(cube).unwrap_err() {
-        MeshError::OpenBoundary { count, first, .. } => {
+        MeshError::OpenBoundary {
+            count,
+            first,
+            origin,
+            ..
+        } => {
             assert_eq!(count, 3);
             let mut got = first.clone();
             got.sort();
@@ -218,6 +231,7 @@ fn open_mesh_names_its_boundary_edges() {
                 path: None,
                 count,
                 first,
+                origin,
             }
             .to_string();
             assert!(msg.contains("3 boundary edges"), "{msg}");
@@ -305,7 +319,13 @@ fn zero_volume_closed_surfaces_are_errors() {
         vec![[0, 1, 2], [0, 2, 1]],
     )
     .unwrap();
-    assert!(matches!(validate(tri), Err(MeshError::ZeroVolume { .. })));
+    // a doubly covered surface also intersects itself: that is said first
+    let e = validate(tri.clone()).unwrap_err();
+    assert!(matches!(e, MeshError::SelfIntersection { .. }), "{e}");
+    assert!(matches!(
+        validate_with(tri, no_si()),
+        Err(MeshError::ZeroVolume { .. })
+    ));
     let sq = TriMesh::new(
         vec![
             v(0.1, 0.2, 0.3),
@@ -317,7 +337,9 @@ fn zero_volume_closed_surfaces_are_errors() {
         vec![[0, 1, 2], [0, 2, 3], [1, 0, 3], [1, 3, 2]],
     )
     .unwrap();
-    let e = validate(sq).unwrap_err();
+    let e = validate(sq.clone()).unwrap_err();
+    assert!(matches!(e, MeshError::SelfIntersection { .. }), "{e}");
+    let e = validate_with(sq, no_si()).unwrap_err();
     assert!(matches!(e, MeshError::ZeroVolume { .. }), "{e}");
     assert!(e.to_string().contains("no volume"));
 }
@@ -1282,6 +1304,9 @@ fn real_mesh_files() -> Option<Vec<PathBuf>> {
     Some(files)
 }
 
+/// The shared meshes that intersect themselves, with the number of intersecting pairs.
+const SELF_INTERSECTING: [(&str, usize); 2] = [("dragon.obj", 27), ("horse.obj", 4)];
+
 #[test]
 fn real_meshes_load_and_validate() {
     let Some(files) = real_mesh_files() else {
@@ -1298,7 +1323,9 @@ fn real_meshes_load_and_validate() {
         total += secs;
         if name == "stanford-bunny.obj" {
             match result {
-                Err(MeshError::OpenBoundary { count, first, path }) => {
+                Err(MeshError::OpenBoundary {
+                    count, first, path, ..
+                }) => {
                     assert_eq!(count, 223);
                     assert_eq!(first.len(), voronoi_clip::mesh::ERROR_EXAMPLES);
                     assert_eq!(path.as_deref(), Some(f.as_path()));
@@ -1318,6 +1345,20 @@ fn real_meshes_load_and_validate() {
             eprintln!("{name:32} open, as documented ({secs:.3} s)");
             continue;
         }
+        // Two of the thesis's meshes fold through themselves in a few places (exact test):
+        // refused as they are; valid otherwise.
+        let result = match SELF_INTERSECTING.iter().find(|(n, _)| *n == name) {
+            Some(&(_, pairs)) => {
+                match &result {
+                    Err(MeshError::SelfIntersection { pairs: p, .. }) => {
+                        assert_eq!(p.len(), pairs.min(voronoi_clip::mesh::ERROR_EXAMPLES))
+                    }
+                    other => panic!("{name}: expected SelfIntersection, got {other:?}"),
+                }
+                load_validated_with(f, no_si())
+            }
+            None => result,
+        };
         let (m, r) = result.unwrap_or_else(|e| panic!("{e}"));
         assert!(r.volume > 0.0 && m.volume() > 0.0, "{name}");
         assert_eq!(r.flipped, name == "horse.obj", "{name}");
@@ -1342,7 +1383,8 @@ fn real_mesh_inside_and_sampling() {
         let Some(f) = files.iter().find(|f| f.ends_with(name)) else {
             continue;
         };
-        let (m, _) = load_validated(f).unwrap();
+        // (horse.obj intersects itself in 4 pairs of triangles: tested as it is)
+        let (m, _) = load_validated_with(f, no_si()).unwrap();
         let inside = Inside::new(&m);
         let (lo, hi) = m.bbox();
         let mut rng = Rng(99);
@@ -1368,4 +1410,214 @@ fn real_mesh_inside_and_sampling() {
         }
         assert_eq!(k, 100);
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// issue 16: self-intersecting meshes refused for what they are; errors point into the file
+
+/// `fixtures/cube.obj`: 8 `v` lines (2-9) after a comment, then 12 `f` lines (10-21).
+const CUBE_OBJ: &str = include_str!("../../../fixtures/cube.obj");
+
+#[test]
+fn closed_mesh_pushed_through_itself_is_refused_as_self_intersecting() {
+    let dir = TempDir::new("pushed");
+    // vertex 8 (1, 1, 1) pushed through the bottom face: still closed, manifold, oriented
+    let text = CUBE_OBJ.replace("v 1 1 1\n", "v 0.6 0.7 -0.5\n");
+    assert_ne!(text, CUBE_OBJ);
+    let f = dir.file("pushed.obj", &text);
+    let e = load_validated(&f).unwrap_err();
+    let MeshError::SelfIntersection { pairs, origin, .. } = &e else {
+        panic!("expected SelfIntersection, got {e}");
+    };
+    let (mesh, report) = load_validated_with(&f, no_si()).expect("closed topology");
+    assert!(report.volume > 0.0);
+    assert_eq!(
+        pairs,
+        &self_intersections(&mesh, voronoi_clip::mesh::ERROR_EXAMPLES)
+    );
+    let [a, b] = pairs[0];
+    assert_eq!(origin.triangles[..2], [a, b]);
+    // every OBJ face is one triangle here: triangle t is the face at line 10 + t
+    assert_eq!(origin.lines[..2], [10 + a as usize, 10 + b as usize]);
+    let msg = e.to_string();
+    assert!(
+        msg.starts_with(&format!("{}: the surface intersects itself", f.display())),
+        "{msg}"
+    );
+    assert!(
+        msg.contains(&format!(
+            "triangles {a} and {b} intersect (faces at lines {} and {})",
+            10 + a,
+            10 + b
+        )),
+        "{msg}"
+    );
+    assert!(msg.contains("numbered from 0"), "{msg}");
+    // the same with OFF and ASCII PLY lines, and without lines in binary PLY
+    let m = &mesh;
+    let mut off = format!("OFF\n{} {} 0\n", m.vertices.len(), m.triangles.len());
+    let mut ply = format!(
+        "ply\nformat ascii 1.0\nelement vertex {}\nproperty double x\nproperty double y\nproperty double z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+        m.vertices.len(),
+        m.triangles.len()
+    );
+    for p in &m.vertices {
+        off += &format!("{:?} {:?} {:?}\n", p.x, p.y, p.z);
+        ply += &format!("{:?} {:?} {:?}\n", p.x, p.y, p.z);
+    }
+    for [x, y, z] in &m.triangles {
+        off += &format!("3 {x} {y} {z}\n");
+        ply += &format!("3 {x} {y} {z}\n");
+    }
+    let e = load_validated(&dir.file("pushed.off", &off)).unwrap_err();
+    let at = |first: usize| {
+        format!(
+            "(faces at lines {} and {})",
+            first + a as usize,
+            first + b as usize
+        )
+    };
+    assert!(e.to_string().contains(&at(11)), "{e}");
+    let e = load_validated(&dir.file("pushed.ply", &ply)).unwrap_err();
+    assert!(e.to_string().contains(&at(18)), "{e}");
+    let e = check_self_intersections(m).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains(&format!("triangles {a} and {b} intersect")),
+        "{e}"
+    );
+}
+
+#[test]
+fn topology_errors_number_obj_vertices_from_1_and_give_the_face_line() {
+    let dir = TempDir::new("topology");
+    let lines: Vec<&str> = CUBE_OBJ.lines().collect();
+    assert_eq!(lines[20], "f 5 8 7");
+    // open: the last face removed; its neighbours' edges 5-7 (face `f 1 5 7`, line 10), 8-5, 7-8
+    let f = dir.file("open.obj", lines[..20].join("\n"));
+    let e = load_validated(&f).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        matches!(e, MeshError::OpenBoundary { count: 3, .. }),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("between vertices 5-7, 8-5, 7-8 (numbered from 1 as in the file)"),
+        "{msg}"
+    );
+    assert!(msg.contains("the first is in the face at line 10"), "{msg}");
+    // the fields stay 0-based
+    if let MeshError::OpenBoundary { first, origin, .. } = &e {
+        assert_eq!(first[0], [4, 6]);
+        assert_eq!(
+            origin,
+            &Origin {
+                vertex_base: 1,
+                triangles: vec![0, 11, 3][..1]
+                    .iter()
+                    .copied()
+                    .chain(origin.triangles[1..].iter().copied())
+                    .collect(),
+                lines: origin.lines.clone(),
+            }
+        );
+        assert_eq!(origin.lines[0], 10);
+    }
+    // inconsistent: the first face reversed (line 10)
+    let mut flip = lines.clone();
+    flip[9] = "f 1 7 5";
+    let e = load_validated(&dir.file("flip.obj", flip.join("\n"))).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        matches!(e, MeshError::InconsistentOrientation { .. }),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("between vertices 5-1, 1-7, 7-5 (numbered from 1"),
+        "{msg}"
+    );
+    assert!(msg.contains("at line 10"), "{msg}");
+    // non-manifold: a 13th face on edges 1-5, 1-6 and 5-6 (line 22)
+    let mut nm = lines.clone();
+    nm.push("f 1 5 6");
+    let e = load_validated(&dir.file("nm.obj", nm.join("\n"))).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, MeshError::NonManifold { .. }), "{msg}");
+    assert!(
+        msg.contains("between vertices 1-5, 1-6, 5-6 (numbered from 1"),
+        "{msg}"
+    );
+    assert!(msg.contains("at line 10"), "{msg}");
+    // OFF counts from 0, and has lines; a mesh in memory has neither
+    let off = "OFF\n4 3 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 1 2 3\n";
+    let e = load_validated(&dir.file("open.off", off)).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("(0-based); the first is in the face at line"),
+        "{msg}"
+    );
+    let mut open = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+    open.triangles.pop();
+    let msg = validate(open).unwrap_err().to_string();
+    assert!(
+        msg.contains("(0-based); the first is in triangle "),
+        "{msg}"
+    );
+}
+
+#[test]
+fn ply_counts_beyond_the_file_are_reported_as_counts() {
+    let dir = TempDir::new("plycount");
+    for (name, body) in [
+        ("big.ply", cube_ply_binary(false, true)),
+        ("big_ascii.ply", cube_ply_ascii().into_bytes()),
+    ] {
+        let text = String::from_utf8_lossy(&body).into_owned();
+        let at = text.find("element vertex 8\n").unwrap();
+        let mut bytes = body[..at].to_vec();
+        bytes.extend_from_slice(b"element vertex 4000000000\n");
+        bytes.extend_from_slice(&body[at + "element vertex 8\n".len()..]);
+        let f = dir.file(name, &bytes);
+        let e = load(&f).unwrap_err();
+        match &e {
+            MeshError::Parse { line, .. } => assert_eq!(*line, 4, "{e}"),
+            _ => panic!("{name}: expected a Parse error, got {e}"),
+        }
+        let msg = e.to_string();
+        assert!(
+            msg.contains("element vertex declares 4000000000 instances"),
+            "{msg}"
+        );
+        assert!(!msg.contains("coordinate"), "{msg}");
+        // and the reader of vertex properties says the same
+        let e = voronoi_clip::mesh::ply::read_vertex_properties(&f, &bytes, &["x"]).unwrap_err();
+        assert!(e.to_string().contains("4000000000"), "{e}");
+    }
+    // a count that fits is read as before; a later element too large is named
+    let mut ok = cube_ply_ascii();
+    assert!(load(&dir.file("ok.ply", &ok)).is_ok());
+    ok = ok.replace("element face 6\n", "element face 70\n");
+    let e = load(&dir.file("faces.ply", &ok)).unwrap_err();
+    assert!(
+        e.to_string().contains("element face declares 70 instances"),
+        "{e}"
+    );
+}
+
+#[test]
+fn t_junction_closed_by_a_sliver_is_not_a_self_intersection() {
+    // the cube of zero_area_triangles_are_kept_and_reported, and the same with a real fold
+    let mut cube = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+    let [a, b, c] = cube.triangles[0];
+    let m = cube.vertices.len() as u32;
+    cube.vertices
+        .push((cube.vertices[a as usize] + cube.vertices[b as usize]) * 0.5);
+    cube.triangles[0] = [a, m, c];
+    cube.triangles.push([m, b, c]);
+    cube.triangles.push([a, b, m]);
+    assert!(self_intersections(&cube, 10).is_empty());
+    // without the sliver the T-junction's triangles still touch (and the surface is open)
+    let mut open = cube.clone();
+    open.triangles.pop();
+    assert!(!self_intersections(&open, 10).is_empty());
 }

@@ -1,10 +1,11 @@
 //! [`self_intersections`]: exact triangle–triangle intersection tests.
 
-use super::{MeshError, TriMesh, ERROR_EXAMPLES};
+use super::{MeshError, Origin, TriMesh, ERROR_EXAMPLES};
 use geom_predicates::{collinear3, orient2d, orient3d, Sign};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use regularity::bvh::Bvh;
+use std::collections::{HashMap, HashSet};
 
 /// Triangles tested per parallel round (the search stops after the round that reaches `max`).
 const ROUND: usize = 1 << 14;
@@ -14,7 +15,12 @@ const ROUND: usize = 1 << 14;
 /// vertices (by index) count only when they meet beyond the shared part: sharing an edge, when
 /// they are coplanar and on the same side of it (folded onto each other); sharing one vertex,
 /// when they have another point in common; sharing all three (a duplicate triangle), always.
-/// Zero-area triangles are not tested (they bound nothing).
+/// Zero-area triangles are not tested (they bound nothing), and two triangles that both share
+/// an edge (by index) with the same zero-area triangle, or with the same edge-connected group of
+/// them, are not tested against each other: such a sliver closes a T-junction (a vertex on
+/// the other triangle's edge), where the two triangles touch along the sliver's line by
+/// construction. (Their planes both contain that line, so apart from it they can only meet
+/// when coplanar, folded onto each other there: that case is not detected.)
 ///
 /// Candidate pairs come from a bounding-volume hierarchy (boxes that touch), tested in parallel;
 /// the result is deterministic (the `max` smallest pairs in the order `(i, j)`).
@@ -41,6 +47,7 @@ pub fn self_intersections(mesh: &TriMesh, max: usize) -> Vec<[u32; 2]> {
             collinear3(a, b, c)
         })
         .collect();
+    let linked = sliver_links(tris, &degenerate);
     let bvh = Bvh::build(&boxes, [true; 3]);
     let mut out = Vec::new();
     let mut start = 0;
@@ -66,8 +73,12 @@ pub fn self_intersections(mesh: &TriMesh, max: usize) -> Vec<[u32; 2]> {
                             if !(a.cmple(hi).all() && lo.cmple(b).all()) {
                                 continue;
                             }
+                            let pair = (i as u32, j as u32);
+                            if !linked.is_empty() && linked.contains(&pair) {
+                                continue;
+                            }
                             if pair_intersects(tris[i], tris[j], v) {
-                                mine.push([i as u32, j as u32]);
+                                mine.push([pair.0, pair.1]);
                             }
                         }
                     },
@@ -83,6 +94,63 @@ pub fn self_intersections(mesh: &TriMesh, max: usize) -> Vec<[u32; 2]> {
     out
 }
 
+/// The pairs `(i, j)`, `i < j`, of non-degenerate triangles that share an edge (by index)
+/// with the same edge-connected group of `degenerate` triangles (empty without any).
+fn sliver_links(tris: &[[u32; 3]], degenerate: &[bool]) -> HashSet<(u32, u32)> {
+    let mut linked = HashSet::new();
+    if !degenerate.contains(&true) {
+        return linked;
+    }
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let edges = |t: &[u32; 3]| [key(t[0], t[1]), key(t[1], t[2]), key(t[2], t[0])];
+    // the edges of the degenerate triangles, each to its triangles
+    let mut sliver_edges: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    for (d, t) in tris.iter().enumerate().filter(|&(d, _)| degenerate[d]) {
+        for e in edges(t) {
+            sliver_edges.entry(e).or_default().push(d as u32);
+        }
+    }
+    // groups of degenerate triangles sharing edges
+    let mut group: HashMap<u32, u32> = HashMap::new();
+    let mut next = 0u32;
+    for (d, _) in tris.iter().enumerate().filter(|&(d, _)| degenerate[d]) {
+        if group.contains_key(&(d as u32)) {
+            continue;
+        }
+        let mut stack = vec![d as u32];
+        group.insert(d as u32, next);
+        while let Some(x) = stack.pop() {
+            for e in edges(&tris[x as usize]) {
+                for &y in &sliver_edges[&e] {
+                    if group.insert(y, next).is_none() {
+                        stack.push(y);
+                    }
+                }
+            }
+        }
+        next += 1;
+    }
+    // the non-degenerate neighbours of each group
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); next as usize];
+    for (t, tri) in tris.iter().enumerate().filter(|&(t, _)| !degenerate[t]) {
+        for e in edges(tri) {
+            for &d in sliver_edges.get(&e).map_or(&[][..], Vec::as_slice) {
+                around[group[&d] as usize].push(t as u32);
+            }
+        }
+    }
+    for mut near in around {
+        near.sort_unstable();
+        near.dedup();
+        for (k, &a) in near.iter().enumerate() {
+            for &b in &near[k + 1..] {
+                linked.insert((a, b));
+            }
+        }
+    }
+    linked
+}
+
 /// [`self_intersections`] as a check: [`MeshError::SelfIntersection`] with the first
 /// [`ERROR_EXAMPLES`] pairs when the surface intersects itself.
 ///
@@ -93,7 +161,12 @@ pub fn check_self_intersections(mesh: &TriMesh) -> Result<(), MeshError> {
     if pairs.is_empty() {
         Ok(())
     } else {
-        Err(MeshError::SelfIntersection { path: None, pairs })
+        let origin = Origin::of(pairs.iter().flatten().copied().collect());
+        Err(MeshError::SelfIntersection {
+            path: None,
+            pairs,
+            origin,
+        })
     }
 }
 

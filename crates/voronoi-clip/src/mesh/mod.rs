@@ -3,8 +3,8 @@
 //! - [`TriMesh`]: vertices and triangles, with generated test shapes ([`TriMesh::cube`],
 //!   [`TriMesh::icosphere`], [`TriMesh::torus`], [`TriMesh::l_shape`]).
 //! - [`load`]: OBJ, glTF/GLB, OFF and PLY files; [`validate`]: the checks that make a mesh the
-//!   boundary of a volume (closed, manifold, consistently oriented, outward, non-zero volume);
-//!   [`load_validated`] does both.
+//!   boundary of a volume (closed, manifold, consistently oriented, not self-intersecting,
+//!   outward, non-zero volume); [`load_validated`] does both.
 //! - [`ply`]: the PLY reader, also public for the scalar vertex properties of any PLY file
 //!   ([`ply::read_vertex_properties`], [`ply::for_each_vertex`]: e.g. oriented point clouds).
 //! - [`Inside`]: exact point-in-volume queries (ray parity with exact predicates and a symbolic
@@ -27,12 +27,12 @@ mod shapes;
 mod text;
 mod validate;
 
-pub use error::{MeshError, ERROR_EXAMPLES};
+pub use error::{MeshError, Origin, ERROR_EXAMPLES};
 pub use inside::Inside;
 pub use intersect::{check_self_intersections, self_intersections};
 pub use sample::sample_inside;
 pub(crate) use sample::{rejection_sample, unit_f64};
-pub use validate::validate;
+pub use validate::{validate, validate_with, Checks};
 
 use glam::DVec3;
 use std::path::Path;
@@ -171,16 +171,33 @@ impl TriMesh {
 /// The mesh is not validated (see [`validate`], [`load_validated`]); coordinates and indices
 /// are checked. Errors name the file and the line (text) or element (binary).
 pub fn load(path: &Path) -> Result<TriMesh, MeshError> {
+    load_lines(path).map(|read| read.mesh)
+}
+
+/// A mesh as read from its file, with what the validation's messages need to point into it.
+struct Read {
+    mesh: TriMesh,
+    /// The 1-based line of each triangle's face (text formats; empty otherwise).
+    lines: Vec<u32>,
+    /// The file's number of its first vertex (1 for OBJ, else 0).
+    vertex_base: u32,
+}
+
+/// [`load`], keeping the lines of the faces and the file's vertex numbering.
+fn load_lines(path: &Path) -> Result<Read, MeshError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
-    let reader: fn(&Path, &[u8]) -> Result<TriMesh, MeshError> = match ext.as_str() {
+    let no_lines =
+        |path: &Path, bytes: &[u8]| gltf_load::parse(path, bytes).map(|m| (m, Vec::new()));
+    type Reader = fn(&Path, &[u8]) -> Result<(TriMesh, Vec<u32>), MeshError>;
+    let reader: Reader = match ext.as_str() {
         "obj" => obj::parse,
         "off" => off::parse,
         "ply" => ply::parse,
-        "gltf" | "glb" => gltf_load::parse,
+        "gltf" | "glb" => no_lines,
         _ => {
             return Err(MeshError::Unsupported {
                 path: path.to_path_buf(),
@@ -197,17 +214,33 @@ pub fn load(path: &Path) -> Result<TriMesh, MeshError> {
         path: path.to_path_buf(),
         message: error::io_reason(&e),
     })?;
-    let mesh = reader(path, &bytes).map_err(|e| e.in_file(path))?;
+    let (mesh, lines) = reader(path, &bytes).map_err(|e| e.in_file(path))?;
     if mesh.triangles.is_empty() {
         return Err(MeshError::Empty {
             path: Some(path.to_path_buf()),
         });
     }
-    Ok(mesh)
+    Ok(Read {
+        mesh,
+        lines,
+        vertex_base: u32::from(ext == "obj"),
+    })
 }
 
-/// [`load`] then [`validate`]; every error names the file.
+/// [`load`] then [`validate`] (every check, the self-intersection test included). Every
+/// error names the file; the validation's errors number the vertices as the file does (from 1
+/// in OBJ, from 0 in OFF, PLY and glTF) and give the line of an offending face where the
+/// format has lines (OBJ, OFF, ASCII PLY; see [`Origin`]).
 pub fn load_validated(path: &Path) -> Result<(TriMesh, MeshReport), MeshError> {
-    let mesh = load(path)?;
-    validate(mesh).map_err(|e| e.in_file(path))
+    load_validated_with(path, Checks::default())
+}
+
+/// [`load_validated`] with a choice of [`Checks`] (see [`validate_with`]).
+pub fn load_validated_with(
+    path: &Path,
+    checks: Checks,
+) -> Result<(TriMesh, MeshReport), MeshError> {
+    let read = load_lines(path)?;
+    validate_with(read.mesh, checks)
+        .map_err(|e| e.in_file(path).locate(read.vertex_base, &read.lines))
 }

@@ -8,8 +8,9 @@ use super::text::{self, fields, lines, parse_i64, point_fields, show, strip_comm
 use super::{MeshError, TriMesh};
 use std::path::Path;
 
-/// Parses OBJ text (see [`super::load`]).
-pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+/// Parses OBJ text (see [`super::load`]): the mesh and the 1-based line of each triangle's
+/// face.
+pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<(TriMesh, Vec<u32>), MeshError> {
     let err = |line: usize, message: String| MeshError::Parse {
         path: path.to_path_buf(),
         line,
@@ -17,7 +18,8 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
     };
     let mut vertices = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
-    // The line of each triangle, for the deferred check of forward references.
+    // The line of each triangle, for the deferred check of forward references and for the
+    // validation's messages.
     let mut tri_line: Vec<u32> = Vec::new();
     let mut poly: Vec<u32> = Vec::with_capacity(8);
     let mut joined: Vec<u8> = Vec::new();
@@ -120,8 +122,11 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
             ));
         }
     }
-    Ok(TriMesh {
-        vertices,
-        triangles,
-    })
+    Ok((
+        TriMesh {
+            vertices,
+            triangles,
+        },
+        tri_line,
+    ))
 }

@@ -12,8 +12,9 @@ use super::text::{self, fields, lines, parse_i64, point_fields, show, strip_comm
 use super::{MeshError, TriMesh};
 use std::path::Path;
 
-/// Parses OFF text (see [`super::load`]).
-pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+/// Parses OFF text (see [`super::load`]): the mesh and the 1-based line of each triangle's
+/// face.
+pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<(TriMesh, Vec<u32>), MeshError> {
     let err = |line: usize, message: String| MeshError::Parse {
         path: path.to_path_buf(),
         line,
@@ -112,6 +113,7 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
         vertices.push(point_fields(&f).map_err(|m| err(line, m))?);
     }
     let mut triangles = Vec::with_capacity(nf.min(1 << 24) * 2);
+    let mut tri_line: Vec<u32> = Vec::with_capacity(triangles.capacity());
     let mut poly: Vec<u32> = Vec::with_capacity(8);
     for k in 0..nf {
         let Some((line, f)) = next(&mut last_line) else {
@@ -149,6 +151,8 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
             poly.push(i as u32);
         }
         text::fan(&poly, &mut triangles);
+        let l = u32::try_from(line).unwrap_or(u32::MAX);
+        tri_line.resize(triangles.len(), l);
     }
     if let Some((line, f)) = next(&mut last_line) {
         return Err(err(
@@ -159,10 +163,13 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
             ),
         ));
     }
-    Ok(TriMesh {
-        vertices,
-        triangles,
-    })
+    Ok((
+        TriMesh {
+            vertices,
+            triangles,
+        },
+        tri_line,
+    ))
 }
 
 /// Is `prefix` (before `OFF`) one of the 3D variants: optional `ST`, `C`, `N` in this order
@@ -191,9 +198,10 @@ mod tests {
             b"COFF 3 1 0\n0 0 0 1 1 1 1\n1 0 0 1 1 1 1\n0 1 0 1 1 1 1\n3 0 1 2\n",
         )
         .unwrap();
-        assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        assert_eq!(m.0.triangles, vec![[0, 1, 2]]);
+        assert_eq!(m.1, vec![5], "the face's line");
         let m = parse(Path::new("t.off"), b"3 1\n0 0 0\n1 0 0\n0 1 0\n3 0 2 1\n").unwrap();
-        assert_eq!(m.triangles, vec![[0, 2, 1]], "no keyword");
+        assert_eq!(m.0.triangles, vec![[0, 2, 1]], "no keyword");
         assert!(matches!(
             parse(Path::new("t.off"), b"4OFF\n"),
             Err(MeshError::Unsupported { .. })

@@ -393,6 +393,58 @@ impl Header {
         Ok((vi, slots))
     }
 
+    /// The declared counts of the elements `0..=last` must fit in the body `data`: a binary
+    /// instance takes at least the bytes of its scalars and list counts, an ASCII instance one
+    /// line. Else a `Parse` error at the declaration of the first element that does not fit,
+    /// naming its count (so that a huge count is reported as such, not as the garbage read
+    /// where the file ran out).
+    fn check_room(&self, path: &Path, data: &[u8], last: usize) -> Result<(), MeshError> {
+        let ascii = self.format == Format::Ascii;
+        let room = if ascii {
+            data.iter().filter(|&&b| b == b'\n').count() + 1
+        } else {
+            data.len()
+        };
+        let mut used = 0usize;
+        for el in self.elements.iter().take(last.saturating_add(1)) {
+            let each: usize = if ascii {
+                usize::from(!el.props.is_empty())
+            } else {
+                el.props.iter().map(|p| p.list.unwrap_or(p.ty).size()).sum()
+            };
+            if each == 0 {
+                continue;
+            }
+            let left = room - used;
+            match each.checked_mul(el.count) {
+                Some(need) if need <= left => used += need,
+                _ => {
+                    let (unit, what) = if ascii {
+                        ("lines", "one line")
+                    } else {
+                        ("bytes", "bytes")
+                    };
+                    let each_text = if ascii {
+                        what.to_string()
+                    } else {
+                        format!("at least {each} {what}")
+                    };
+                    return Err(perr(
+                        path,
+                        el.line,
+                        format!(
+                            "element {} declares {} instances, but the body has room for at most {} ({left} {unit} left, {each_text} each): a wrong count or a truncated file",
+                            show(&el.name),
+                            el.count,
+                            left / each
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Reads the body: every instance of the elements `0..=last`, property by property.
     /// `visit(element, instance, event)` sees the values of the elements in `interested` (the
     /// others are read and dropped, or skipped in bulk when binary with a fixed size); its
@@ -408,6 +460,7 @@ impl Header {
         let format = self.format;
         let header_lines = self.lines;
         let data = &bytes[self.body_start..];
+        self.check_room(path, data, last)?;
         let mut body = match format {
             Format::Ascii => Body::Ascii {
                 lines: Box::new(lines(data).map(move |(n, l)| (n + header_lines, l))),
@@ -505,7 +558,7 @@ impl Header {
                     }
                     rec.finish()?;
                     if seen {
-                        visit(ei, index, Event::End)?;
+                        visit(ei, index, Event::End(line))?;
                     }
                     Ok(())
                 })();
@@ -526,8 +579,8 @@ enum Event {
     List(usize, usize),
     /// An item of list property `k`.
     Item(usize, Val),
-    /// The instance is complete.
-    End,
+    /// The instance is complete; its 1-based line in an ASCII body (`None`: binary).
+    End(Option<usize>),
 }
 
 /// Scalar properties of the `vertex` element of a PLY file, as read by
@@ -624,13 +677,14 @@ pub fn for_each_vertex(
             Ok(())
         }
         Event::List(..) | Event::Item(..) => Ok(()),
-        Event::End => each(index, &row),
+        Event::End(_) => each(index, &row),
     })?;
     Ok(header.elements[vi].count)
 }
 
-/// Parses a PLY file into a mesh (see [`super::load`]).
-pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
+/// Parses a PLY file into a mesh (see [`super::load`]): the mesh and, for an ASCII body, the
+/// 1-based line of each triangle's face (empty for a binary body).
+pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<(TriMesh, Vec<u32>), MeshError> {
     let header = Header::parse(path, bytes)?;
     let (vi, slots) = header.vertex_slots(path, &["x", "y", "z"])?;
     let elements = &header.elements;
@@ -670,6 +724,8 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
 
     let mut vertices: Vec<DVec3> = Vec::with_capacity(nv.min(1 << 24));
     let mut triangles: Vec<[u32; 3]> = Vec::new();
+    // The line of each triangle's face (ASCII only; stays empty for a binary body).
+    let mut tri_line: Vec<u32> = Vec::new();
     let mut poly: Vec<u32> = Vec::with_capacity(8);
     let mut in_face = false;
     let mut p = [0.0f64; 3];
@@ -683,7 +739,7 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
                         p[axis] = v.as_f64();
                     }
                 }
-                Event::End => vertices.push(text::point(p[0], p[1], p[2])?),
+                Event::End(_) => vertices.push(text::point(p[0], p[1], p[2])?),
                 Event::List(..) | Event::Item(..) => {}
             }
         }
@@ -708,8 +764,11 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
                     }
                     poly.push(i as u32);
                 }
-                Event::End if in_face => {
+                Event::End(line) if in_face => {
                     text::fan(&poly, &mut triangles);
+                    if let Some(l) = line {
+                        tri_line.resize(triangles.len(), u32::try_from(l).unwrap_or(u32::MAX));
+                    }
                     in_face = false;
                 }
                 _ => {}
@@ -717,10 +776,13 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
         }
         Ok(())
     })?;
-    Ok(TriMesh {
-        vertices,
-        triangles,
-    })
+    Ok((
+        TriMesh {
+            vertices,
+            triangles,
+        },
+        tri_line,
+    ))
 }
 
 #[cfg(test)]
@@ -748,9 +810,10 @@ mod tests {
     #[test]
     fn crlf_header_and_vertex_index_name() {
         let text = b"ply\r\nformat ascii 1.0\r\nelement vertex 3\r\nproperty int x\r\nproperty int y\r\nproperty int z\r\nelement face 1\r\nproperty list uchar uint vertex_index\r\nend_header\r\n0 0 0\r\n1 0 0\r\n0 1 0\r\n3 0 1 2\r\n";
-        let m = parse(Path::new("t.ply"), text).unwrap();
+        let (m, lines) = parse(Path::new("t.ply"), text).unwrap();
         assert_eq!(m.vertices[1], DVec3::X);
         assert_eq!(m.triangles, vec![[0, 1, 2]]);
+        assert_eq!(lines, vec![13], "the face's line");
     }
 
     const NORMALS: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
@@ -864,20 +927,21 @@ mod tests {
         let mut b = binary(false);
         b.truncate(b.len() - 3);
         let e = read_vertex_properties(path, &b, &NORMALS).unwrap_err();
-        assert_eq!(
-            e,
-            MeshError::Invalid {
-                path: path.into(),
-                element: "vertex 1".into(),
-                message: "the file ends inside this element (truncated?)".into()
-            }
+        assert!(matches!(e, MeshError::Parse { line: 5, .. }), "{e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains(
+                "element vertex declares 2 instances, but the body has room for at most 1"
+            ) && msg.contains("truncated"),
+            "{msg}"
         );
         // a truncated fixed-size element skipped in bulk
         let text = b"ply\nformat binary_little_endian 1.0\nelement junk 3\nproperty int a\n\
             element vertex 1\nproperty float x\nend_header\n\x01\x00\x00\x00\x02\x00";
         let e = read_vertex_properties(path, text, &["x"]).unwrap_err();
+        assert!(matches!(&e, MeshError::Parse { line: 3, .. }), "{e}");
         assert!(
-            matches!(&e, MeshError::Invalid { element, .. } if element == "junk 1"),
+            e.to_string().contains("element junk declares 3 instances"),
             "{e}"
         );
         // the callback's error, located

@@ -1,9 +1,33 @@
 //! [`validate`]: is the mesh the boundary of a volume?
 
-use super::{MeshError, MeshReport, TriMesh, ERROR_EXAMPLES};
+use super::{check_self_intersections, MeshError, MeshReport, Origin, TriMesh, ERROR_EXAMPLES};
 use rayon::prelude::*;
 
-/// Checks that `mesh` bounds a volume and returns it cleaned, with a report.
+/// The checks of [`validate_with`] that a caller may turn off (all on by default).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Checks {
+    /// Refuse a surface that intersects itself ([`MeshError::SelfIntersection`], decided by
+    /// exact predicates over a bounding-volume hierarchy, [`super::self_intersections`]).
+    /// Turn it off only where the surface need not be embedded: the generalized winding
+    /// number of a self-intersecting surface still defines an inside (`vcvt --sdf-mesh`).
+    pub self_intersections: bool,
+}
+
+impl Default for Checks {
+    fn default() -> Self {
+        Checks {
+            self_intersections: true,
+        }
+    }
+}
+
+/// [`validate_with`] and all its checks (the self-intersection test included).
+pub fn validate(mesh: TriMesh) -> Result<(TriMesh, MeshReport), MeshError> {
+    validate_with(mesh, Checks::default())
+}
+
+/// Checks that `mesh` bounds a volume and returns it cleaned, with a report ([`validate`]
+/// runs every check).
 ///
 /// In order:
 /// 1. indices in range and coordinates admissible (as [`TriMesh::new`]); no triangles is
@@ -13,19 +37,24 @@ use rayon::prelude::*;
 /// 3. every edge must be used by exactly two triangles, in opposite directions:
 ///    [`MeshError::OpenBoundary`] (an edge used once), else [`MeshError::NonManifold`] (more
 ///    than twice), else [`MeshError::InconsistentOrientation`] (twice in the same direction),
-///    each with the number of such edges and the first few (vertex indices of the input);
-/// 4. the signed volume: negative, all triangles are reversed (`flipped`, warning
+///    each with the number of such edges and the first few (vertex indices of the input) and
+///    a triangle of each ([`Origin`]);
+/// 4. with [`Checks::self_intersections`]: no two triangles may intersect
+///    ([`MeshError::SelfIntersection`] with the first pairs). It comes before the volume, so
+///    that a closed surface pushed through itself is refused for what it is;
+/// 5. the signed volume: negative, all triangles are reversed (`flipped`, warning
 ///    `"inward orientation: flipped"`); zero within rounding (below `1e-12` of the sum of the
 ///    absolute cone volumes, or `1e-14` of the bounding-box diagonal cubed) is
 ///    [`MeshError::ZeroVolume`];
-/// 5. edge-connected components are counted (several are fine; one with negative volume, an
+/// 6. edge-connected components are counted (several are fine; one with negative volume, an
 ///    inner shell, gets a warning);
-/// 6. vertices used by no triangle are dropped and the rest renumbered in order (a warning
+/// 7. vertices used by no triangle are dropped and the rest renumbered in order (a warning
 ///    with the count; not an error).
 ///
 /// The triangles keep their order (and, unless flipped, their corner order). Runs in
-/// `O(T log T)` (a parallel sort of the edge keys).
-pub fn validate(mesh: TriMesh) -> Result<(TriMesh, MeshReport), MeshError> {
+/// `O(T log T)` (a parallel sort of the edge keys; the self-intersection test is a parallel
+/// BVH search, see `docs/decisions/0004-mesh-input.md` for its cost).
+pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshReport), MeshError> {
     let TriMesh {
         vertices,
         triangles,
@@ -92,16 +121,11 @@ pub fn validate(mesh: TriMesh) -> Result<(TriMesh, MeshReport), MeshError> {
             [a, b]
         }
     };
-    let mut open = (0usize, Vec::new());
-    let mut nonmanifold = (0usize, Vec::new());
-    let mut inconsistent = (0usize, Vec::new());
+    let mut open = Offenders::default();
+    let mut nonmanifold = Offenders::default();
+    let mut inconsistent = Offenders::default();
     let mut uf = UnionFind::new(mesh.triangles.len());
-    let note = |list: &mut (usize, Vec<[u32; 2]>), e: [u32; 2]| {
-        list.0 += 1;
-        if list.1.len() < ERROR_EXAMPLES {
-            list.1.push(e);
-        }
-    };
+    let tri = |payload: u64| (payload >> 1) as u32;
     let mut i = 0;
     while i < edges.len() {
         let key = edges[i].0;
@@ -110,42 +134,50 @@ pub fn validate(mesh: TriMesh) -> Result<(TriMesh, MeshReport), MeshError> {
             j += 1;
         }
         match j - i {
-            1 => note(&mut open, directed(key, edges[i].1)),
+            1 => open.note(directed(key, edges[i].1), tri(edges[i].1)),
             2 => {
                 let (p, q) = (edges[i].1, edges[i + 1].1);
                 if (p & 1) == (q & 1) {
-                    note(&mut inconsistent, directed(key, p));
+                    inconsistent.note(directed(key, p), tri(p));
                 }
-                uf.union((p >> 1) as u32, (q >> 1) as u32);
+                uf.union(tri(p), tri(q));
             }
-            _ => note(&mut nonmanifold, split(key)),
+            _ => nonmanifold.note(split(key), tri(edges[i].1)),
         }
         i = j;
     }
     drop(edges);
-    if open.0 > 0 {
+    if open.count > 0 {
         return Err(MeshError::OpenBoundary {
             path: None,
-            count: open.0,
-            first: open.1,
+            count: open.count,
+            first: open.edges,
+            origin: Origin::of(open.triangles),
         });
     }
-    if nonmanifold.0 > 0 {
+    if nonmanifold.count > 0 {
         return Err(MeshError::NonManifold {
             path: None,
-            count: nonmanifold.0,
-            first: nonmanifold.1,
+            count: nonmanifold.count,
+            first: nonmanifold.edges,
+            origin: Origin::of(nonmanifold.triangles),
         });
     }
-    if inconsistent.0 > 0 {
+    if inconsistent.count > 0 {
         return Err(MeshError::InconsistentOrientation {
             path: None,
-            count: inconsistent.0,
-            first: inconsistent.1,
+            count: inconsistent.count,
+            first: inconsistent.edges,
+            origin: Origin::of(inconsistent.triangles),
         });
     }
 
-    // 4. + 5. volume, orientation, components
+    // 4. self-intersections
+    if checks.self_intersections {
+        check_self_intersections(&mesh)?;
+    }
+
+    // 5. + 6. volume, orientation, components
     let (lo, hi) = mesh.bbox();
     let centre = (lo + hi) * 0.5;
     let cones: Vec<f64> = mesh
@@ -198,7 +230,7 @@ pub fn validate(mesh: TriMesh) -> Result<(TriMesh, MeshReport), MeshError> {
         }
     }
 
-    // 6. unreferenced vertices
+    // 7. unreferenced vertices
     let mut new_index = vec![u32::MAX; mesh.vertices.len()];
     for t in &mesh.triangles {
         for &i in t {
@@ -230,6 +262,25 @@ pub fn validate(mesh: TriMesh) -> Result<(TriMesh, MeshReport), MeshError> {
         ));
     }
     Ok((mesh, report))
+}
+
+/// The offending edges of one kind: how many, and the first few with a triangle of each.
+#[derive(Default)]
+struct Offenders {
+    count: usize,
+    edges: Vec<[u32; 2]>,
+    triangles: Vec<u32>,
+}
+
+impl Offenders {
+    /// Counts the edge `e` of triangle `t`, keeping the first [`ERROR_EXAMPLES`].
+    fn note(&mut self, e: [u32; 2], t: u32) {
+        self.count += 1;
+        if self.edges.len() < ERROR_EXAMPLES {
+            self.edges.push(e);
+            self.triangles.push(t);
+        }
+    }
 }
 
 /// Disjoint sets over `0..n` (union by size, path halving).
