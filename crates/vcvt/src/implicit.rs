@@ -14,10 +14,12 @@
 //! bounding box's diagonal), `--features` (the sharp-feature points of an analytic shape, about
 //! one cell size apart, thesis 5.2.2.3).
 
+use crate::mesh_input::load_mesh_with;
 use crate::output::CellRow;
-use crate::{load_mesh, ClipOutputs, ClipSummary, Failure, Log, Progress, SitesFrom};
+use crate::{ClipOutputs, ClipSummary, Failure, Log, Progress, SitesFrom};
 use clap::{Args, ValueEnum};
 use glam::DVec3;
+use implicit_clip::spec::SPEC_CHARS;
 use implicit_clip::{
     clip_implicit, AnalyticShape, ClipError, ClipOptions, Implicit, ImplicitClip, Method,
     RootFinder,
@@ -25,6 +27,7 @@ use implicit_clip::{
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
+use voronoi_clip::mesh::Checks;
 
 /// The implicit-shape arguments shared by `sample`, `clip` and `cvt`.
 #[derive(Args, Debug, Clone)]
@@ -141,10 +144,10 @@ pub fn load(
         }
     }
     if let Some(spec) = &args.implicit {
-        let shape: Arc<dyn AnalyticShape> = Arc::from(
-            implicit_clip::parse(spec)
-                .map_err(|e| Failure::Input(format!("--implicit {spec:?}: {e}")))?,
-        );
+        let shape: Arc<dyn AnalyticShape> = Arc::from(implicit_clip::parse(spec).map_err(|e| {
+            let shown = implicit_clip::spec::excerpt(spec, e.column, SPEC_CHARS);
+            Failure::Input(format!("--implicit {shown:?}: {e}"))
+        })?);
         let as_implicit: Arc<dyn Implicit> = Arc::new(Analytic(shape.clone()));
         return Ok(Some(ImplicitShape {
             shape: as_implicit,
@@ -153,7 +156,11 @@ pub fn load(
         }));
     }
     if let Some(path) = &args.sdf_mesh {
-        let (mesh, _) = load_mesh(path, progress, log)?;
+        // The winding number defines an inside also for a self-intersecting surface.
+        let checks = Checks {
+            self_intersections: false,
+        };
+        let (mesh, _) = load_mesh_with(path, checks, progress, log)?;
         progress.phase(format!(
             "building the signed distance of {}",
             path.display()

@@ -113,6 +113,7 @@ mod cells;
 mod cvt;
 mod implicit;
 mod io;
+mod mesh_input;
 mod output;
 
 use clap::{ArgGroup, Args, Parser, Subcommand};
@@ -555,34 +556,14 @@ fn one_shape() -> Failure {
     )
 }
 
-/// Loads and validates a closed triangle mesh (`--mesh`; an inward mesh is flipped), showing
-/// the phase and logging its size and the validation's warnings. Errors name the file (bad
-/// input).
+/// Loads and validates a closed triangle mesh (`--mesh`; an inward mesh is flipped; a
+/// self-intersecting one is refused): [`mesh_input::load_mesh_with`] with every check.
 fn load_mesh(
     path: &Path,
     progress: &Progress,
     log: &Log,
 ) -> Result<(TriMesh, MeshReport), Failure> {
-    progress.phase(format!("loading {}", path.display()));
-    let t_load = Instant::now();
-    let (mesh, report) =
-        voronoi_clip::mesh::load_validated(path).map_err(|e| Failure::Input(e.to_string()))?;
-    progress.suspend(|| {
-        log.info(&format!(
-            "read {}: {} vertices, {} triangles, {} component{}, volume {:e} in {:.3} s",
-            path.display(),
-            mesh.vertices.len(),
-            mesh.triangles.len(),
-            report.components,
-            if report.components == 1 { "" } else { "s" },
-            report.volume,
-            t_load.elapsed().as_secs_f64()
-        ))
-    });
-    for w in &report.warnings {
-        progress.suspend(|| log.warn(&format!("{}: {w}", path.display())));
-    }
-    Ok((mesh, report))
+    mesh_input::load_mesh_with(path, Default::default(), progress, log)
 }
 
 /// Loads a polygon file (`--polygon`), showing the phase and logging its size. Errors name
@@ -1149,6 +1130,8 @@ fn regularity_dim(args: &RegularityArgs, cz: cells::Cz, log: &Log) -> Result<Dim
             log.warn(&format!(
                 "{file}:{line}: cz = {value:?} is not 0, but --dim 2 treats the cells as 2D"
             ));
+    mesh_input::check_cells(&clipped.cells, shape.volume)
+        .map_err(|m| Failure::Input(format!("{}: {m}", shape.path.display())))?;
         }
         return Ok(dim);
     }

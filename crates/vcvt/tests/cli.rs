@@ -2044,3 +2044,147 @@ fn sdf_mesh_and_points_shapes() {
     let e = stderr(&o);
     assert!(e.contains("bad.xyz") && e.contains('2'), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------------
+// issue 16: self-intersecting meshes, where mesh errors point, long input in messages
+
+/// `fixtures/cube.obj`: 8 `v` lines (2-9) after a comment, then 12 `f` lines (10-21).
+const FIXTURE_CUBE: &str = include_str!("../../../fixtures/cube.obj");
+
+/// `n^3` sites on a grid inside the unit cube.
+fn grid_sites(n: usize) -> String {
+    let mut s = String::new();
+    for i in 0..n * n * n {
+        let c = |k: usize| (k as f64 + 0.5) / n as f64 * 0.9 + 0.05;
+        s += &format!("{} {} {}\n", c(i % n), c(i / n % n), c(i / n / n));
+    }
+    s
+}
+
+#[test]
+fn self_intersecting_mesh_is_refused_naming_two_triangles_and_the_route() {
+    let dir = TempDir::new("self-intersecting");
+    // vertex 8 (1, 1, 1) pushed through the bottom face: closed, manifold, oriented
+    let pushed = dir.file(
+        "pushed.obj",
+        &FIXTURE_CUBE.replace("v 1 1 1\n", "v 0.6 0.7 -0.5\n"),
+    );
+    let one = dir.file("one.xyz", "0.5 0.5 0.5\n");
+    let two = dir.file("two.xyz", "0.3 0.5 0.5\n0.7 0.5 0.5\n");
+    let many = dir.file("many.xyz", &grid_sites(4));
+    let out = dir.0.join("cells.csv");
+    let p = s(&pushed);
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["clip", "--mesh", p, "--sites", s(&one), "--out", s(&out)],
+        vec!["clip", "--mesh", p, "--sites", s(&two), "--out", s(&out)],
+        vec!["clip", "--mesh", p, "--sites", s(&many), "--out", s(&out)],
+        vec!["cvt", "--mesh", p, "--sites", "2", "--out", s(&out)],
+        vec!["sample", "--mesh", p, "--n", "5"],
+    ];
+    for args in &runs {
+        let o = vcvt(args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(stdout(&o).is_empty(), "{args:?}");
+        assert!(!out.exists(), "{args:?}: no cells written");
+        for w in [
+            "pushed.obj: the surface intersects itself: triangles 3 and 9 intersect (faces at lines 13 and 19)",
+            "numbered from 0",
+            "--sdf-mesh FILE",
+        ] {
+            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+        }
+        assert!(!err.contains("closed"), "{args:?}: {err}");
+    }
+    // the route it names: the winding number of the same file
+    let o = vcvt(&["clip", "--sdf-mesh", p, "--sites", s(&many), "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(json(&o)["volume"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn mesh_topology_errors_count_obj_vertices_from_1_and_give_the_line() {
+    let dir = TempDir::new("topology-lines");
+    let lines: Vec<&str> = FIXTURE_CUBE.lines().collect();
+    let open = dir.file("open.obj", &lines[..20].join("\n"));
+    let mut flip = lines.clone();
+    flip[9] = "f 1 7 5";
+    let flip = dir.file("flip.obj", &flip.join("\n"));
+    let mut nm = lines.clone();
+    nm.push("f 1 5 6");
+    let nm = dir.file("nm.obj", &nm.join("\n"));
+    for (path, words) in [
+        (
+            &open,
+            [
+                "not closed",
+                "between vertices 5-7, 8-5, 7-8 (numbered from 1 as in the file)",
+            ],
+        ),
+        (
+            &flip,
+            [
+                "inconsistent orientation",
+                "between vertices 5-1, 1-7, 7-5 (numbered from 1",
+            ],
+        ),
+        (
+            &nm,
+            [
+                "non-manifold",
+                "between vertices 1-5, 1-6, 5-6 (numbered from 1",
+            ],
+        ),
+    ] {
+        let o = vcvt(&["sample", "--mesh", s(path), "--n", "5"]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        for w in words.iter().chain(&["the first is in the face at line 10"]) {
+            assert!(err.contains(w), "{w:?} not in {err}");
+        }
+    }
+}
+
+#[test]
+fn ply_count_beyond_the_file_is_reported_as_the_count() {
+    let dir = TempDir::new("ply-count");
+    let mut b = b"ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nelement face 12\nproperty list uchar int vertex_indices\nend_header\n".to_vec();
+    let corners: Vec<[f32; 3]> = (0..8)
+        .map(|k| [(k & 1) as f32, (k >> 1 & 1) as f32, (k >> 2 & 1) as f32])
+        .collect();
+    for c in &corners {
+        for x in c {
+            b.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    for f in FIXTURE_CUBE.lines().filter(|l| l.starts_with("f ")) {
+        b.push(3);
+        for i in f[2..].split(' ') {
+            b.extend_from_slice(&(i.parse::<i32>().unwrap() - 1).to_le_bytes());
+        }
+    }
+    let path = dir.0.join("count.ply");
+    std::fs::write(&path, &b).unwrap();
+    let o = vcvt(&["sample", "--mesh", s(&path), "--n", "5"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("count.ply:3: element vertex declares 4000000000 instances, but the body has room for at most"),
+        "{err}"
+    );
+    assert!(!err.contains("coordinate"), "{err}");
+}
+
+#[test]
+fn a_long_implicit_spec_is_shortened_in_the_message() {
+    let spec = format!("sphere({})", vec!["1"; 7000].join(","));
+    let o = vcvt(&["sample", "--implicit", &spec, "--n", "5"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{}", &err[..err.len().min(300)]);
+    assert!(err.len() < 400, "{} bytes: {}", err.len(), &err[..300]);
+    assert!(
+        err.contains(&format!("... ({} characters)", spec.len())),
+        "{err}"
+    );
+    assert!(err.contains("sphere takes 1 arguments, got 7000"), "{err}");
+}
