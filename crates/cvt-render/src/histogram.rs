@@ -4,8 +4,11 @@
 //! encoded by `png`: one bar per fixed bin of [`Histogram::fixed`], coloured by the G of the
 //! bin's centre through the workspace's colour map ([`ColorScale::for_dim`]: blue is regular,
 //! red far from it); axes "G" and "cells"; a solid vertical line at the optimum `G_m` and a
-//! dashed one at Gmean (when inside the range); the counts below and above the range written
-//! in the bottom corners; the title gives the counts and the criteria. The text is DejaVu Sans,
+//! dashed one at Gmean (when inside the range); the cells below and above the range as bars
+//! of their own, past a gap at either end of the axis and labelled `< lo` / `≥ hi` with their
+//! counts (so that no cell is dropped from the picture: random sites put about 29 % of their
+//! 3D cells above the fixed range), their counts also written in the bottom corners; the
+//! title gives the counts and the criteria. The text is DejaVu Sans,
 //! compiled in (crate `dejavu`): no font is looked up on the system.
 
 use plotters::backend::RGBPixel;
@@ -104,8 +107,19 @@ fn draw(plot: &HistogramPlot<'_>, rgb: &mut [u8]) -> Result<(), Box<dyn std::err
     };
     root.draw_text(&line3, &small, (WIDTH as i32 / 2, 60))?;
 
-    let top = h.counts.iter().copied().max().unwrap_or(0).max(1);
+    let top = h
+        .counts
+        .iter()
+        .chain([&h.below, &h.above])
+        .copied()
+        .max()
+        .unwrap_or(0)
+        .max(1);
     let y_top = (top as f64 * 1.15).ceil() as u64;
+    // the overflow bars: two bin widths past each end of the range that has some
+    let w = h.bin_width();
+    let x_lo = if h.below > 0 { h.lo - 3.0 * w } else { h.lo };
+    let x_hi = if h.above > 0 { h.hi + 3.0 * w } else { h.hi };
     let mut chart = ChartBuilder::on(&root)
         .margin_top(86)
         .margin_left(12)
@@ -113,7 +127,7 @@ fn draw(plot: &HistogramPlot<'_>, rgb: &mut [u8]) -> Result<(), Box<dyn std::err
         .margin_bottom(8)
         .x_label_area_size(48)
         .y_label_area_size(72)
-        .build_cartesian_2d(h.lo..h.hi, 0u64..y_top)?;
+        .build_cartesian_2d(x_lo..x_hi, 0u64..y_top)?;
     let g_label = |x: &f64| format!("{x:.4}");
     let y_label = |y: &u64| y.to_string();
     chart
@@ -147,6 +161,36 @@ fn draw(plot: &HistogramPlot<'_>, rgb: &mut [u8]) -> Result<(), Box<dyn std::err
             BLACK.mix(0.45).stroke_width(1),
         )
     }))?;
+
+    // The cells outside the range: one bar each side, coloured as its end of the scale.
+    let overflow = [
+        (
+            h.below,
+            h.lo - 2.5 * w,
+            h.lo - 0.5 * w,
+            h.lo,
+            format!("< {:.4}", h.lo),
+        ),
+        (
+            h.above,
+            h.hi + 0.5 * w,
+            h.hi + 2.5 * w,
+            h.hi,
+            format!("\u{2265} {:.4}", h.hi),
+        ),
+    ];
+    let bar_label = TextStyle::from((FONT, 14)).pos(Pos::new(HPos::Center, VPos::Bottom));
+    for (c, a, b, g, text) in overflow.into_iter().filter(|o| o.0 > 0) {
+        let [r, gr, bl] = scale.color(g);
+        chart.draw_series([
+            Rectangle::new([(a, 0), (b, c)], RGBColor(r, gr, bl).filled()),
+            Rectangle::new([(a, 0), (b, c)], BLACK.mix(0.45).stroke_width(1)),
+        ])?;
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((0.5 * (a + b), c))
+                + Text::new(format!("{text}: {c}"), (0, -3), bar_label.clone()),
+        ))?;
+    }
 
     // G_m (solid) and Gmean (dashed, when in range).
     let label = TextStyle::from((FONT, 15)).pos(Pos::new(HPos::Left, VPos::Top));
@@ -262,6 +306,38 @@ mod tests {
             .filter(|&(x, y)| pixel(&rgb, x, y).iter().all(|&v| v < 100))
             .count();
         assert!(dark_in_title > 200, "{dark_in_title}");
+    }
+
+    /// Cells above the fixed range are drawn as a bar of their own (not only counted in a
+    /// corner): 30 cells in bin 2 and 90 above the range give a bar three times the other.
+    #[test]
+    fn cells_above_the_range_get_a_bar() {
+        let dim = Dim::Three;
+        let hist = Histogram::fixed(dim);
+        let scale = ColorScale::for_dim(dim);
+        let (a2, b2) = hist.bin(2);
+        let mut gs = vec![0.5 * (a2 + b2); 30];
+        gs.extend(vec![0.2; 90]);
+        let hist = hist.filled(&gs);
+        assert_eq!(hist.above, 90);
+        let c = Criteria::of(&gs, dim).unwrap();
+        let plot = HistogramPlot {
+            hist: &hist,
+            dim,
+            cells: gs.len(),
+            empty_cells: 0,
+            boundary_cells: 0,
+            all: Some(&c),
+            interior: None,
+        };
+        let rgb = render(&plot).unwrap();
+        let (nb, nr) = (
+            count(&rgb, scale.color(0.5 * (a2 + b2))),
+            count(&rgb, scale.color(hist.hi)),
+        );
+        // the overflow bar is two bins wide and three times as tall: about 6 times the area
+        let ratio = nr as f64 / nb as f64;
+        assert!(nb > 200 && (ratio - 6.0).abs() < 1.0, "{nb} {nr} {ratio}");
     }
 
     #[test]

@@ -107,16 +107,16 @@ impl Criteria {
         }
         v.sort_unstable_by(f64::total_cmp);
         let n = v.len();
-        let mean = v.iter().copied().collect::<CompensatedSum>().value() / n as f64;
+        let mut mean = v.iter().copied().collect::<CompensatedSum>().value() / n as f64;
+        if !mean.is_finite() {
+            // the sum overflowed (G near f64::MAX): the mean of the values divided first
+            mean = v
+                .iter()
+                .map(|g| g / n as f64)
+                .collect::<CompensatedSum>()
+                .value();
+        }
         let gm = dim.g_optimal();
-        let rmse = v
-            .iter()
-            .map(|g| (g - gm) * (g - gm))
-            .collect::<CompensatedSum>();
-        let var = v
-            .iter()
-            .map(|g| (g - mean) * (g - mean))
-            .collect::<CompensatedSum>();
         let median = if n % 2 == 1 {
             v[n / 2]
         } else {
@@ -129,11 +129,37 @@ impl Criteria {
             g_min: v[0],
             g_mean: mean,
             g_median: median,
-            g_rmse: (rmse.value() / n as f64).sqrt(),
-            g_std: (var.value() / n as f64).sqrt(),
+            g_rmse: rms_about(&v, gm),
+            g_std: rms_about(&v, mean),
             g_optimal: gm,
         })
     }
+}
+
+/// `sqrt(1/n Σ (v_i - c)^2)`; for values whose squares overflow (G near `f64::MAX` in a
+/// corrupt file), the same with every difference divided by the largest first, so that a
+/// finite set of values always has a finite spread.
+fn rms_about(v: &[f64], c: f64) -> f64 {
+    let n = v.len() as f64;
+    let plain = v
+        .iter()
+        .map(|g| (g - c) * (g - c))
+        .collect::<CompensatedSum>()
+        .value();
+    let r = (plain / n).sqrt();
+    if r.is_finite() {
+        return r;
+    }
+    let s = v.iter().fold(0.0f64, |a, g| a.max((g - c).abs()));
+    if !(s.is_finite() && s > 0.0) {
+        return r;
+    }
+    let scaled = v
+        .iter()
+        .map(|g| ((g - c) / s) * ((g - c) / s))
+        .collect::<CompensatedSum>()
+        .value();
+    (scaled / n).sqrt() * s
 }
 
 /// The optimal CVT energy `E_m = m n (V/n)^((m+2)/m) G_m` of `n` sites in a domain of volume
@@ -252,7 +278,9 @@ impl Histogram {
     }
 
     /// The histogram as text, one line per bin (`[lo, hi) count ####`), bars scaled to at most
-    /// `width` characters; the out-of-range counts on lines of their own when non-zero.
+    /// `width` characters; the out-of-range counts on lines of their own when non-zero
+    /// (`< lo` first, `>= hi` last), with their share of the values, so that none is dropped
+    /// silently.
     pub fn to_text(&self, width: usize) -> String {
         use std::fmt::Write as _;
         let top = self
@@ -264,14 +292,21 @@ impl Histogram {
             .unwrap_or(0)
             .max(1);
         let bar = |c: u64| "#".repeat(((c as f64 / top as f64) * width as f64).round() as usize);
+        let share = |c: u64| {
+            format!(
+                "  ({:.1} % of the cells, outside the fixed bins)",
+                100.0 * c as f64 / self.total().max(1) as f64
+            )
+        };
         let mut s = String::new();
         if self.below > 0 {
             let _ = writeln!(
                 s,
-                "        < {:.5} {:>8} {}",
+                "        < {:.5} {:>8} {}{}",
                 self.lo,
                 self.below,
-                bar(self.below)
+                bar(self.below),
+                share(self.below)
             );
         }
         for (k, &c) in self.counts.iter().enumerate() {
@@ -281,10 +316,11 @@ impl Histogram {
         if self.above > 0 {
             let _ = writeln!(
                 s,
-                "       >= {:.5} {:>8} {}",
+                "       >= {:.5} {:>8} {}{}",
                 self.hi,
                 self.above,
-                bar(self.above)
+                bar(self.above),
+                share(self.above)
             );
         }
         s
@@ -378,6 +414,17 @@ mod tests {
     }
 
     #[test]
+    fn huge_finite_values_give_finite_criteria() {
+        let c = Criteria::of(&[1e308, 0.08, 1.7e308], Dim::Three).unwrap();
+        for x in [c.g_max, c.g_mean, c.g_median, c.g_rmse, c.g_std] {
+            assert!(x.is_finite(), "{c:?}");
+        }
+        let mean = 1e308 / 3.0 + 1.7e308 / 3.0 + 0.08 / 3.0;
+        assert!((c.g_mean - mean).abs() < 1e-12 * mean, "{c:?}");
+        assert!(c.g_rmse > 1e308 && c.g_std > 1e307, "{c:?}");
+    }
+
+    #[test]
     fn optimal_energy_of_a_lattice() {
         // n unit cubes: E = Σ ∫ |x - x_i|^2 = n * 3 * (1/12) = n/4; a cube lattice has
         // E / E_3 = G_cube / G_3
@@ -403,6 +450,11 @@ mod tests {
         assert_eq!((h.below, h.above, h.skipped, h.total()), (1, 1, 1, 7));
         let text = h.to_text(10);
         assert_eq!(text.lines().count(), 6, "{text}");
+        assert!(
+            text.lines().last().unwrap().contains(">= 1.00000        1")
+                && text.contains("(14.3 % of the cells, outside the fixed bins)"),
+            "{text}"
+        );
         let f = Histogram::fixed(Dim::Three).filled(&[G3_TRUNCATED_OCTAHEDRON, 1.0 / 12.0]);
         assert_eq!(f.total(), 2);
         let k = ((G3_TRUNCATED_OCTAHEDRON - f.lo) / f.bin_width()) as usize;

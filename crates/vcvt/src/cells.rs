@@ -9,10 +9,11 @@
 //!   unknown column is carried along unchecked), so that a script can filter or extend the
 //!   file. Without a `cz` column the dimension cannot be detected and must be given.
 //! - Every later non-blank line is one cell, with exactly as many comma-separated fields as the
-//!   header. Checked fields: `boundary` is `0` or `1`; `g` is a number, where NaN or an
-//!   infinity (`nan` is what `vcvt clip` writes for an empty cell) marks an empty cell and a
-//!   finite `g` must be positive; `index` is a non-negative integer; `volume`, `cx`, `cy` and
-//!   `cz` are numbers (Rust's `f64` syntax: `0.5`, `1e-7`, `nan`, `inf`).
+//!   header. Checked fields: `boundary` is `0` or `1`; `g` is a positive number, or NaN for an
+//!   empty cell (`nan` is what `vcvt clip` writes for one) — an infinite `g` is an error, and so
+//!   is a NaN `g` on a row whose `volume` is positive (a cell with volume has a G; a NaN there
+//!   is a broken computation, not an empty cell); `index` is a non-negative integer; `volume`,
+//!   `cx`, `cy` and `cz` are numbers (Rust's `f64` syntax: `0.5`, `1e-7`, `nan`, `inf`).
 //! - `\r\n` line ends and a leading UTF-8 byte-order mark are accepted; there are no comments
 //!   and no quoted fields.
 //!
@@ -28,7 +29,7 @@ use crate::output::CSV_HEADER;
 /// order.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CellsCsv {
-    /// G of each cell (NaN or infinite for an empty cell).
+    /// G of each cell (NaN for an empty cell; never infinite).
     pub g: Vec<f64>,
     /// Whether each cell meets the shape's boundary.
     pub boundary: Vec<bool>,
@@ -107,6 +108,13 @@ pub enum CsvProblem {
     Boundary(String),
     /// A finite `g` that is zero or negative (G of a cell is at least the ball's 0.0770).
     NonPositiveG(String),
+    /// An infinite `g` (no cell has one; an empty cell's is `nan`).
+    InfiniteG(String),
+    /// A NaN `g` on a row whose volume is positive (only an empty cell has no G).
+    NanG {
+        /// The row's volume.
+        volume: f64,
+    },
     /// The line is not UTF-8 text.
     NotUtf8,
 }
@@ -135,6 +143,14 @@ impl fmt::Display for CsvProblem {
             CsvProblem::NonPositiveG(s) => write!(
                 f,
                 "g: {s} is not positive (G of a cell is positive; nan marks an empty cell)"
+            ),
+            CsvProblem::InfiniteG(s) => write!(
+                f,
+                "g: {s} is infinite (G of a cell is finite; nan marks an empty cell)"
+            ),
+            CsvProblem::NanG { volume } => write!(
+                f,
+                "g: nan on a cell of volume {volume:e} (only an empty cell, of volume 0, has no G)"
             ),
             CsvProblem::NotUtf8 => write!(f, "not UTF-8 text"),
         }
@@ -180,6 +196,7 @@ pub fn read_cells_csv(path: impl AsRef<Path>) -> Result<CellsCsv, CsvError> {
 /// The known columns, in the contract's order.
 const COLUMNS: [&str; 7] = ["index", "volume", "cx", "cy", "cz", "boundary", "g"];
 const INDEX: usize = 0;
+const VOLUME: usize = 1;
 const CZ: usize = 4;
 const BOUNDARY: usize = 5;
 const G: usize = 6;
@@ -255,7 +272,7 @@ pub fn parse_cells_csv(bytes: &[u8], name: &str) -> Result<CellsCsv, CsvError> {
                 },
             ));
         }
-        let (mut g, mut boundary) = (f64::NAN, false);
+        let (mut g, mut boundary, mut volume) = (f64::NAN, false, None);
         for (c, &column) in COLUMNS.iter().enumerate() {
             let Some(field) = position[c].and_then(|k| fields.get(k).copied()) else {
                 continue;
@@ -284,10 +301,18 @@ pub fn parse_cells_csv(bytes: &[u8], name: &str) -> Result<CellsCsv, CsvError> {
                         )
                     })?;
                     if c == G {
+                        if x.is_infinite() {
+                            return Err(err(line, CsvProblem::InfiniteG(show(field))));
+                        }
                         if x.is_finite() && x <= 0.0 {
                             return Err(err(line, CsvProblem::NonPositiveG(show(field))));
                         }
+                        if let Some(v) = volume.filter(|v: &f64| x.is_nan() && *v > 0.0) {
+                            return Err(err(line, CsvProblem::NanG { volume: v }));
+                        }
                         g = x;
+                    } else if c == VOLUME {
+                        volume = Some(x);
                     } else if c == CZ && x != 0.0 && cells.cz == Cz::AllZero {
                         cells.cz = Cz::NonZero { line, value: x };
                     }
@@ -457,9 +482,24 @@ mod tests {
     }
 
     #[test]
-    fn infinite_g_is_an_empty_cell() {
-        let c = parse("boundary,g\n0,inf\n1,-inf\n0,NaN\n").unwrap();
-        assert!(c.g.iter().all(|g| !g.is_finite()));
+    fn infinite_g_is_an_error_and_nan_marks_an_empty_cell() {
+        let c = parse("boundary,g\n0,NaN\n1,nan\n").unwrap();
+        assert!(c.g.iter().all(|g| g.is_nan()));
+        let (line, p, msg) = line_error("boundary,g\n0,0.08\n1,inf\n");
+        assert_eq!((line, p), (3, CsvProblem::InfiniteG("inf".into())));
+        assert!(msg.starts_with("c.csv:3: g: inf is infinite"), "{msg}");
+        let (line, p, _) = line_error("boundary,g\n1,-inf\n");
+        assert_eq!((line, p), (2, CsvProblem::InfiniteG("-inf".into())));
+        // nan on a cell with a volume: not an empty cell
+        let (line, p, msg) = line_error("volume,boundary,g\n0,0,nan\n0.5,1,nan\n");
+        assert_eq!((line, p), (3, CsvProblem::NanG { volume: 0.5 }));
+        assert!(
+            msg.starts_with("c.csv:3: g: nan on a cell of volume 5e-1"),
+            "{msg}"
+        );
+        // a huge finite G is a value
+        let c = parse("boundary,g\n0,1e308\n").unwrap();
+        assert_eq!(c.g, vec![1e308]);
     }
 
     #[test]

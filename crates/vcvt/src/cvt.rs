@@ -1,13 +1,18 @@
 //! `vcvt cvt`: a centroidal Voronoi tessellation of a mesh or a polygon by optimisation
 //! (crate `cvt-opt`).
 //!
-//! The steps: load and validate the shape (as `vcvt clip` does), draw the initial sites
-//! ([`initial_sites`]), minimise the CVT energy with the method of `--method` ([`optimiser`])
-//! under the stop rules of [`cvt_opt::Stop`] — `||g|| / ||X|| < 1e-10` always (Quinn et al.
-//! 2012, as in the thesis), at most `--iters` iterations, and with `--rel-error e` the
-//! relative error `(E - E_m) / E_m <= e` of Algorithm 1 — then print the JSON summary and write
-//! the outputs: the final sites (`--sites-out`, the writer of `vcvt sample`) and the final
-//! tessellation (`--out`, `--vtu`, `--png`), clipped once more through `vcvt clip`'s code path.
+//! The steps: load and validate the shape (as `vcvt clip` does; without a shape the built-in
+//! ball of [`builtin_ball`], with a picture `cvt.png`), check that the sites fit in memory
+//! (module `memory`), draw the initial sites ([`initial_sites`]), minimise the CVT energy with
+//! the method of `--method` ([`optimiser`]) under the stop rules of [`cvt_opt::Stop`] — a
+//! gradient rule always (`--grad-rule`: by default the dimensionless
+//! `||g|| / (2 sqrt(n) (V/n)^((m+1)/m)) < 1e-7` of [`cvt_opt::GradStop::Scaled`], the same for
+//! a shape at any scale; `--grad-rule thesis` the thesis's `||g|| / ||X|| < 1e-10`, Quinn et
+//! al. 2012, whose ratio grows with the cube of the shape's size), at most `--iters`
+//! iterations, and with `--rel-error e` the relative error `(E - E_m) / E_m <= e` of
+//! Algorithm 1 — then print the JSON summary and write the outputs: the final sites
+//! (`--sites-out`, the writer of `vcvt sample`) and the final tessellation (`--out`, `--vtu`,
+//! `--png`), clipped once more through `vcvt clip`'s code path.
 //!
 //! `--init hammersley|lattice` come from `cvt_opt::initial_sites` (a lattice may hold only a
 //! nearby count of sites: the count obtained is used, reported in `sites` beside
@@ -34,8 +39,34 @@ use std::time::Instant;
 /// What one iteration reports (`cvt_opt::Progress`; renamed beside the spinner `Progress`).
 type Step = cvt_opt::Progress;
 
-/// The stop rule `||g|| / ||X|| < GRAD_REL`, always on (the thesis's 1e-10).
-pub const GRAD_REL: f64 = 1e-10;
+/// `--grad-rule`: which gradient rule stops the iterations (always on).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum GradRule {
+    /// `||g|| / (2 sqrt(n) (V/n)^((m+1)/m)) < e` (default e = 1e-7): the RMS distance of the
+    /// sites to their centroids in units of the mean spacing; the same for any scale.
+    Scaled,
+    /// The thesis's `||g|| / ||X|| < e` (default e = 1e-10; Quinn et al. 2012): depends on the
+    /// shape's size (the ratio grows with its cube) and position.
+    Thesis,
+}
+
+/// The number of sites when `--sites` is not given.
+pub const DEFAULT_SITES: usize = 1000;
+
+/// The picture the built-in default (no shape given) writes when `--png` is not given.
+pub const DEFAULT_PNG: &str = "cvt.png";
+
+/// What `vcvt cvt --help` shows after the options.
+pub const EXAMPLES: &str = "\
+Examples:
+  vcvt cvt
+      a CVT of 1000 sites in the built-in unit ball; prints the JSON summary with the
+      criteria and draws the cells to cvt.png
+  vcvt cvt --mesh fixtures/cube.obj --n 1000 --out cells.csv --png cvt.png
+      1000 sites in a mesh (L-BFGS from random sites to the scaled gradient rule); the cells
+      as CSV (for `vcvt regularity`) and a picture coloured by G
+  vcvt cvt --implicit 'torus(1,0.3)' --n 2000 --init lattice --rel-error 0.05
+      a BCC start in an implicit torus, stopped by Algorithm 1 at 5 % above E_m";
 
 /// `--init`: how the initial sites are placed.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
@@ -71,7 +102,8 @@ fn value_name(v: impl ValueEnum) -> String {
 
 /// The arguments of `vcvt cvt`.
 #[derive(Args, Debug)]
-#[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon", "implicit", "sdf_mesh", "points"])))]
+#[command(group(ArgGroup::new("shape").required(false).args(["mesh", "polygon", "implicit", "sdf_mesh", "points"])))]
+#[command(after_help = EXAMPLES)]
 pub struct CvtArgs {
     /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
     #[arg(long, value_name = "FILE")]
@@ -81,8 +113,9 @@ pub struct CvtArgs {
     polygon: Option<PathBuf>,
     #[command(flatten)]
     shape: crate::implicit::ImplicitArgs,
-    /// Number of sites (at least 1).
-    #[arg(long, value_name = "N", value_parser = parse_sites)]
+    /// Number of sites (at least 1; `1e6` is accepted); `--n N` is the same.
+    #[arg(long = "sites", visible_alias = "n", short = 'n', value_name = "N",
+          value_parser = parse_sites, default_value_t = DEFAULT_SITES)]
     sites: usize,
     /// Initial sites.
     #[arg(long, value_enum, default_value_t = Init::Random)]
@@ -102,6 +135,14 @@ pub struct CvtArgs {
     /// At most K iterations (0: evaluate the initial sites only).
     #[arg(long, value_name = "K", default_value_t = 1000)]
     iters: usize,
+    /// The gradient stop rule: `scaled` (dimensionless, the default) or `thesis`
+    /// (||g||/||X||, depends on the shape's size).
+    #[arg(long = "grad-rule", value_enum, default_value_t = GradRule::Scaled)]
+    grad_rule: GradRule,
+    /// The gradient rule's threshold (default 1e-7 for `scaled`, 1e-10 for `thesis`; 0
+    /// turns the gradient rule off).
+    #[arg(long = "grad-tol", value_name = "e", value_parser = parse_grad_tol)]
+    grad_tol: Option<f64>,
     /// Also stop when the relative error (E - E_m)/E_m to the optimal energy is at most e
     /// (Algorithm 1); e > 0.
     #[arg(long = "rel-error", value_name = "e", value_parser = parse_rel_error,
@@ -111,9 +152,9 @@ pub struct CvtArgs {
     /// same CVT).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Monte Carlo rounds K (with --method montecarlo).
-    #[arg(long, value_name = "K", default_value_t = 200)]
-    perturbations: usize,
+    /// Monte Carlo rounds K, at least 1 (with --method montecarlo; default 200).
+    #[arg(long, value_name = "K")]
+    perturbations: Option<usize>,
     /// Per-cell CSV of the final tessellation `index,volume,cx,cy,cz,boundary,g`.
     #[arg(long = "out", short = 'o', value_name = "cells.csv")]
     out: Option<PathBuf>,
@@ -131,16 +172,54 @@ pub struct CvtArgs {
     threads: Option<u32>,
 }
 
-/// `--sites`: a count of at least 1.
+/// `--sites`: a count of at least 1 (see [`crate::parse_count`]).
 fn parse_sites(s: &str) -> Result<usize, String> {
-    let n: usize = s
-        .trim()
-        .parse()
-        .map_err(|_| format!("'{s}' is not a count of sites"))?;
+    let n = crate::parse_count(s).map_err(|e| format!("{e} (a count of sites)"))?;
     if n == 0 {
         return Err("a CVT needs at least one site".to_string());
     }
     Ok(n)
+}
+
+/// `--grad-tol`: a finite number, at least 0.
+fn parse_grad_tol(s: &str) -> Result<f64, String> {
+    let e: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if e.is_finite() && e >= 0.0 {
+        Ok(e)
+    } else {
+        Err(format!("{s} is not a threshold of at least 0"))
+    }
+}
+
+/// The gradient rule of `--grad-rule` and `--grad-tol`.
+fn grad_stop(args: &CvtArgs) -> GradStop {
+    match (args.grad_rule, args.grad_tol) {
+        (_, Some(0.0)) => GradStop::Off,
+        (GradRule::Scaled, e) => GradStop::Scaled(e.unwrap_or(cvt_opt::SCALED_TOL)),
+        (GradRule::Thesis, e) => GradStop::Thesis(e.unwrap_or(cvt_opt::THESIS_TOL)),
+    }
+}
+
+/// `--perturbations`: only with `--method montecarlo`, and at least one round (0 rounds would
+/// be `--method lbfgs` reported as Monte Carlo).
+fn perturbations(args: &CvtArgs) -> Result<usize, Failure> {
+    match (args.method, args.perturbations) {
+        (Method::Montecarlo, None) => Ok(200),
+        (Method::Montecarlo, Some(0)) => Err(Failure::Input(
+            "--perturbations 0: Monte Carlo needs at least 1 round (the local minimisation \
+             alone is --method lbfgs)"
+                .into(),
+        )),
+        (Method::Montecarlo, Some(k)) => Ok(k),
+        (m, Some(k)) => Err(Failure::Input(format!(
+            "--perturbations {k} applies to --method montecarlo only, not --method {}",
+            value_name(m)
+        ))),
+        (_, None) => Ok(0),
+    }
 }
 
 /// `--rel-error`: a finite number above 0.
@@ -377,6 +456,8 @@ struct CvtSummary {
     g_min: Option<f64>,
     g_optimal: f64,
     grad_rel: f64,
+    grad_scaled: f64,
+    grad_rule: &'static str,
     method: String,
     init: String,
     seed: u64,
@@ -384,10 +465,24 @@ struct CvtSummary {
     threads: usize,
 }
 
+/// The built-in default shape of `vcvt cvt` without one: the unit ball as the closed
+/// triangle mesh of a 3-times subdivided icosahedron (642 vertices, 1280 triangles, volume
+/// 4.1527, 0.9 % below the sphere's 4.1888), validated like a `--mesh`.
+pub fn builtin_ball(
+) -> Result<(voronoi_clip::mesh::TriMesh, voronoi_clip::mesh::MeshReport), Failure> {
+    voronoi_clip::mesh::validate(voronoi_clip::mesh::TriMesh::icosphere(3, 1.0))
+        .map_err(|e| Failure::Other(format!("{BUILTIN_BALL}: {e}")))
+}
+
+/// The name of [`builtin_ball`] in messages.
+pub const BUILTIN_BALL: &str = "built-in unit ball";
+
 /// `vcvt cvt`.
 pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
+    let dim = if args.polygon.is_some() { 2 } else { 3 };
+    crate::memory::check("cvt", args.sites, crate::memory::Work::Cvt { dim })?;
     let summary = with_threads(args.threads, |threads| {
-        let progress = Progress::new(log.quiet);
+        let progress = Progress::new(log);
         if let Some(shape) = crate::implicit::load(&args.shape, &progress, log)? {
             let opts = shape.options(&args.shape, args.sites, threads);
             progress.phase(format!("measuring the volume of {}", shape.name));
@@ -397,76 +492,129 @@ pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
                 shape.exact_volume(),
             )
             .map_err(|e| Failure::Input(format!("{}: {e}", shape.name)))?;
-            return run(args, &domain, &progress, log, |sites, outputs| {
-                let sites: Vec<DVec3> = sites
-                    .chunks_exact(3)
-                    .map(|c| DVec3::new(c[0], c[1], c[2]))
-                    .collect();
-                crate::implicit::clip_write(
-                    &shape,
-                    &opts,
-                    &sites,
-                    SitesFrom::Computed,
-                    outputs,
-                    1.0,
-                    &progress,
-                    log,
-                )
-                .map(|_| ())
-            });
-        }
-        match (&args.mesh, &args.polygon) {
-            (Some(path), None) => {
-                let (mesh, report) = load_mesh(path, &progress, log)?;
-                let domain = MeshDomain::new(mesh, threads);
-                run(args, &domain, &progress, log, |sites, outputs| {
+            return run(
+                args,
+                &domain,
+                &args.png,
+                &progress,
+                log,
+                |sites, outputs| {
                     let sites: Vec<DVec3> = sites
                         .chunks_exact(3)
                         .map(|c| DVec3::new(c[0], c[1], c[2]))
                         .collect();
-                    let shape = MeshShape {
-                        path,
-                        mesh: domain.mesh(),
-                        volume: report.volume,
-                    };
-                    clip3_write(
+                    crate::implicit::clip_write(
                         &shape,
+                        &opts,
                         &sites,
                         SitesFrom::Computed,
                         outputs,
                         1.0,
-                        threads,
                         &progress,
                         log,
                     )
                     .map(|_| ())
-                })
+                },
+            );
+        }
+        match (&args.mesh, &args.polygon) {
+            (Some(path), None) => {
+                crate::implicit::refuse_implicit_options(&args.shape, "--mesh")?;
+                let (mesh, report) = load_mesh(path, &progress, log)?;
+                cvt_mesh(args, path, mesh, report, &args.png, threads, &progress, log)
             }
             (None, Some(path)) => {
+                crate::implicit::refuse_implicit_options(&args.shape, "--polygon")?;
                 let polygon = load_polygon_logged(path, &progress, log)?;
                 let domain = PolygonDomain::new(polygon);
-                run(args, &domain, &progress, log, |sites, outputs| {
-                    let sites: Vec<DVec2> = sites
-                        .chunks_exact(2)
-                        .map(|c| DVec2::new(c[0], c[1]))
-                        .collect();
-                    clip2_write(
-                        path,
-                        domain.polygon(),
-                        &sites,
-                        SitesFrom::Computed,
-                        outputs,
-                        1.0,
-                        &progress,
-                        log,
-                    )
-                    .map(|_| ())
-                })
+                run(
+                    args,
+                    &domain,
+                    &args.png,
+                    &progress,
+                    log,
+                    |sites, outputs| {
+                        let sites: Vec<DVec2> = sites
+                            .chunks_exact(2)
+                            .map(|c| DVec2::new(c[0], c[1]))
+                            .collect();
+                        clip2_write(
+                            path,
+                            domain.polygon(),
+                            &sites,
+                            SitesFrom::Computed,
+                            outputs,
+                            1.0,
+                            &progress,
+                            log,
+                        )
+                        .map(|_| ())
+                    },
+                )
+            }
+            (None, None) => {
+                crate::implicit::refuse_implicit_options(&args.shape, "the built-in ball")?;
+                let (mesh, report) = builtin_ball()?;
+                let png = Some(
+                    args.png
+                        .clone()
+                        .unwrap_or_else(|| PathBuf::from(DEFAULT_PNG)),
+                );
+                progress.suspend(|| {
+                    log.info(&format!(
+                        "no shape given: {} sites in the {BUILTIN_BALL} ({} triangles, volume \
+                         {:.4}); the cells go to {} (--mesh, --polygon or --implicit for \
+                         another shape, --help for examples)",
+                        args.sites,
+                        mesh.triangles.len(),
+                        report.volume,
+                        png.as_ref()
+                            .map_or(String::new(), |p| p.display().to_string()),
+                    ))
+                });
+                let path = Path::new(BUILTIN_BALL);
+                cvt_mesh(args, path, mesh, report, &png, threads, &progress, log)
             }
             _ => Err(one_shape()),
         }
     })?;
     print_json(&summary)
+}
+
+/// The CVT of a validated mesh (`--mesh`, or the built-in ball), the picture to `png`.
+fn cvt_mesh(
+    args: &CvtArgs,
+    path: &Path,
+    mesh: voronoi_clip::mesh::TriMesh,
+    report: voronoi_clip::mesh::MeshReport,
+    png: &Option<PathBuf>,
+    threads: usize,
+    progress: &Progress,
+    log: &Log,
+) -> Result<CvtSummary, Failure> {
+    let domain = MeshDomain::new(mesh, threads);
+    run(args, &domain, png, progress, log, |sites, outputs| {
+        let sites: Vec<DVec3> = sites
+            .chunks_exact(3)
+            .map(|c| DVec3::new(c[0], c[1], c[2]))
+            .collect();
+        let shape = MeshShape {
+            path,
+            mesh: domain.mesh(),
+            volume: report.volume,
+        };
+        clip3_write(
+            &shape,
+            &sites,
+            SitesFrom::Computed,
+            outputs,
+            1.0,
+            threads,
+            progress,
+            log,
+        )
+        .map(|_| ())
+    })
 }
 
 /// Writes flat sites of `m` coordinates each as a points file.
@@ -484,6 +632,7 @@ fn write_sites(path: &Path, file: std::fs::File, sites: &[f64], m: usize) -> Res
 fn run(
     args: &CvtArgs,
     domain: &dyn Domain,
+    png: &Option<PathBuf>,
     progress: &Progress,
     log: &Log,
     final_clip: impl FnOnce(&[f64], ClipOutputs) -> Result<(), Failure>,
@@ -494,19 +643,20 @@ fn run(
     let t0 = Instant::now();
     let stop = Stop {
         max_iters: args.iters,
-        grad: GradStop::Thesis(GRAD_REL),
+        grad: grad_stop(args),
         rel_error: args.rel_error,
     };
     let method = value_name(args.method);
     hier_start(args)?;
+    let rounds = perturbations(args)?;
     // Output files are created before the work, so that a bad path fails at once.
     let sites_file = create_out(&args.sites_out)?;
-    let outputs = ClipOutputs::create(&args.out, &args.vtu, &None, &args.png)?;
+    let outputs = ClipOutputs::create(&args.out, &args.vtu, &None, png)?;
     let report = |level: Option<usize>, p: &Step| {
         let lv = level.map_or(String::new(), |l| format!("level {l}, "));
         progress.phase(format!(
-            "{lv}{method} iteration {}/{}: E {:.6e}, |g|/|X| {:.2e}, Gmean {:.5}",
-            p.iter, args.iters, p.energy, p.grad_rel, p.g_mean
+            "{lv}{method} iteration {}/{}: E {:.6e}, scaled |g| {:.2e}, Gmean {:.5}",
+            p.iter, args.iters, p.energy, p.grad_scaled, p.g_mean
         ));
         true
     };
@@ -542,7 +692,7 @@ fn run(
                 args.seed,
                 args.iters
             ));
-            let optimise = optimiser(args.method, args.seed, args.perturbations);
+            let optimise = optimiser(args.method, args.seed, rounds);
             let out = optimise(domain, &init.sites, stop, &mut |p| report(None, p))
                 .map_err(|e| Failure::Other(format!("{method}: {e}")))?;
             (out, None, n)
@@ -579,6 +729,11 @@ fn run(
         g_min: all.map(|c| c.g_min),
         g_optimal: dim.g_optimal(),
         grad_rel: p.grad_rel,
+        grad_scaled: p.grad_scaled,
+        grad_rule: match args.grad_rule {
+            GradRule::Scaled => "scaled",
+            GradRule::Thesis => "thesis",
+        },
         method,
         init: value_name(args.init),
         seed: args.seed,
@@ -587,11 +742,12 @@ fn run(
     };
     info(format!(
         "{} iterations, {} clips in {seconds:.3} s, stop: {}; E {energy:.9e} ({:+.3e} from E_m), \
-         |g|/|X| {:.2e}, Gmean {:.6}",
+         scaled |g| {:.2e} (|g|/|X| {:.2e}), Gmean {:.6}",
         summary.iterations,
         summary.clips,
         summary.stop,
         summary.rel_error,
+        summary.grad_scaled,
         summary.grad_rel,
         summary.g_mean.unwrap_or(f64::NAN)
     ));

@@ -44,19 +44,20 @@ pub struct ImplicitArgs {
     /// normals, or .xyz with `x y z nx ny nz` lines).
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
-    /// Implicit clipping: cvt1 (hull of the inside vertices and the edge crossings) or cvt2
-    /// (plus the points where rays along the boundary facets' normals meet the surface).
-    #[arg(long = "clip-method", value_enum, default_value_t = ClipMethod::Cvt1)]
-    pub clip_method: ClipMethod,
-    /// Root finder on the cell edges (implicit shapes).
-    #[arg(long, value_enum, default_value_t = Root::Bisection)]
-    pub root: Root,
+    /// Implicit clipping: cvt1 (hull of the inside vertices and the edge crossings; the
+    /// default) or cvt2 (plus the points where rays along the boundary facets' normals meet
+    /// the surface). Implicit shapes only.
+    #[arg(long = "clip-method", value_enum)]
+    pub clip_method: Option<ClipMethod>,
+    /// Root finder on the cell edges (implicit shapes only; default bisection).
+    #[arg(long, value_enum)]
+    pub root: Option<Root>,
     /// Absolute tolerance of the edge crossings (implicit shapes; default 1e-6 of the
     /// bounding box's diagonal).
     #[arg(long, value_name = "t")]
     pub tolerance: Option<f64>,
     /// Add the sharp-feature points of an analytic shape (the box's edges and corners) to the
-    /// cells that contain them (thesis 5.2.2.3).
+    /// cells that contain them (thesis 5.2.2.3). With --implicit only.
     #[arg(long)]
     pub features: bool,
 }
@@ -104,11 +105,11 @@ impl ImplicitShape {
         let (lo, hi) = self.shape.bbox();
         let diag = (hi - lo).length();
         let mut o = ClipOptions {
-            method: match args.clip_method {
+            method: match args.clip_method.unwrap_or(ClipMethod::Cvt1) {
                 ClipMethod::Cvt1 => Method::Cvt1,
                 ClipMethod::Cvt2 => Method::Cvt2,
             },
-            root: match args.root {
+            root: match args.root.unwrap_or(Root::Bisection) {
                 Root::Bisection => RootFinder::Bisection,
                 Root::FalsePosition => RootFinder::FalsePosition,
                 Root::Hermite => RootFinder::Hermite,
@@ -129,8 +130,33 @@ impl ImplicitShape {
     }
 }
 
+/// Refuses the implicit-only options of `args` when the shape is not implicit (`shape` names
+/// it, e.g. `--mesh`): they would be ignored, and a silently ignored option is a wrong result.
+pub fn refuse_implicit_options(args: &ImplicitArgs, shape: &str) -> Result<(), Failure> {
+    let given: Vec<&str> = [
+        (args.clip_method.is_some(), "--clip-method"),
+        (args.root.is_some(), "--root"),
+        (args.tolerance.is_some(), "--tolerance"),
+        (args.features, "--features"),
+    ]
+    .iter()
+    .filter(|(on, _)| *on)
+    .map(|(_, name)| *name)
+    .collect();
+    if given.is_empty() {
+        return Ok(());
+    }
+    Err(Failure::Input(format!(
+        "{} only appl{} to implicit shapes (--implicit, --sdf-mesh, --points), not to {shape}, \
+         which is clipped exactly",
+        given.join(", "),
+        if given.len() == 1 { "ies" } else { "y" }
+    )))
+}
+
 /// Loads the implicit shape of `args` (`None` when none was given). Errors name the spec's
-/// column or the file and its line or element (bad input).
+/// column or the file and its line or element (bad input). `--features` is refused with
+/// `--sdf-mesh` and `--points` (their shapes have no sharp-feature points).
 pub fn load(
     args: &ImplicitArgs,
     progress: &Progress,
@@ -154,6 +180,16 @@ pub fn load(
             analytic: Some(shape),
             name: spec.clone(),
         }));
+    }
+    if args.features
+        && args.implicit.is_none()
+        && (args.sdf_mesh.is_some() || args.points.is_some())
+    {
+        return Err(Failure::Input(
+            "--features adds the sharp-feature points of an analytic shape: it applies to \
+             --implicit only, not to --sdf-mesh or --points"
+                .into(),
+        ));
     }
     if let Some(path) = &args.sdf_mesh {
         // The winding number defines an inside also for a self-intersecting surface.

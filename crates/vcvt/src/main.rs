@@ -71,11 +71,16 @@
 //! (not with `--quiet`); `--png F` draws it as a PNG (module `plot`: bars coloured by the
 //! workspace's colour map, a line at `G_m`, the criteria in the title).
 //!
-//! `cvt` computes a centroidal Voronoi tessellation of N sites in a closed triangle mesh or a
-//! polygon (module `cvt`, crate `cvt-opt`): N initial sites (`--init random`, the default:
+//! `cvt` computes a centroidal Voronoi tessellation of N sites (`--sites N` or `--n N`,
+//! default 1000) in a closed triangle mesh or a polygon (module `cvt`, crate `cvt-opt`; without
+//! a shape, in the built-in unit ball, drawn to `cvt.png` unless `--png` says otherwise): N
+//! initial sites (`--init random`, the default:
 //! uniform random points, those `sample` draws for the same `--seed`), then L-BFGS
 //! (`--method lbfgs`, the default) or Lloyd (`--method lloyd`) iterations on the CVT energy
-//! until `||g|| / ||X|| < 1e-10` (always on), `--iters K` iterations (default 1000; 0 only
+//! until the gradient rule (always on; `--grad-rule scaled`, the default: the dimensionless
+//! `||g|| / (2 sqrt(n) (V/n)^((m+1)/m)) < 1e-7`, the same at any scale of the shape;
+//! `--grad-rule thesis`: the thesis's `||g|| / ||X|| < 1e-10`, which grows with the cube of the
+//! shape's size; `--grad-tol e` the threshold), `--iters K` iterations (default 1000; 0 only
 //! evaluates the initial sites) or, with `--rel-error e`, `(E - E_m) / E_m <= e` (Algorithm 1),
 //! whichever comes first. It prints one JSON line, e.g. `{"sites":300,"iterations":177,
 //! "energy":5.4408e-4,"optimal_energy":5.3458e-4,"rel_error":0.01776,"g_max":0.08873,
@@ -91,13 +96,15 @@
 //! initial sites and the optimisation (loading and writing excluded), `stop` the rule that
 //! stopped it (`gradient`, `max_iters`, `rel_error`, or `no_decrease` when the line search
 //! finds no lower energy: converged to rounding), `clips` the energy evaluations (one clip
-//! each), `grad_rel` the final `||g|| / ||X||`, `empty_cells` the cells of zero volume.
+//! each), `grad_rel` the final `||g|| / ||X||`, `grad_scaled` the final dimensionless
+//! gradient, `grad_rule` the rule in force, `empty_cells` the cells of zero volume.
 //! `--sites-out` writes the final sites (as `sample` writes points), `--out` and `--vtu` the
 //! final tessellation as `clip` does (clipped once more, same code), `--png` a picture of it
 //! coloured by G (module `render`: the cells in 2D; in 3D the cells whose centroid lies below
 //! the plane through the middle of the bounding box, seen obliquely from above). A spinner on
-//! stderr shows the iteration, E, `||g|| / ||X||` and Gmean when stderr is a terminal (not with
-//! `--quiet`). `--init hammersley` searches the Hammersley point count of the bounding box
+//! stderr shows the iteration, E, the scaled gradient and Gmean when stderr is a terminal;
+//! otherwise a line `vcvt cvt: ..., T s` every 2 s (`VCVT_PROGRESS_INTERVAL` seconds; not with
+//! `--quiet`, as for every command). `--init hammersley` searches the Hammersley point count of the bounding box
 //! that puts exactly N points inside (thesis 4.2.3); `--init lattice` bisects the spacing of a
 //! hexagonal (2D) or BCC (3D) lattice for N points inside, or the nearest reachable count: then
 //! `sites` is the count used and `sites_requested` N, with a warning. `--method montecarlo` is
@@ -113,6 +120,7 @@ mod cells;
 mod cvt;
 mod implicit;
 mod io;
+mod memory;
 mod mesh_input;
 mod output;
 
@@ -180,18 +188,26 @@ enum Command {
     Regularity(RegularityArgs),
     /// A centroidal Voronoi tessellation (CVT) of a mesh or polygon by optimisation.
     ///
-    /// N initial sites (--init; uniform random for a seed), then Lloyd or L-BFGS (--method)
-    /// until ||g||/||X|| < 1e-10, --iters K iterations (default 1000), or, with --rel-error e,
+    /// N initial sites (--sites N or --n N, default 1000; --init: uniform random for a seed),
+    /// then Lloyd or L-BFGS (--method) until the gradient rule (--grad-rule: by default the
+    /// dimensionless ||g|| / (2 sqrt(n) (V/n)^((m+1)/m)) < 1e-7; `thesis`: ||g||/||X|| <
+    /// 1e-10), --iters K iterations (default 1000), or, with --rel-error e,
     /// (E - E_m)/E_m <= e (Algorithm 1). The one-line JSON summary {"sites", "iterations",
     /// "energy", "optimal_energy", "rel_error", "g_max", "g_mean", "g_median", "g_rmse",
     /// "g_std", "seconds", "stop", "clips", "dimension", "boundary_cells", "interior", ...}
     /// goes to stdout; --sites-out writes the final sites, --out / --vtu / --png the final
     /// tessellation (per-cell CSV, VTK, a picture coloured by G). Exit status 2 when the
-    /// shape cannot be read or an option is invalid or not available yet.
+    /// shape cannot be read, an option is invalid or not available yet, or the sites would
+    /// not fit in memory. Without a shape: the built-in unit ball, the picture to cvt.png.
     Cvt(cvt::CvtArgs),
 }
 
 #[derive(Args, Debug)]
+#[command(after_help = "\
+Example:
+  vcvt delaunay fixtures/bcc-2x10.xyz --threads 2
+      the exact Delaunay triangulation of a 2000-point BCC lattice (every cell co-spherical
+      with its neighbours): prints {\"points\":2000,\"distinct\":2000,\"tets\":...}")]
 struct DelaunayArgs {
     /// Points file: one `x y z` point a line, `#` comments.
     points: PathBuf,
@@ -205,6 +221,11 @@ struct DelaunayArgs {
 
 #[derive(Args, Debug)]
 #[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon", "implicit", "sdf_mesh", "points"])))]
+#[command(after_help = "\
+Example:
+  vcvt sample --mesh fixtures/cube.obj --n 1000 -o sites.xyz
+      1000 uniform random points in the unit cube (seed 0), for `vcvt clip --sites sites.xyz`;
+      without -o the points go to stdout (`vcvt sample ... | head`)")]
 struct SampleArgs {
     /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
     #[arg(long, value_name = "FILE")]
@@ -214,8 +235,8 @@ struct SampleArgs {
     polygon: Option<PathBuf>,
     #[command(flatten)]
     shape: implicit::ImplicitArgs,
-    /// Number of points.
-    #[arg(long = "n", short = 'n', value_name = "N")]
+    /// Number of points (`1e6` is accepted).
+    #[arg(long = "n", short = 'n', value_name = "N", value_parser = parse_count)]
     n: usize,
     /// Seed of the random points (the same seed gives the same points).
     #[arg(long, default_value_t = 0)]
@@ -227,6 +248,12 @@ struct SampleArgs {
 
 #[derive(Args, Debug)]
 #[command(group(ArgGroup::new("shape").required(true).args(["mesh", "polygon", "implicit", "sdf_mesh", "points"])))]
+#[command(after_help = "\
+Example:
+  vcvt sample --mesh fixtures/cube.obj --n 1000 -o sites.xyz
+  vcvt clip --mesh fixtures/cube.obj --sites sites.xyz --out cells.csv --vtu cells.vtu
+      the clipped Voronoi cells of those sites in the cube: one CSV row per cell (for
+      `vcvt regularity cells.csv`) and the cells for ParaView")]
 struct ClipArgs {
     /// Closed triangle mesh bounding the volume: .obj, .gltf, .glb, .off or .ply.
     #[arg(long, value_name = "FILE")]
@@ -258,6 +285,12 @@ struct ClipArgs {
 }
 
 #[derive(Args, Debug)]
+#[command(after_help = "\
+Example:
+  vcvt clip --mesh fixtures/cube.obj --sites sites.xyz --out cells.csv
+  vcvt regularity cells.csv --png hist.png
+      the criteria of thesis 3.3 (Gmax, Gmean, Gmedian, Grmse, Gstd) of those cells as JSON,
+      their histogram of G on stderr and as a picture")]
 struct RegularityArgs {
     /// Per-cell CSV: header `index,volume,cx,cy,cz,boundary,g` (at least `boundary` and `g`,
     /// any order), one row per cell; `nan` as g marks an empty cell.
@@ -269,6 +302,26 @@ struct RegularityArgs {
     /// else 3; required when the file has no cz column).
     #[arg(long, value_name = "2|3", value_parser = clap::value_parser!(u32).range(2..=3))]
     dim: Option<u32>,
+}
+
+/// A count: a non-negative integer, also in exponent form when that is a whole number
+/// (`1000`, `1e6`, `2.5e3`); at most `2^53` (counts beyond are not sizes any machine holds,
+/// and the memory check refuses far smaller ones).
+fn parse_count(s: &str) -> Result<usize, String> {
+    let t = s.trim();
+    if let Ok(n) = t.parse::<usize>() {
+        return Ok(n);
+    }
+    let bad = || format!("'{s}' is not a count");
+    if !t.contains(['e', 'E']) {
+        return Err(bad());
+    }
+    let x: f64 = t.parse().map_err(|_| bad())?;
+    if x.is_finite() && x >= 0.0 && x.fract() == 0.0 && x <= 9_007_199_254_740_992.0 {
+        Ok(x as usize)
+    } else {
+        Err(bad())
+    }
 }
 
 /// `--shrink`: a number in `(0, 1]`.
@@ -290,6 +343,18 @@ enum Failure {
     Input(String),
     /// Anything else: exit status 1.
     Other(String),
+    /// Stdout was closed by its reader (`vcvt sample ... | head -1`): exit status 0 without a
+    /// message, like other Unix tools.
+    BrokenPipe,
+}
+
+/// The failure of a write to stdout: [`Failure::BrokenPipe`] when the reader went away.
+fn stdout_failure(e: &std::io::Error) -> Failure {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        Failure::BrokenPipe
+    } else {
+        Failure::Other(format!("cannot write to stdout: {}", io::io_reason(e)))
+    }
 }
 
 /// Writes one line to stderr, ignoring a closed stderr (never panics).
@@ -299,6 +364,8 @@ fn eprint_line(msg: &str) {
 
 struct Log {
     quiet: bool,
+    /// The subcommand (`cvt`, `clip`, ...), for the progress lines.
+    command: &'static str,
 }
 
 impl Log {
@@ -321,7 +388,7 @@ fn print_json(value: &impl Serialize) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
     writeln!(out, "{line}")
         .and_then(|()| out.flush())
-        .map_err(|e| Failure::Other(format!("cannot write to stdout: {e}")))
+        .map_err(|e| stdout_failure(&e))
 }
 
 #[derive(Serialize)]
@@ -361,6 +428,7 @@ fn delaunay(args: &DelaunayArgs, log: &Log) -> Result<(), Failure> {
     let work = |threads: usize| {
         let t_read = Instant::now();
         let points = io::read_points3(&args.points).map_err(|e| Failure::Input(e.to_string()))?;
+        memory::check("delaunay", points.len(), memory::Work::Delaunay)?;
         log.info(&format!(
             "read {} points from {} in {:.3} s",
             points.len(),
@@ -473,9 +541,8 @@ fn finish_sample<const D: usize>(
             print_json(&summary)
         }
         _ => {
-            write_points(std::io::stdout().lock(), points.iter().copied()).map_err(|e| {
-                Failure::Other(format!("cannot write to stdout: {}", io::io_reason(&e)))
-            })?;
+            write_points(std::io::stdout().lock(), points.iter().copied())
+                .map_err(|e| stdout_failure(&e))?;
             let line = serde_json::to_string(&summary)
                 .map_err(|e| Failure::Other(format!("cannot encode: {e}")))?;
             eprint_line(&line);
@@ -500,7 +567,7 @@ fn create_out(out: &Option<PathBuf>) -> Result<Option<std::fs::File>, Failure> {
 
 /// `vcvt sample --polygon`: uniform points in a simple polygon.
 fn sample_polygon(args: &SampleArgs, path: &Path, log: &Log) -> Result<(), Failure> {
-    let polygon = load_polygon_logged(path, &Progress::new(true), log)?;
+    let polygon = load_polygon_logged(path, &Progress::silent(), log)?;
     let area = polygon.area().abs();
     let file = create_out(&args.out)?;
     let t0 = Instant::now();
@@ -514,7 +581,8 @@ fn sample_polygon(args: &SampleArgs, path: &Path, log: &Log) -> Result<(), Failu
 }
 
 fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
-    if let Some(shape) = implicit::load(&args.shape, &Progress::new(true), log)? {
+    memory::check("sample", args.n, memory::Work::Sample)?;
+    if let Some(shape) = implicit::load(&args.shape, &Progress::silent(), log)? {
         let file = create_out(&args.out)?;
         let t0 = Instant::now();
         let points = implicit::sample(&shape, args.n, args.seed)?;
@@ -531,12 +599,18 @@ fn sample(args: &SampleArgs, log: &Log) -> Result<(), Failure> {
         );
     }
     let mesh_path = match (&args.mesh, &args.polygon) {
-        (None, Some(p)) => return sample_polygon(args, p, log),
-        (Some(m), None) => m,
+        (None, Some(p)) => {
+            implicit::refuse_implicit_options(&args.shape, "--polygon")?;
+            return sample_polygon(args, p, log);
+        }
+        (Some(m), None) => {
+            implicit::refuse_implicit_options(&args.shape, "--mesh")?;
+            m
+        }
         // clap's argument group makes this unreachable.
         _ => return Err(one_shape()),
     };
-    let (mesh, report) = load_mesh(mesh_path, &Progress::new(true), log)?;
+    let (mesh, report) = load_mesh(mesh_path, &Progress::silent(), log)?;
     let file = create_out(&args.out)?;
     let t0 = Instant::now();
     let points: Vec<[f64; 3]> = voronoi_clip::mesh::sample_inside(&mesh, args.n, args.seed)
@@ -599,37 +673,152 @@ fn with_threads<T: Send>(
     }
 }
 
-/// A spinner on stderr naming the phase of a long command; only when stderr is a terminal
-/// and without `--quiet` (else it does nothing). Cleared when dropped.
+/// The progress of a long command on stderr (not with `--quiet`): a spinner naming the phase
+/// when stderr is a terminal; otherwise (a pipe, a log file) one line
+/// `vcvt COMMAND: PHASE, T s` every [`progress_interval`] (2 s; the environment variable
+/// `VCVT_PROGRESS_INTERVAL` sets it in seconds), from a thread of its own, so that a long
+/// clip or a long optimisation is never silent. Stopped (and the spinner cleared) when dropped.
 struct Progress {
     bar: Option<ProgressBar>,
+    lines: Option<Ticker>,
+}
+
+/// The interval of the progress lines: `VCVT_PROGRESS_INTERVAL` seconds (a number above 0),
+/// else 2 s.
+fn progress_interval() -> Duration {
+    std::env::var("VCVT_PROGRESS_INTERVAL")
+        .ok()
+        .and_then(|v| v.trim().parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s > 0.0 && *s < 1e6)
+        .map_or(Duration::from_secs(2), Duration::from_secs_f64)
+}
+
+/// The state the progress lines are printed from.
+struct TickState {
+    /// The current phase.
+    msg: String,
+    /// Set when the command is done.
+    done: bool,
+}
+
+/// The thread of the progress lines.
+struct Ticker {
+    shared: std::sync::Arc<(std::sync::Mutex<TickState>, std::sync::Condvar)>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Ticker {
+    fn start(command: &'static str) -> Option<Ticker> {
+        let shared = std::sync::Arc::new((
+            std::sync::Mutex::new(TickState {
+                msg: String::new(),
+                done: false,
+            }),
+            std::sync::Condvar::new(),
+        ));
+        let state = shared.clone();
+        let interval = progress_interval();
+        let t0 = Instant::now();
+        let thread = std::thread::Builder::new()
+            .name("vcvt-progress".into())
+            .spawn(move || {
+                let (lock, cv) = &*state;
+                let Ok(mut st) = lock.lock() else { return };
+                let mut next = t0 + interval;
+                while !st.done {
+                    let now = Instant::now();
+                    if now < next {
+                        match cv.wait_timeout(st, next - now) {
+                            Ok((g, _)) => st = g,
+                            Err(_) => return,
+                        }
+                        continue;
+                    }
+                    if !st.msg.is_empty() {
+                        let secs = t0.elapsed().as_secs_f64();
+                        eprint_line(&format!("vcvt {command}: {}, {secs:.1} s", st.msg));
+                    }
+                    next = now + interval;
+                }
+            })
+            .ok()?;
+        Some(Ticker {
+            shared,
+            thread: Some(thread),
+        })
+    }
+
+    fn set(&self, msg: String) {
+        if let Ok(mut st) = self.shared.0.lock() {
+            st.msg = msg;
+        }
+    }
+
+    /// Runs `f` with the lines held back (no line in the middle of its output).
+    fn hold<R>(&self, f: impl FnOnce() -> R) -> R {
+        let _guard = self.shared.0.lock();
+        f()
+    }
+}
+
+impl Drop for Ticker {
+    fn drop(&mut self) {
+        if let Ok(mut st) = self.shared.0.lock() {
+            st.done = true;
+        }
+        self.shared.1.notify_all();
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 impl Progress {
-    fn new(quiet: bool) -> Progress {
-        if quiet || !std::io::stderr().is_terminal() {
-            return Progress { bar: None };
+    /// The progress of `log`'s command (nothing with `--quiet`).
+    fn new(log: &Log) -> Progress {
+        if log.quiet {
+            return Progress::silent();
+        }
+        if !std::io::stderr().is_terminal() {
+            return Progress {
+                bar: None,
+                lines: Ticker::start(log.command),
+            };
         }
         let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
         if let Ok(style) = ProgressStyle::with_template("{spinner} {msg} [{elapsed}]") {
             bar.set_style(style);
         }
         bar.enable_steady_tick(Duration::from_millis(120));
-        Progress { bar: Some(bar) }
+        Progress {
+            bar: Some(bar),
+            lines: None,
+        }
+    }
+
+    /// No progress at all.
+    fn silent() -> Progress {
+        Progress {
+            bar: None,
+            lines: None,
+        }
     }
 
     /// Shows `msg` as the current phase.
     fn phase(&self, msg: String) {
         if let Some(bar) = &self.bar {
             bar.set_message(msg);
+        } else if let Some(t) = &self.lines {
+            t.set(msg);
         }
     }
 
     /// Runs `f` (which prints to stderr) with the spinner hidden.
     fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
-        match &self.bar {
-            Some(bar) => bar.suspend(f),
-            None => f(),
+        match (&self.bar, &self.lines) {
+            (Some(bar), _) => bar.suspend(f),
+            (None, Some(t)) => t.hold(f),
+            (None, None) => f(),
         }
     }
 }
@@ -837,10 +1026,11 @@ impl SitesFrom<'_> {
 fn clip(args: &ClipArgs, log: &Log) -> Result<(), Failure> {
     // Everything runs in the pool of the requested size (the parallel parse, the clipping).
     let summary = with_threads(args.threads, |threads| {
-        let progress = Progress::new(log.quiet);
+        let progress = Progress::new(log);
         if let Some(shape) = implicit::load(&args.shape, &progress, log)? {
             progress.phase(format!("reading {}", args.sites.display()));
             let sites = implicit::read_sites(&args.sites)?;
+            memory::check("clip", sites.len(), memory::Work::Clip { dim: 3 })?;
             let outputs = ClipOutputs::create(&args.out, &args.vtu, &args.obj, &None)?;
             let opts = shape.options(&args.shape, sites.len(), threads);
             return implicit::clip_write(
@@ -855,8 +1045,14 @@ fn clip(args: &ClipArgs, log: &Log) -> Result<(), Failure> {
             );
         }
         match (&args.mesh, &args.polygon) {
-            (Some(mesh), None) => clip3(args, mesh, threads, &progress, log),
-            (None, Some(polygon)) => clip2(args, polygon, &progress, log),
+            (Some(mesh), None) => {
+                implicit::refuse_implicit_options(&args.shape, "--mesh")?;
+                clip3(args, mesh, threads, &progress, log)
+            }
+            (None, Some(polygon)) => {
+                implicit::refuse_implicit_options(&args.shape, "--polygon")?;
+                clip2(args, polygon, &progress, log)
+            }
             // clap's argument group makes this unreachable.
             _ => Err(one_shape()),
         }
@@ -875,6 +1071,7 @@ fn clip3(
     progress.phase(format!("reading {}", args.sites.display()));
     let sites = io::read_points3(&args.sites).map_err(|e| Failure::Input(e.to_string()))?;
     check_sites(&args.sites, &sites, geom_predicates::check_point3)?;
+    memory::check("clip", sites.len(), memory::Work::Clip { dim: 3 })?;
     let outputs = ClipOutputs::create(&args.out, &args.vtu, &args.obj, &None)?;
     let shape = MeshShape {
         path: mesh_path,
@@ -933,6 +1130,8 @@ fn clip3_write(
         }
     })?;
     let seconds = t0.elapsed().as_secs_f64();
+    mesh_input::check_cells(&clipped.cells, shape.volume)
+        .map_err(|m| Failure::Input(format!("{}: {m}", shape.path.display())))?;
     let mut summary = ClipSummary::of(clipped.cells.iter().map(CellRow::from), 3);
     summary.domain_volume = shape.volume;
     summary.seconds = seconds;
@@ -998,6 +1197,7 @@ fn clip2(
     progress.phase(format!("reading {}", args.sites.display()));
     let sites = io::read_points2(&args.sites).map_err(|e| Failure::Input(e.to_string()))?;
     check_sites(&args.sites, &sites, geom_predicates::check_point2)?;
+    memory::check("clip", sites.len(), memory::Work::Clip { dim: 2 })?;
     let outputs = ClipOutputs::create(&args.out, &args.vtu, &args.obj, &None)?;
     clip2_write(
         polygon_path,
@@ -1130,8 +1330,6 @@ fn regularity_dim(args: &RegularityArgs, cz: cells::Cz, log: &Log) -> Result<Dim
             log.warn(&format!(
                 "{file}:{line}: cz = {value:?} is not 0, but --dim 2 treats the cells as 2D"
             ));
-    mesh_input::check_cells(&clipped.cells, shape.volume)
-        .map_err(|m| Failure::Input(format!("{}: {m}", shape.path.display())))?;
         }
         return Ok(dim);
     }
@@ -1225,7 +1423,16 @@ fn run() -> ExitCode {
             return ExitCode::from(e.exit_code().clamp(0, 255) as u8);
         }
     };
-    let log = Log { quiet: cli.quiet };
+    let log = Log {
+        quiet: cli.quiet,
+        command: match &cli.command {
+            Command::Delaunay(_) => "delaunay",
+            Command::Sample(_) => "sample",
+            Command::Clip(_) => "clip",
+            Command::Regularity(_) => "regularity",
+            Command::Cvt(_) => "cvt",
+        },
+    };
     let result = match &cli.command {
         Command::Delaunay(args) => delaunay(args, &log),
         Command::Sample(args) => sample(args, &log),
@@ -1243,6 +1450,7 @@ fn run() -> ExitCode {
             eprint_line(&format!("error: {msg}"));
             ExitCode::from(1)
         }
+        Err(Failure::BrokenPipe) => ExitCode::SUCCESS,
     }
 }
 

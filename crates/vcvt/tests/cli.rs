@@ -253,7 +253,8 @@ fn usage_errors_exit_2() {
         &[][..],
         &["delaunay"][..],
         &["sample", "x"][..],
-        &["cvt"][..],
+        // `cvt` alone runs the built-in ball (issue 16); a bad count is still a usage error
+        &["cvt", "--sites", "many"][..],
         &["delaunay", "x.xyz", "--threads", "many"][..],
         &["delaunay", "x.xyz", "--bogus"][..],
     ] {
@@ -1135,7 +1136,12 @@ fn regularity_of_clip_csvs_agrees_with_clip() {
     let gs: Vec<f64> = rows.iter().map(|r| r.4).collect();
     let (mean, median, rmse, std) = stats(&gs, g3());
     assert!((float(&r, "g_mean") - mean).abs() < 1e-14, "{r}");
-    assert_eq!(float(&r, "g_median"), median);
+    // exact up to serde_json's float parsing (not round-trip exact without `float_roundtrip`:
+    // it read 0.09431910892703707 as ...708)
+    assert!(
+        (float(&r, "g_median") - median).abs() <= f64::EPSILON * median,
+        "{r}"
+    );
     assert!((float(&r, "g_rmse") - rmse).abs() < 1e-14, "{r}");
     assert!((float(&r, "g_std") - std).abs() < 1e-14, "{r}");
     let interior: Vec<f64> = rows.iter().filter(|r| r.3 == 0).map(|r| r.4).collect();
@@ -1215,7 +1221,9 @@ fn regularity_exact_criteria_of_a_hand_written_csv() {
         } else {
             format!("{g:?}")
         };
-        text += &format!("{k},0.1,0.5,0.5,{},{b},{g}\n", 0.1 * k as f64);
+        // an empty cell has volume 0 (a nan G on a cell with volume is refused, issue 16)
+        let vol = if g == "nan" { "0" } else { "0.1" };
+        text += &format!("{k},{vol},0.5,0.5,{},{b},{g}\n", 0.1 * k as f64);
     }
     let csv = dir.file("cells.csv", &text);
     let r = json(&regularity(&[s(&csv), "-q"]));
@@ -1361,7 +1369,8 @@ fn regularity_png_is_a_picture_of_the_histogram() {
             30..40 => format!("{b}"),
             _ => "nan".into(),
         };
-        text += &format!("{k},0.1,0.5,0.5,0.5,{},{g}\n", k % 2);
+        let vol = if k == 40 { "0" } else { "0.1" };
+        text += &format!("{k},{vol},0.5,0.5,0.5,{},{g}\n", k % 2);
     }
     let csv = dir.file("cells.csv", &text);
     let png_path = dir.0.join("hist.png");
@@ -1734,7 +1743,11 @@ fn cvt_bad_input_exits_2_with_a_message() {
             vec!["--polygon", sq, "--sites", "5", "--rel-error", "nan"],
             vec!["--rel-error"],
         ),
-        (vec!["--sites", "5"], vec!["--mesh", "--polygon"]),
+        // no shape is the built-in ball (issue 16); two shapes are still an error
+        (
+            vec!["--polygon", sq, "--mesh", "m.obj", "--sites", "5"],
+            vec!["--mesh", "--polygon"],
+        ),
         (
             vec![
                 "--polygon",
@@ -2043,6 +2056,306 @@ fn sdf_mesh_and_points_shapes() {
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
     assert!(e.contains("bad.xyz") && e.contains('2'), "{e}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// issue 16: scale, size, progress, small holes, first contact
+
+/// The unit cube's OBJ with every coordinate multiplied by `scale`.
+fn cube_obj_scaled(scale: f64) -> String {
+    cube_obj(false, false)
+        .lines()
+        .map(|l| match l.strip_prefix("v ") {
+            Some(xyz) => {
+                let c: Vec<String> = xyz
+                    .split_whitespace()
+                    .map(|x| format!("{:?}", x.parse::<f64>().unwrap() * scale))
+                    .collect();
+                format!("v {}\n", c.join(" "))
+            }
+            None => format!("{l}\n"),
+        })
+        .collect()
+}
+
+/// Class 3: `vcvt cvt`'s default stop rule is dimensionless. The cube and the same cube scaled
+/// by 1e-3 and 1e3 take the same iterations to the same Gmean (up to rounding) and stop by
+/// the gradient; the thesis's rule (`--grad-rule thesis`) stops the small cube far earlier.
+#[test]
+fn cvt_stop_rule_is_the_same_at_every_scale() {
+    let dir = TempDir::new("cvt-scale");
+    let run = |scale: f64, extra: &[&str]| {
+        let mesh = dir.file(&format!("cube-{scale}.obj"), &cube_obj_scaled(scale));
+        let mut args = vec!["--mesh", s(&mesh), "--n", "40", "-q"];
+        args.extend_from_slice(extra);
+        json(&cvt(&args))
+    };
+    let base = run(1.0, &[]);
+    assert_eq!(base["stop"], "gradient", "{base}");
+    assert_eq!(base["grad_rule"], "scaled", "{base}");
+    assert!(float(&base, "grad_scaled") < 1e-7, "{base}");
+    let iters = count(&base, "iterations");
+    assert!(iters > 10, "{base}");
+    for scale in [1e-3, 1e3] {
+        let v = run(scale, &[]);
+        assert_eq!(count(&v, "iterations"), iters, "x{scale}: {v} vs {base}");
+        assert_eq!(v["stop"], "gradient", "{v}");
+        let (g, g0) = (float(&v, "g_mean"), float(&base, "g_mean"));
+        assert!((g - g0).abs() < 1e-9 * g0, "x{scale}: {g} vs {g0}");
+        let (r, r0) = (float(&v, "rel_error"), float(&base, "rel_error"));
+        assert!((r - r0).abs() < 1e-7 * r0, "x{scale}: {r} vs {r0}");
+    }
+    let small = run(1e-3, &["--grad-rule", "thesis"]);
+    let large = run(1e3, &["--grad-rule", "thesis"]);
+    assert_eq!(small["grad_rule"], "thesis");
+    assert!(
+        count(&small, "iterations") + 10 < count(&large, "iterations"),
+        "{small} vs {large}"
+    );
+}
+
+/// Class 4: a size no machine holds is refused at once (exit 2) with the estimate and the
+/// memory available, for a count (`cvt`, `sample`).
+#[test]
+fn absurd_sizes_are_refused_with_the_estimate() {
+    let dir = TempDir::new("size");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let t0 = std::time::Instant::now();
+    let o = cvt(&["--mesh", s(&mesh), "--sites", "1e12"]);
+    bad_input(
+        &o,
+        &["1000000000000 sites need about", "of memory", "available"],
+    );
+    let o = cvt(&["--n", "1e12"]);
+    bad_input(&o, &["1000000000000 sites need about"]);
+    let o = vcvt(&["sample", "--mesh", s(&mesh), "--n", "1e12"]);
+    bad_input(&o, &["1000000000000 points need about"]);
+    assert!(t0.elapsed().as_secs_f64() < 10.0, "{:?}", t0.elapsed());
+    // a count in exponent form that is not whole is not a count
+    let o = cvt(&["--mesh", s(&mesh), "--sites", "1.5e0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// Class 4: progress lines on stderr when stderr is a pipe (the spinner only draws on a
+/// terminal), at the interval of `VCVT_PROGRESS_INTERVAL`; stdout stays the JSON line alone,
+/// and `--quiet` silences them.
+#[test]
+fn progress_lines_when_stderr_is_a_pipe() {
+    let dir = TempDir::new("progress");
+    let square = unit_square(&dir);
+    let run = |quiet: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_vcvt"));
+        c.args(["cvt", "--polygon", s(&square), "--n", "400"])
+            .env("VCVT_PROGRESS_INTERVAL", "0.02");
+        if quiet {
+            c.arg("--quiet");
+        }
+        c.output().unwrap()
+    };
+    let o = run(false);
+    let v = json(&o);
+    let err = stderr(&o);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("vcvt cvt: ") && l.contains("iteration"))
+        .collect();
+    assert!(
+        lines.len() >= 2
+            && lines
+                .iter()
+                .all(|l| l.ends_with(" s") && l.contains("Gmean")),
+        "{err}"
+    );
+    assert!(count(&v, "iterations") > 0);
+    let o = run(true);
+    json(&o);
+    assert!(!stderr(&o).contains("vcvt cvt: "), "{}", stderr(&o));
+}
+
+/// Class 5: an infinite G in a cells CSV is an error naming the line; a huge finite G is a
+/// number in the JSON, not null.
+#[test]
+fn regularity_refuses_infinite_g_and_prints_huge_ones() {
+    let dir = TempDir::new("reg-inf");
+    let h = "index,volume,cx,cy,cz,boundary,g\n";
+    let bad = dir.file(
+        "inf.csv",
+        &format!("{h}0,0.5,0,0,1,0,0.08\n1,0.5,0,0,1,1,inf\n"),
+    );
+    bad_input(&regularity(&[s(&bad)]), &["inf.csv:3:", "infinite"]);
+    let nan = dir.file("nan.csv", &format!("{h}0,0.5,0,0,1,0,nan\n"));
+    bad_input(&regularity(&[s(&nan)]), &["nan.csv:2:", "nan"]);
+    let huge = dir.file(
+        "huge.csv",
+        &format!("{h}0,0.5,0,0,1,0,0.08\n1,0.5,0,0,1,1,1e308\n2,0.5,0,0,1,1,1e308\n"),
+    );
+    let v = json(&regularity(&[s(&huge), "-q"]));
+    assert_eq!(float(&v, "g_max"), 1e308, "{v}");
+    for k in ["g_mean", "g_median", "g_rmse", "g_std"] {
+        assert!(v[k].is_number(), "{k} in {v}");
+    }
+    assert_eq!(count(&v, "empty_cells"), 0, "{v}");
+}
+
+/// Class 5: implicit-only options with a mesh or a polygon, and Monte Carlo rounds that would
+/// not run, are refused (exit 2), not ignored.
+#[test]
+fn ignored_options_are_refused() {
+    let dir = TempDir::new("refuse");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let square = unit_square(&dir);
+    let sites = dir.file("s.xyz", "0.2 0.2 0.2\n0.7 0.7 0.7\n");
+    bad_input(
+        &cvt(&["--mesh", s(&mesh), "--n", "10", "--features"]),
+        &["--features", "implicit", "--mesh"],
+    );
+    bad_input(
+        &cvt(&[
+            "--polygon",
+            s(&square),
+            "--n",
+            "10",
+            "--clip-method",
+            "cvt2",
+        ]),
+        &["--clip-method", "--polygon"],
+    );
+    bad_input(
+        &vcvt(&[
+            "clip",
+            "--mesh",
+            s(&mesh),
+            "--sites",
+            s(&sites),
+            "--clip-method",
+            "cvt1",
+        ]),
+        &["--clip-method", "--mesh"],
+    );
+    bad_input(
+        &vcvt(&[
+            "sample",
+            "--mesh",
+            s(&mesh),
+            "--n",
+            "3",
+            "--root",
+            "hermite",
+        ]),
+        &["--root"],
+    );
+    bad_input(
+        &cvt(&[
+            "--polygon",
+            s(&square),
+            "--n",
+            "10",
+            "--method",
+            "montecarlo",
+            "--perturbations",
+            "0",
+        ]),
+        &["--perturbations 0", "at least 1"],
+    );
+    bad_input(
+        &cvt(&["--polygon", s(&square), "--n", "10", "--perturbations", "5"]),
+        &["--perturbations 5", "montecarlo"],
+    );
+}
+
+/// Class 5: a reader that closes stdout early (`vcvt sample ... | head -1`) ends the command
+/// with status 0 and no error message.
+#[test]
+fn a_closed_stdout_is_not_an_error() {
+    use std::io::{BufRead, BufReader};
+    use std::process::Stdio;
+    let dir = TempDir::new("pipe");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_vcvt"))
+        .args(["sample", "--mesh", s(&mesh), "--n", "300000"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert_eq!(first.split_whitespace().count(), 3, "{first}");
+    // the reader is gone (dropped above)
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("error"), "{}", stderr(&o));
+}
+
+/// Class 5: the text histogram of random cells says how many fall outside the fixed bins.
+#[test]
+fn histogram_counts_the_cells_outside_its_range() {
+    let dir = TempDir::new("hist-over");
+    let mesh = dir.file("cube.obj", &cube_obj(false, false));
+    let sites = dir.0.join("s.xyz");
+    let csv = dir.0.join("c.csv");
+    json(&vcvt(&[
+        "sample",
+        "--mesh",
+        s(&mesh),
+        "--n",
+        "500",
+        "-o",
+        s(&sites),
+        "-q",
+    ]));
+    json(&vcvt(&[
+        "clip",
+        "--mesh",
+        s(&mesh),
+        "--sites",
+        s(&sites),
+        "--out",
+        s(&csv),
+        "-q",
+    ]));
+    let o = regularity(&[s(&csv)]);
+    let v = json(&o);
+    let above = v["histogram"]["above"].as_u64().unwrap();
+    assert!(above > 0, "{v}");
+    let err = stderr(&o);
+    let line = err
+        .lines()
+        .find(|l| l.trim_start().starts_with(">="))
+        .unwrap();
+    assert!(
+        line.contains(&format!(" {above} "))
+            && line.contains("% of the cells, outside the fixed bins"),
+        "{err}"
+    );
+}
+
+/// Class 6: `vcvt cvt` without a shape runs a CVT of the built-in ball, writes `cvt.png` in
+/// the current directory and prints the criteria; `--n` is `--sites`; every subcommand's help
+/// has a worked example.
+#[test]
+fn cvt_without_a_shape_runs_the_builtin_ball() {
+    let dir = TempDir::new("first");
+    let o = Command::new(env!("CARGO_BIN_EXE_vcvt"))
+        .args(["cvt", "--n", "30", "--iters", "5"])
+        .current_dir(&dir.0)
+        .output()
+        .unwrap();
+    let v = json(&o);
+    assert_eq!(count(&v, "sites"), 30);
+    assert_eq!(count(&v, "dimension"), 3);
+    assert!(v["g_mean"].is_number() && v["g_max"].is_number(), "{v}");
+    let vol = float(&v, "domain_volume");
+    assert!(vol > 4.0 && vol < 4.19, "{v}");
+    assert!(stderr(&o).contains("built-in unit ball"), "{}", stderr(&o));
+    let (px, w, h) = read_png(&dir.0.join("cvt.png"));
+    assert!(w > 100 && h > 100 && coloured(&px) > 1000);
+    for cmd in ["delaunay", "sample", "clip", "regularity", "cvt"] {
+        let o = vcvt(&[cmd, "--help"]);
+        assert_eq!(o.status.code(), Some(0));
+        assert!(stdout(&o).contains("Example"), "{cmd}: {}", stdout(&o));
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
