@@ -178,6 +178,8 @@ struct Report {
     pool: usize,
     classes: usize,
     crashes: u64,
+    /// Crashes of the kept crash files (counted in `crashes` too).
+    replayed: u64,
     kinds: Vec<String>,
     saved: Vec<PathBuf>,
     kept: usize,
@@ -197,6 +199,9 @@ impl Report {
             self.pool,
             self.crashes,
         );
+        if self.replayed > 0 {
+            s.push_str(&format!(" ({} of them kept crash files)", self.replayed));
+        }
         if self.hung {
             s.push_str(" (stopped by a hang)");
         }
@@ -309,6 +314,8 @@ struct Fuzzer<'a> {
     classes: HashSet<String>,
     kinds: HashMap<String, usize>,
     report: Report,
+    /// Running the kept crash files (their kinds are not saved again).
+    replaying: bool,
 }
 
 impl<'a> Fuzzer<'a> {
@@ -328,6 +335,7 @@ impl<'a> Fuzzer<'a> {
                 name: t.name,
                 ..Report::default()
             },
+            replaying: false,
         }
     }
 
@@ -336,7 +344,13 @@ impl<'a> Fuzzer<'a> {
         let start = Instant::now();
         let crashes = read_dir_files(&self.dir.join("crashes").join(self.t.name));
         let corpus = read_dir_files(&self.dir.join("corpus").join(self.t.name));
-        for input in crashes.iter().chain(&corpus) {
+        // A kind of crash that a kept file shows is not saved again.
+        self.replaying = true;
+        for input in &crashes {
+            self.once(input.clone())?;
+        }
+        self.replaying = false;
+        for input in &corpus {
             self.once(input.clone())?;
         }
         if self.pool.is_empty() {
@@ -404,7 +418,10 @@ impl<'a> Fuzzer<'a> {
                 if seen == 1 {
                     self.report.kinds.push(sig.clone());
                 }
-                if seen <= KEEP_PER_KIND && self.report.saved.len() < KEEP_PER_RUN {
+                if self.replaying {
+                    self.report.replayed += 1;
+                    self.kinds.insert(sig.clone(), KEEP_PER_KIND);
+                } else if seen <= KEEP_PER_KIND && self.report.saved.len() < KEEP_PER_RUN {
                     let small = if seen == 1 {
                         self.minimise(input, &sig)
                     } else {
