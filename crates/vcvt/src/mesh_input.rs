@@ -81,7 +81,7 @@ pub(crate) fn check_cells(cells: &[voronoi_clip::Cell], volume: f64) -> Result<(
                 c.site, c.volume
             ));
         }
-        if c.volume > G_CHECKED_FROM * volume && !(c.g >= g_ball * (1.0 - 1e-6)) {
+        if c.volume > G_CHECKED_FROM * volume && (c.g.is_nan() || c.g < g_ball * (1.0 - 1e-6)) {
             return Err(format!(
                 "the clip is inconsistent: the cell of site {} has G = {:e}, below the ball's {g_ball:.6} (no solid has less)",
                 c.site, c.g
@@ -90,10 +90,11 @@ pub(crate) fn check_cells(cells: &[voronoi_clip::Cell], volume: f64) -> Result<(
         sum.add(c.volume);
     }
     let total = sum.value();
-    if !((total - volume).abs() <= VOLUME_SUM * volume) {
+    let off = (total - volume).abs();
+    if off.is_nan() || off > VOLUME_SUM * volume {
         return Err(format!(
             "the clip is inconsistent: the cell volumes sum to {total:e}, the mesh encloses {volume:e} (relative difference {:.1e}, allowed {VOLUME_SUM:e})",
-            (total - volume).abs() / volume
+            off / volume
         ));
     }
     Ok(())
