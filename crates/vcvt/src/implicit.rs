@@ -146,9 +146,13 @@ pub fn refuse_implicit_options(args: &ImplicitArgs, shape: &str) -> Result<(), F
     if given.is_empty() {
         return Ok(());
     }
+    let shapes = if given == ["--features"] {
+        "analytic implicit shapes (--implicit)"
+    } else {
+        "implicit shapes (--implicit, --sdf-mesh, --points)"
+    };
     Err(Failure::Input(format!(
-        "{} only appl{} to implicit shapes (--implicit, --sdf-mesh, --points), not to {shape}, \
-         which is clipped exactly",
+        "{} only appl{} to {shapes}, not to {shape}, which is clipped exactly",
         given.join(", "),
         if given.len() == 1 { "ies" } else { "y" }
     )))
