@@ -26,6 +26,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod construct;
 mod insert;
 pub mod sort;
 mod validate;
@@ -35,7 +36,10 @@ mod voronoi;
 pub const INF: u32 = u32::MAX;
 use insert::INF as IINF;
 pub use validate::ValidationError;
-pub use voronoi::{circumcenter, circumcenter_stable, VoronoiCell, VoronoiFace};
+pub use voronoi::{
+    circumcenter, circumcenter_accurate, circumcenter_certified, circumcenter_filtered,
+    circumcenter_stable, VoronoiCell, VoronoiFace,
+};
 
 use geom_predicates::{collinear3, orient3d, InputError, Sign};
 use glam::DVec3;

@@ -3,6 +3,7 @@
 //! to `v`, and it has one face per Delaunay edge `(v, w)`, on the bisector of `v` and `w`, whose
 //! vertices are the circumcentres of the tetrahedra around the edge, in cyclic order.
 
+use crate::construct;
 use crate::Triangulation;
 use crate::INF;
 use glam::DVec3;
@@ -19,34 +20,98 @@ pub fn circumcenter(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> DVec3 {
     a + num / den
 }
 
-/// [`circumcenter`] computed from an end of the tetrahedron's shortest edge (the first of the
-/// shortest edges in the order `(0,1), (0,2), (0,3), (1,2), (1,3), (2,3)`), with the other
-/// corners in their given order: a function of the four points in the given order only.
+/// Circumcentre of a tetrahedron from the bisectors of its shortest spanning tree: accurate
+/// also when corners nearly coincide, singly or in clusters.
 ///
-/// With two nearly coincident corners `p`, `q`, the circumcentre lies on their bisector, whose
-/// orientation is the direction `q - p`. From another base corner that direction is the
-/// difference of two long edge vectors, already rounded, and its relative error (and so the
-/// circumcentre's) can be of order one. From `p`, `q - p` is a single subtraction, exact when
-/// `p` and `q` agree to within a factor of two in every coordinate (Sterbenz). Measured once on
-/// 100,000 random tetrahedra with one pair one ulp apart: [`circumcenter`] from the first
-/// corner gave non-finite centres, this one centres equidistant from the four corners to
-/// 2e-14 relative (the test `stable_circumcentre_and_cells_with_given_centres` asserts 1e-12). In `implicit-clip`, sites a few ulps
-/// apart on a sphere left 656 open edges in the boundary surface with the plain formula, 18
-/// with this one (decision 0009).
+/// The circumcentre `x` is the intersection of the bisector planes `n_e . (x - o) = n_e . (m_e -
+/// o)` (`n_e = q - p`, `m_e` the midpoint) of any three edges `e = (p, q)` that span the four
+/// corners. This takes the three edges of the minimum spanning tree (Kruskal over the six
+/// edges by squared length, ties by the order `(0,1), (0,2), (0,3), (1,2), (1,3), (2,3)`) and
+/// `o` the first end of the shortest edge, and solves the system by Cramer's rule. Its
+/// determinant `n_1 . (n_2 x n_3)` is `±6` times the tetrahedron's volume (a spanning tree's
+/// edge vectors are a unimodular basis of the corners' differences).
+///
+/// Why the tree: where corners `p`, `q` nearly coincide, the centre lies on their bisector,
+/// oriented by `q - p`. From another base corner that direction is the difference of two long
+/// edge vectors, already rounded, and its relative error (and the centre's) can be of order
+/// one; `q - p` itself is a single subtraction, exact when `p` and `q` agree to within a factor
+/// of two in every coordinate (Sterbenz). The shortest spanning tree takes every short
+/// difference that way, also for three or four nearly equal corners or two separate close
+/// pairs, where one base corner cannot. Measured once on 100,000 random tetrahedra with one
+/// pair one ulp apart: [`circumcenter`] from the first corner gave non-finite centres, this
+/// one centres equidistant from the four corners to 2e-14 relative (the test
+/// `stable_circumcentre_and_cells_with_given_centres` asserts 1e-12, also for clusters). In
+/// `implicit-clip`, sites a few ulps apart on a sphere left 656 open edges in the boundary
+/// surface with the plain formula, 18 from the shortest edge alone (decision 0009). In
+/// `voronoi-clip`, clusters of sites a few ulps apart gave NaN cells with the plain formula
+/// (issue 16). A function of the four points in the given order only; for a flat tetrahedron
+/// the result is not finite.
 pub fn circumcenter_stable(p: [DVec3; 4]) -> DVec3 {
-    let mut best = (f64::INFINITY, 0, 1);
-    for i in 0..4 {
-        for j in i + 1..4 {
-            let l = (p[j] - p[i]).length_squared();
-            if l < best.0 {
-                best = (l, i, j);
+    circumcenter_filtered(p).0
+}
+
+/// [`circumcenter_stable`] with a bound on its error (see [`construct::solve_rows`]).
+pub fn circumcenter_filtered(p: [DVec3; 4]) -> (DVec3, f64) {
+    let tree = shortest_tree(&p);
+    let o = p[tree[0].0];
+    let rows = tree.map(|(i, j)| construct::bisector_row(p[i], p[j], o));
+    construct::solve_rows(o, rows)
+}
+
+/// The circumcentre accurate to rounding for any four points that are not coplanar:
+/// [`circumcenter_stable`] where its error bound certifies [`construct::FILTER_REL`] of the
+/// tetrahedron's size (its largest distance from the base corner, or the centre's if larger),
+/// else the exact centre rounded ([`construct::circumcenter_exact`]). Slivers need the exact
+/// path: four sites on a rectangle and a fifth a few ulps from a corner make a tetrahedron
+/// whose `f64` centre was 0.07 off the line it must lie on (issue 16). A flat tetrahedron gives
+/// [`circumcenter_stable`]'s non-finite result.
+pub fn circumcenter_accurate(p: [DVec3; 4]) -> DVec3 {
+    circumcenter_certified(p)
+        .or_else(|| construct::circumcenter_exact(p))
+        .unwrap_or_else(|| circumcenter_stable(p))
+}
+
+/// [`circumcenter_stable`] when its error bound certifies [`construct::FILTER_REL`] of the
+/// tetrahedron's size (see [`circumcenter_accurate`]), else `None`.
+pub fn circumcenter_certified(p: [DVec3; 4]) -> Option<DVec3> {
+    let (x, err) = circumcenter_filtered(p);
+    let o = p[shortest_tree(&p)[0].0];
+    let size = p
+        .iter()
+        .map(|q| q.distance(o))
+        .fold(x.distance(o), f64::max);
+    (err <= construct::FILTER_REL * size).then_some(x)
+}
+
+/// The three edges of the minimum spanning tree of the four corners (Kruskal by squared
+/// length, ties in the order `(0,1), (0,2), (0,3), (1,2), (1,3), (2,3)`), shortest first.
+fn shortest_tree(p: &[DVec3; 4]) -> [(usize, usize); 3] {
+    const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
+    let len = EDGES.map(|(i, j)| (p[j] - p[i]).length_squared());
+    let mut order = [0usize, 1, 2, 3, 4, 5];
+    // stable: ties keep the edge order
+    order.sort_by(|&a, &b| len[a].total_cmp(&len[b]));
+    let mut comp = [0usize, 1, 2, 3];
+    let mut tree = [(0usize, 0usize); 3];
+    let mut k = 0;
+    for &e in &order {
+        let (i, j) = EDGES[e];
+        let (ci, cj) = (comp[i], comp[j]);
+        if ci == cj {
+            continue;
+        }
+        for c in comp.iter_mut() {
+            if *c == cj {
+                *c = ci;
             }
         }
+        tree[k] = (i, j);
+        k += 1;
+        if k == 3 {
+            break;
+        }
     }
-    let (i, j) = (best.1, best.2);
-    let mut rest = (0..4).filter(|&k| k != i && k != j);
-    let (k, l) = (rest.next().unwrap_or(0), rest.next().unwrap_or(0));
-    circumcenter(p[i], p[j], p[k], p[l])
+    tree
 }
 
 /// One face of a Voronoi cell: the part of the bisector of the site and `neighbor`.

@@ -1238,6 +1238,39 @@ fn stable_circumcentre_and_cells_with_given_centres() {
             .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
         assert!(hi - lo <= 1e-12 * lo, "distances {r:?} from {x}");
     }
+    // clusters: three corners a few ulps apart, and two separate pairs (one base corner
+    // cannot take every short difference exactly; the shortest spanning tree does)
+    let mut r = Rng::new(777);
+    let mut f = || r.point() * 2.0 - DVec3::ONE;
+    let up = |x: f64, k: u64| f64::from_bits(x.to_bits() + k);
+    for _ in 0..10_000 {
+        let (p, s) = (f(), f());
+        let tri = [
+            p,
+            DVec3::new(up(p.x, 2), p.y, p.z),
+            DVec3::new(p.x, up(p.y, 3), p.z),
+        ];
+        let pairs = [
+            p,
+            DVec3::new(p.x, p.y, up(p.z, 1)),
+            s,
+            DVec3::new(up(s.x, 1), s.y, s.z),
+        ];
+        for q in [
+            [tri[1], s, tri[0], tri[2]],
+            [pairs[2], pairs[0], pairs[3], pairs[1]],
+        ] {
+            let x = delaunay3::circumcenter_stable(q);
+            let r: Vec<f64> = q.iter().map(|v| v.distance(x)).collect();
+            let (lo, hi) = r
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &v| (l.min(v), h.max(v)));
+            assert!(
+                x.is_finite() && hi - lo <= 1e-12 * lo,
+                "distances {r:?} from {x}"
+            );
+        }
+    }
     // cells with precomputed centres
     let pts = random_points(500, 3);
     let t = build_valid(&pts, 1, 0);
@@ -1255,4 +1288,35 @@ fn stable_circumcentre_and_cells_with_given_centres() {
     for v in 0..pts.len() as u32 {
         assert_eq!(t.voronoi_cell(v), t.voronoi_cell_with(v, &centres));
     }
+}
+
+/// `circumcenter_accurate`: on 10^5 random sites the `f64` filter certifies almost every
+/// tetrahedron (the exact path is for slivers), and every centre, certified or exact, agrees
+/// with the exact one to the filter's accuracy.
+#[test]
+fn filter_rarely_fails() {
+    use delaunay3::construct::{circumcenter_exact, FILTER_REL};
+    let pts = random_points(100_000, 11);
+    let t = Triangulation::from_slice(&pts, &opts(0, 0)).unwrap();
+    let (mut finite, mut exact) = (0usize, 0usize);
+    for k in 0..t.num_tets() as u32 {
+        let v = t.tet(k);
+        if v.contains(&INF) {
+            continue;
+        }
+        finite += 1;
+        let p = v.map(|i| pts[i as usize]);
+        let e = circumcenter_exact(p).expect("a finite tetrahedron is not flat");
+        let size = p.iter().map(|q| q.distance(e)).fold(0.0, f64::max) * 3.0;
+        match delaunay3::circumcenter_certified(p) {
+            Some(x) => assert!(x.distance(e) <= FILTER_REL * size, "{x} vs exact {e}"),
+            None => exact += 1,
+        }
+        assert!(delaunay3::circumcenter_accurate(p).distance(e) <= FILTER_REL * size);
+    }
+    println!("exact circumcentres: {exact} of {finite} tetrahedra");
+    assert!(
+        exact * 100 < finite,
+        "{exact} of {finite} took the exact path"
+    );
 }

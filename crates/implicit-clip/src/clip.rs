@@ -36,7 +36,7 @@
 
 use crate::hull::HullBuilder;
 use crate::Implicit;
-use delaunay3::{circumcenter_stable, BuildError, BuildOptions, Triangulation, INF};
+use delaunay3::{circumcenter_accurate, BuildError, BuildOptions, Triangulation, INF};
 use geom_predicates::{check_point3, insphere, orient3d, InputError};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
@@ -438,7 +438,7 @@ struct Ctx<'a> {
     features: Vec<Vec<(u32, Vec<u32>)>>,
     /// Per tetrahedron, the representative of its group (see [`canonical_reps`]).
     rep: Vec<u32>,
-    /// Per tetrahedron, the circumcentre of its representative ([`circumcenter_stable`] of the
+    /// Per tetrahedron, the circumcentre of its representative ([`circumcenter_accurate`] of the
     /// sorted vertices); `NaN` for an infinite one.
     cc: Vec<DVec3>,
     /// Per tetrahedron, `f` at [`Self::cc`] (`NaN` for an infinite one).
@@ -583,7 +583,7 @@ impl<'a> Ctx<'a> {
                 if q[3] == INF {
                     DVec3::NAN
                 } else {
-                    circumcenter_stable(q.map(|k| pts[k as usize]))
+                    circumcenter_accurate(q.map(|k| pts[k as usize]))
                 }
             })
             .collect();

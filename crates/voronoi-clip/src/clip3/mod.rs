@@ -429,8 +429,11 @@ fn clip_triangle(
                         };
                         debug_assert!(norm != 0, "Voronoi edge parallel to the triangle");
                         let norm = if norm == 0 { 1 } else { norm };
-                        let w = DVec3::new(lam[0].v, lam[1].v, lam[2].v) / sum.v;
-                        let p = corners[0] * w.x + corners[1] * w.y + corners[2] * w.z;
+                        let (pj, pl) = (&ctx.planes[j as usize], &ctx.planes[l]);
+                        let p = pierce_point(
+                            [(ctx.site, ctx.xi), (pj.site, pj.x), (pl.site, pl.x)],
+                            corners,
+                        );
                         PV {
                             kind: Kind::Interior {
                                 j,
@@ -456,6 +459,60 @@ fn clip_triangle(
         }
         std::mem::swap(poly, tmp);
     }
+}
+
+/// Where the Voronoi edge of the sites `s` (three (id, position) pairs, any order) pierces the
+/// plane of the triangle `corners`: the intersection of that plane with the bisectors of the
+/// two shortest of the three sites' edges (a construction in `f64`; the decisions about the
+/// point are the exact tests of `pred`).
+///
+/// The three cells that share the Voronoi edge construct the point identically: the sites are
+/// taken in id order, the triangle's corners in mesh order. Two bisectors through the site of
+/// the cell, as the side tests use them, would meet at a grazing angle when the other two
+/// sites nearly coincide: their normals `x_j - x_i` and `x_k - x_i` are then nearly equal, and
+/// the intersection's rounding error is of order `ulp / |x_j - x_k|` (1e-5 for sites 1e-11
+/// apart, issue 16). The shortest two edges always include the close pair, whose difference
+/// is a single, exact subtraction (Sterbenz), as in [`delaunay3::circumcenter_stable`].
+fn pierce_point(mut s: [(u32, DVec3); 3], corners: &[DVec3; 3]) -> DVec3 {
+    use delaunay3::construct::{bisector_row, edge_plane_exact, solve_rows, Row, FILTER_REL};
+    s.sort_unstable_by_key(|x| x.0);
+    let x = s.map(|x| x.1);
+    const EDGES: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
+    let len = EDGES.map(|(a, b)| (x[b] - x[a]).length_squared());
+    // drop the longest edge (the first of equal longest ones)
+    let mut drop = 0;
+    for e in 1..3 {
+        if len[e] > len[drop] {
+            drop = e;
+        }
+    }
+    let o = corners[0];
+    let (e0, e1) = (corners[1] - o, corners[2] - o);
+    let n = e0.cross(e1);
+    // the triangle's plane about its own corner: d = 0 exactly
+    let mut rows = [Row {
+        n,
+        nmag: e0.length() * e1.length(),
+        d: 0.0,
+        dmag: 0.0,
+    }; 3];
+    let mut k = 1;
+    for (e, &(a, b)) in EDGES.iter().enumerate() {
+        if e != drop {
+            rows[k] = bisector_row(x[a], x[b], o);
+            k += 1;
+        }
+    }
+    let (p, err) = solve_rows(o, rows);
+    let size = corners
+        .iter()
+        .chain(x.iter())
+        .map(|q| q.distance(o))
+        .fold(p.distance(o), f64::max);
+    if err <= FILTER_REL * size {
+        return p;
+    }
+    edge_plane_exact(x, *corners).unwrap_or(p)
 }
 
 /// The nearest site to `p` by a greedy walk on the Delaunay graph from `start`.
@@ -869,11 +926,11 @@ pub fn clip_mesh(
                 DVec3::NAN
             } else {
                 // from the vertices in id order: a tetrahedron's vertex rotation depends on the
-                // insertion schedule, and the rounding of the formula on the rotation
+                // insertion schedule, and the rounding of the formula on the rotation; accurate
+                // to rounding also for slivers and sites a few ulps apart (exact fallback)
                 let mut v = tri.tet(t);
                 v.sort_unstable();
-                let [a, b, c, d] = v.map(|v| pts[v as usize]);
-                delaunay3::circumcenter(a, b, c, d)
+                delaunay3::circumcenter_accurate(v.map(|v| pts[v as usize]))
             }
         })
         .collect();

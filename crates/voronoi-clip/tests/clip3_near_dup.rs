@@ -1,0 +1,187 @@
+//! Sites a few ulps apart (issue 16, class 1): clusters of nearly equal sites, on and off lattice
+//! points, near the faces, edges and corners of the mesh. Every cell is finite and non-negative,
+//! the volumes sum to the mesh volume, and the centroids and second moments add up to the
+//! mesh's (the moments of `V` itself).
+mod support;
+
+use glam::DVec3;
+use proptest::prelude::*;
+use voronoi_clip::mesh::TriMesh;
+use voronoi_clip::{clip_mesh, ClipOptions};
+
+/// `x` moved by `k` ulps (towards +inf for `k > 0`); from zero, by `k` steps of `2^-60` (the
+/// ulps of zero itself are subnormal, outside the exact predicates' admissible range).
+fn ulps(x: f64, k: i64) -> f64 {
+    if x == 0.0 {
+        return k as f64 * 2f64.powi(-60);
+    }
+    let mut y = x;
+    for _ in 0..k.unsigned_abs() {
+        y = if k > 0 { y.next_up() } else { y.next_down() };
+    }
+    y
+}
+
+/// A site moved by `(kx, ky, kz)` ulps.
+fn nudge(p: DVec3, k: [i64; 3]) -> DVec3 {
+    DVec3::new(ulps(p.x, k[0]), ulps(p.y, k[1]), ulps(p.z, k[2]))
+}
+
+/// The mesh's volume, first moment and second moment about the origin.
+fn mesh_totals(m: &TriMesh) -> regularity::Moments3 {
+    regularity::mesh_moments(&m.vertices, &m.triangles, DVec3::ZERO)
+}
+
+/// Checks the clip of `sites` in `mesh`: finite, non-negative cells whose volumes, first and
+/// second moments add up to the mesh's; with meshes, every non-empty cell closed.
+fn check(mesh: &TriMesh, sites: &[DVec3], meshes: bool) -> Result<(), TestCaseError> {
+    let c = clip_mesh(
+        &mesh.vertices,
+        &mesh.triangles,
+        sites,
+        &ClipOptions { threads: 1, meshes },
+    )
+    .map_err(|e| TestCaseError::fail(format!("clip failed: {e}")))?;
+    for (i, cell) in c.cells.iter().enumerate() {
+        let o = support::convex::cell(&mesh.vertices, &mesh.triangles, sites, i);
+        prop_assert!(
+            (cell.volume - o.volume).abs() <= 1e-10,
+            "cell {}: volume {:e}, independent clip {:e} (sites {:?})",
+            i,
+            cell.volume,
+            o.volume,
+            sites
+        );
+    }
+    let tot = mesh_totals(mesh);
+    let vol0 = tot.volume;
+    let mut vol = 0.0;
+    let mut first = DVec3::ZERO;
+    for cell in &c.cells {
+        prop_assert!(
+            cell.volume.is_finite(),
+            "cell {}: volume {}",
+            cell.site,
+            cell.volume
+        );
+        prop_assert!(
+            cell.volume >= -1e-13 * vol0,
+            "cell {}: volume {}",
+            cell.site,
+            cell.volume
+        );
+        prop_assert!(cell.centroid.is_finite(), "cell {}: centroid", cell.site);
+        vol += cell.volume;
+        first += cell.centroid * cell.volume;
+    }
+    prop_assert!(
+        (vol - vol0).abs() <= 1e-10 * vol0,
+        "volume {} vs mesh {} (rel {:e})",
+        vol,
+        vol0,
+        (vol - vol0) / vol0
+    );
+    let c0 = tot.centroid();
+    prop_assert!(
+        (first / vol - c0).length() <= 1e-9,
+        "centroid {:?} vs mesh {:?}",
+        first / vol,
+        c0
+    );
+    if meshes {
+        for (cell, m) in c.cells.iter().zip(&c.meshes) {
+            if cell.volume > 1e-9 * vol0 {
+                prop_assert!(m.check_closed().is_ok(), "cell {} not closed", cell.site);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A feature point of the unit cube: a corner, an edge midpoint, a face centre, the centre, or
+/// a lattice point of step 1/4 (0..=4 an axis, so many lie on the faces).
+fn feature() -> impl Strategy<Value = DVec3> {
+    (0u32..=4, 0u32..=4, 0u32..=4)
+        .prop_map(|(x, y, z)| DVec3::new(x as f64, y as f64, z as f64) * 0.25)
+}
+
+/// A cluster: a base point and 1..6 copies nudged by a few ulps (or by up to 1e5 ulps).
+fn cluster() -> impl Strategy<Value = Vec<DVec3>> {
+    let offs = prop::collection::vec(
+        prop::array::uniform3(prop_oneof![-3i64..=3, -100_000i64..=100_000]),
+        1..6,
+    );
+    (feature(), prop::bool::ANY, offs).prop_map(|(base, jitter, offs)| {
+        let base = if jitter {
+            base + DVec3::new(0.013, -0.021, 0.017) * 0.1
+        } else {
+            base
+        };
+        let mut out = vec![base];
+        out.extend(offs.into_iter().map(|k| nudge(base, k)));
+        out
+    })
+}
+
+#[test]
+fn three_sites_one_ulp_apart_in_the_cube() {
+    let m = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+    let p = DVec3::new(0.3, 0.6, 0.45);
+    let sites = [p, nudge(p, [1, 0, 0]), nudge(p, [0, 1, 1])];
+    check(&m, &sites, true).unwrap();
+}
+
+#[test]
+fn near_duplicate_pairs_at_1e_minus_11() {
+    let m = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+    let mut rng = regularity::rng::SplitMix64::new(7);
+    for _ in 0..200 {
+        let n = 3 + (rng.next_u64() % 40) as usize;
+        let mut sites: Vec<DVec3> = (0..n)
+            .map(|_| DVec3::new(rng.f64(), rng.f64(), rng.f64()))
+            .collect();
+        let k = (rng.next_u64() as usize) % n;
+        let d = DVec3::new(rng.f64(), rng.f64(), rng.f64()) * 1e-11;
+        sites.push(sites[k] + d);
+        check(&m, &sites, false).unwrap();
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn clusters_of_nearly_equal_sites_in_the_cube(
+        clusters in prop::collection::vec(cluster(), 1..8),
+        extra in prop::collection::vec(feature(), 0..20),
+    ) {
+        let m = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+        let mut sites: Vec<DVec3> = clusters.into_iter().flatten().collect();
+        sites.extend(extra);
+        check(&m, &sites, true)?;
+    }
+}
+
+/// Four sites on a rectangle (co-circular) on the cube's faces, a fifth a few ulps from one of
+/// them: the tetrahedron of the fifth and three of the rectangle is a sliver whose `f64`
+/// circumcentre was 0.07 off the line it lies on, which moved 3e-3 of volume between cells
+/// (found by `clusters_of_nearly_equal_sites_in_the_cube`).
+#[test]
+fn sliver_of_a_rectangle_and_a_near_duplicate() {
+    let m = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+    let sites = [
+        DVec3::new(1.0, 0.25, 0.75),
+        DVec3::new(1.0, 0.24999999999999997, 0.7500000000000001),
+        DVec3::new(0.75, 0.25, 1.0),
+        DVec3::new(0.75, 1.0, 0.5),
+        DVec3::new(0.5, 1.0, 0.75),
+    ];
+    check(&m, &sites, true).unwrap();
+    // and the pair alone at the cube's corner, with a third site (NaN cells before)
+    let sites = [
+        DVec3::ZERO,
+        DVec3::new(0.0, 0.0, 8.673617379884035e-19),
+        DVec3::new(0.0, 0.25, 0.0),
+    ];
+    check(&m, &sites, true).unwrap();
+}
