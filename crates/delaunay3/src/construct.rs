@@ -55,7 +55,7 @@ pub fn solve_rows(o: DVec3, rows: [Row; 3]) -> (DVec3, f64) {
     let err_num = 64.0 * U * (r0.dmag * l1 * l2 + r1.dmag * l2 * l0 + r2.dmag * l0 * l1);
     let x = num / den;
     let slack = den.abs() - err_den;
-    if !(slack > 0.0) || !x.is_finite() {
+    if slack.is_nan() || slack <= 0.0 || !x.is_finite() {
         return (o + x, f64::INFINITY);
     }
     let err = (err_num + x.length() * err_den) / slack;
@@ -134,7 +134,7 @@ fn cross(a: &V3, b: &V3) -> V3 {
 }
 
 /// `num / den * 2^scale` rounded to the nearest `f64` (ties to even); `den != 0`.
-fn round_quotient(num: &BigInt, den: &BigInt, scale: i32) -> f64 {
+pub fn round_quotient(num: &BigInt, den: &BigInt, scale: i32) -> f64 {
     if num.is_zero() {
         return 0.0;
     }

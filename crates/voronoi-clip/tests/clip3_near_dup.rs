@@ -17,7 +17,17 @@ fn ulps(x: f64, k: i64) -> f64 {
     }
     let mut y = x;
     for _ in 0..k.unsigned_abs() {
-        y = if k > 0 { y.next_up() } else { y.next_down() };
+        // one ulp towards +inf (k > 0) or -inf, for non-zero finite y (MSRV 1.85: no
+        // f64::next_up)
+        let away = (k > 0) == (y > 0.0);
+        y = f64::from_bits(if away {
+            y.to_bits() + 1
+        } else {
+            y.to_bits() - 1
+        });
+        if y == 0.0 {
+            break;
+        }
     }
     y
 }
@@ -182,6 +192,52 @@ fn sliver_of_a_rectangle_and_a_near_duplicate() {
         DVec3::ZERO,
         DVec3::new(0.0, 0.0, 8.673617379884035e-19),
         DVec3::new(0.0, 0.25, 0.0),
+    ];
+    check(&m, &sites, true).unwrap();
+}
+
+/// Kept fuzz inputs (`fuzz/crashes/clip/`): an octahedron of radius 2^-20, a site a few ulps
+/// from its centre and one at a vertex (a NaN cell before).
+#[test]
+fn fuzz_tiny_octahedron() {
+    let (c, r) = (DVec3::splat(9.5367431640625e-8), 2f64.powi(-20));
+    let v: Vec<DVec3> = [
+        DVec3::X,
+        -DVec3::X,
+        DVec3::Y,
+        -DVec3::Y,
+        DVec3::Z,
+        -DVec3::Z,
+    ]
+    .iter()
+    .map(|&d| c + d * r)
+    .collect();
+    let t = vec![
+        [0, 2, 4],
+        [2, 0, 5],
+        [2, 1, 4],
+        [1, 2, 5],
+        [1, 3, 4],
+        [3, 1, 5],
+        [3, 0, 4],
+        [0, 3, 5],
+    ];
+    let m = TriMesh {
+        vertices: v,
+        triangles: t,
+    };
+    let sites = [
+        DVec3::new(
+            9.536743164062507e-8,
+            9.536743164062493e-8,
+            9.53674316406249e-8,
+        ),
+        DVec3::new(
+            -8.58306884765625e-7,
+            -8.58306884765625e-7,
+            9.536743164062498e-8,
+        ),
+        DVec3::new(1.049041748046875e-6, 9.5367431640625e-8, 9.5367431640625e-8),
     ];
     check(&m, &sites, true).unwrap();
 }

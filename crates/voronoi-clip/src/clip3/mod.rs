@@ -399,8 +399,7 @@ fn clip_triangle(
                         } else {
                             (c1, c0)
                         };
-                        let t = fl[u].v / (fl[u].v - fl[w].v);
-                        let p = corners[u] + (corners[w] - corners[u]) * t;
+                        let p = edge_point(&fl, u, w, corners, || ex().edge_point(l, u, w));
                         PV {
                             kind: Kind::Edge {
                                 a: ia as u8,
@@ -459,6 +458,27 @@ fn clip_triangle(
         }
         std::mem::swap(poly, tmp);
     }
+}
+
+/// Where the triangle's edge from corner `u` to `w` crosses the bisector whose values at the
+/// corners are `fl`: `u + (w - u) F(u) / (F(u) - F(w))` in `f64` where the values' error
+/// bounds certify the quotient to 1e-13, else `exact` (the exact point rounded once). The `f64`
+/// values are certain in sign when this runs, but near-duplicate sites or tiny meshes can leave
+/// them nearly equal, with a quotient that is all rounding (infinite, measured: a fuzz input
+/// with an octahedron of radius 2^-20).
+fn edge_point(
+    fl: &[Ap; 3],
+    u: usize,
+    w: usize,
+    corners: &[DVec3; 3],
+    exact: impl FnOnce() -> Option<DVec3>,
+) -> DVec3 {
+    let diff = fl[u].v - fl[w].v;
+    let t = fl[u].v / diff;
+    if (fl[u].e + fl[w].e) <= 1e-13 * diff.abs() && t.is_finite() {
+        return corners[u] + (corners[w] - corners[u]) * t;
+    }
+    exact().unwrap_or(corners[u] + (corners[w] - corners[u]) * t)
 }
 
 /// Where the Voronoi edge of the sites `s` (three (id, position) pairs, any order) pierces the

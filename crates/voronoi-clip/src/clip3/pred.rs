@@ -304,6 +304,23 @@ impl Exact<'_> {
         })
     }
 
+    /// The point where the triangle's edge from corner `u` to corner `w` crosses the bisector
+    /// of plane `l`, exactly (`t = F_l(u) / (F_l(u) - F_l(w))`) and rounded once; `None` when
+    /// the edge is parallel to the bisector (then it has no crossing, perturbed or not).
+    pub fn edge_point(&self, l: usize, u: usize, w: usize) -> Option<DVec3> {
+        let f = self.row(l);
+        let den = &f[u] - &f[w];
+        if den.is_zero() {
+            return None;
+        }
+        let (cu, cw) = (self.corners[u], self.corners[w]);
+        let c = |k: usize| {
+            let num = self.q(cw[k]) * &f[u] - self.q(cu[k]) * &f[w];
+            delaunay3::construct::round_quotient(&num, &den, self.scale)
+        };
+        Some(DVec3::new(c(0), c(1), c(2)))
+    }
+
     /// Exact sign of `det[1; F_j; F_k]` (perturbation-invariant; zero when the line of the
     /// two bisectors is parallel to the triangle).
     pub fn norm(&self, j: usize, k: usize) -> i8 {
