@@ -241,3 +241,42 @@ fn fuzz_tiny_octahedron() {
     ];
     check(&m, &sites, true).unwrap();
 }
+
+/// Kept fuzz input: the unit octahedron, sites at its vertices (repeated), one an ulp inside
+/// a vertex, the centre, one 2e-12 outside a vertex (an open cell boundary before).
+#[test]
+fn fuzz_octahedron_vertices_and_ulps() {
+    let v: Vec<DVec3> = vec![
+        DVec3::X,
+        -DVec3::X,
+        DVec3::Y,
+        -DVec3::Y,
+        DVec3::Z,
+        -DVec3::Z,
+    ];
+    let t = vec![
+        [0, 2, 4],
+        [2, 0, 5],
+        [2, 1, 4],
+        [1, 2, 5],
+        [1, 3, 4],
+        [3, 1, 5],
+        [3, 0, 4],
+        [0, 3, 5],
+    ];
+    let m = TriMesh {
+        vertices: v,
+        triangles: t,
+    };
+    let mut sites = vec![
+        DVec3::Y,
+        DVec3::new(0.0, -0.9999999999999999, 0.0),
+        DVec3::Y,
+        -DVec3::Y,
+        DVec3::ZERO,
+        DVec3::new(-6e-12, -2e-12, 1.000000000002),
+        DVec3::splat(-1.0000000000000018),
+    ];
+    sites.extend(std::iter::repeat_n(DVec3::X, 15));
+    check(&m, &sites, true).unwrap();
+}

@@ -1080,6 +1080,11 @@ pub fn clip_mesh(
                         ((c.p - a).dot(bb - a), s, VKey::Pierce(c.tri, lo, hi), c.p)
                     }));
                     along.sort_by(|x, y| x.0.total_cmp(&y.0));
+                    // events closer than the rounding of their constructed positions (sites a
+                    // few ulps apart pierce nearby triangles at points that agree to rounding)
+                    // count as simultaneous: their order comes from the exact jumps
+                    let reach = along.iter().map(|x| x.3.distance(a)).fold(0.0, f64::max);
+                    let tol = 1e-12 * bb.distance(a) * reach;
                     let mut start = (chi[ta as usize] == 1).then_some((ka, a));
                     let mut e = 0;
                     while e < along.len() {
@@ -1087,7 +1092,7 @@ pub fn clip_mesh(
                         let want: i8 = if start.is_some() { -1 } else { 1 };
                         if along[e].1 != want {
                             if let Some(f) = (e + 1..along.len())
-                                .take_while(|&f| along[f].0 == along[e].0)
+                                .take_while(|&f| along[f].0 - along[e].0 <= tol)
                                 .find(|&f| along[f].1 == want)
                             {
                                 along.swap(e, f);
