@@ -9,7 +9,9 @@
 //! `n = (t_1 - t_0) x (t_2 - t_0)`. Cramer's rule over big integers gives each coordinate as
 //! a quotient of two exact integers, which is rounded to the nearest `f64` (round half to
 //! even, as the hardware would). The cost is paid only where the filter fails: on 10^5 random
-//! sites, for about 1 tetrahedron in 10^3 (measured by the test `filter_rarely_fails`).
+//! sites, for 195 of 672,703 tetrahedra (0.03 %, the test `filter_rarely_fails`). With
+//! [`FILTER_REL`] at 1e-13 it was 28,776 (4.3 %): the bound is a worst case, and 1e-11 of a
+//! tetrahedron's size is far below what the cells' moments can resolve.
 //!
 //! Decisions never depend on these points (they are taken by the exact predicates of
 //! `geom-predicates`); the points only carry the geometry of the cells (moments, meshes).
@@ -23,7 +25,7 @@ const U: f64 = 1.2e-16;
 
 /// The relative accuracy a filtered result must certify (of the larger of the construction's
 /// extent and its distance to the base point); otherwise the exact path runs.
-pub const FILTER_REL: f64 = 1e-13;
+pub const FILTER_REL: f64 = 1e-11;
 
 /// A plane `n . (x - o) = d` for the filter, with the magnitudes its error bound needs.
 #[derive(Copy, Clone, Debug)]
