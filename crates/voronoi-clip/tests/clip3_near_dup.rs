@@ -200,32 +200,7 @@ fn sliver_of_a_rectangle_and_a_near_duplicate() {
 /// from its centre and one at a vertex (a NaN cell before).
 #[test]
 fn fuzz_tiny_octahedron() {
-    let (c, r) = (DVec3::splat(9.5367431640625e-8), 2f64.powi(-20));
-    let v: Vec<DVec3> = [
-        DVec3::X,
-        -DVec3::X,
-        DVec3::Y,
-        -DVec3::Y,
-        DVec3::Z,
-        -DVec3::Z,
-    ]
-    .iter()
-    .map(|&d| c + d * r)
-    .collect();
-    let t = vec![
-        [0, 2, 4],
-        [2, 0, 5],
-        [2, 1, 4],
-        [1, 2, 5],
-        [1, 3, 4],
-        [3, 1, 5],
-        [3, 0, 4],
-        [0, 3, 5],
-    ];
-    let m = TriMesh {
-        vertices: v,
-        triangles: t,
-    };
+    let m = octahedron(DVec3::splat(9.5367431640625e-8), 2f64.powi(-20));
     let sites = [
         DVec3::new(
             9.536743164062507e-8,
@@ -246,28 +221,7 @@ fn fuzz_tiny_octahedron() {
 /// a vertex, the centre, one 2e-12 outside a vertex (an open cell boundary before).
 #[test]
 fn fuzz_octahedron_vertices_and_ulps() {
-    let v: Vec<DVec3> = vec![
-        DVec3::X,
-        -DVec3::X,
-        DVec3::Y,
-        -DVec3::Y,
-        DVec3::Z,
-        -DVec3::Z,
-    ];
-    let t = vec![
-        [0, 2, 4],
-        [2, 0, 5],
-        [2, 1, 4],
-        [1, 2, 5],
-        [1, 3, 4],
-        [3, 1, 5],
-        [3, 0, 4],
-        [0, 3, 5],
-    ];
-    let m = TriMesh {
-        vertices: v,
-        triangles: t,
-    };
+    let m = octahedron(DVec3::ZERO, 1.0);
     let mut sites = vec![
         DVec3::Y,
         DVec3::new(0.0, -0.9999999999999999, 0.0),
@@ -279,4 +233,30 @@ fn fuzz_octahedron_vertices_and_ulps() {
     ];
     sites.extend(std::iter::repeat_n(DVec3::X, 15));
     check(&m, &sites, true).unwrap();
+}
+
+/// The octahedron of centre `c` and radius `r` as the fuzz target builds it (vertices
+/// `c ± r e_k`, outward triangles).
+fn octahedron(c: DVec3, r: f64) -> TriMesh {
+    let dirs = [
+        DVec3::X,
+        -DVec3::X,
+        DVec3::Y,
+        -DVec3::Y,
+        DVec3::Z,
+        -DVec3::Z,
+    ];
+    TriMesh {
+        vertices: dirs.iter().map(|&d| c + d * r).collect(),
+        triangles: vec![
+            [0, 2, 4],
+            [2, 0, 5],
+            [2, 1, 4],
+            [1, 2, 5],
+            [1, 3, 4],
+            [3, 1, 5],
+            [3, 0, 4],
+            [0, 3, 5],
+        ],
+    }
 }

@@ -220,24 +220,42 @@ pub fn cell(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3], i: usize) -> Moments3 
 
 /// [`cell`] in exact rational arithmetic (slow: seconds for a few dozen sites).
 pub fn cell_exact(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3], i: usize) -> Moments3 {
-    let xi = sites[i];
     let mut p = Polytope::from_mesh(v, t);
+    let live = for_each_other(sites, i, |xj| {
+        p.cut(&Half::new(sites[i], xj));
+        Some(!p.faces.is_empty())
+    });
+    match live {
+        Some(true) => p.moments(sites[i]),
+        _ => Moments3::ZERO,
+    }
+}
+
+/// Calls `cut` with every other site of `i` (equal sites: the lowest index keeps the cell)
+/// until it answers `Some(false)` (the cell is empty) or `None` (the cut failed); returns
+/// `Some(true)` when every cut left a non-empty cell, `Some(false)` for an empty one, `None`
+/// on failure.
+fn for_each_other(
+    sites: &[DVec3],
+    i: usize,
+    mut cut: impl FnMut(DVec3) -> Option<bool>,
+) -> Option<bool> {
+    let xi = sites[i];
     for (j, &xj) in sites.iter().enumerate() {
         if j == i {
             continue;
         }
         if xj == xi {
             if j < i {
-                return Moments3::ZERO;
+                return Some(false);
             }
             continue;
         }
-        p.cut(&Half::new(xi, xj));
-        if p.faces.is_empty() {
-            return Moments3::ZERO;
+        if !cut(xj)? {
+            return Some(false);
         }
     }
-    p.moments(xi)
+    Some(true)
 }
 
 /// [`cell`] in `f64`: a vertex within `2e-13 |x_j - x_i|` of a bisector (a distance of
@@ -251,16 +269,7 @@ pub fn cell_f64(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3], i: usize) -> Optio
         .iter()
         .map(|f| f.iter().map(|&k| k as usize).collect())
         .collect();
-    for (j, &xj) in sites.iter().enumerate() {
-        if j == i {
-            continue;
-        }
-        if xj == xi {
-            if j < i {
-                return Some(Moments3::ZERO);
-            }
-            continue;
-        }
+    let live = for_each_other(sites, i, |xj| {
         let n = xj - xi;
         let tol = 2e-13 * n.length();
         let g: Vec<f64> = pv
@@ -275,14 +284,14 @@ pub fn cell_f64(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3], i: usize) -> Optio
             })
             .collect();
         faces = cut_f64(&mut pv, &faces, &g)?;
-        if faces.is_empty() {
-            return Some(Moments3::ZERO);
-        }
-    }
+        Some(!faces.is_empty())
+    })?;
     let mut m = Moments3::ZERO;
-    for f in &faces {
-        for k in 1..f.len() - 1 {
-            m.add_tet(pv[f[0]] - xi, pv[f[k]] - xi, pv[f[k + 1]] - xi);
+    if live {
+        for f in &faces {
+            for k in 1..f.len() - 1 {
+                m.add_tet(pv[f[0]] - xi, pv[f[k]] - xi, pv[f[k + 1]] - xi);
+            }
         }
     }
     Some(m)
