@@ -77,14 +77,19 @@ pub fn bisector_row(p: DVec3, q: DVec3, o: DVec3) -> Row {
     }
 }
 
-/// The inputs of one exact construction, scaled to integers by one power of two.
-struct Scaled {
+/// The inputs of one exact computation, scaled to integers by one common power of two (the
+/// smallest exponent among them): every input is `k * 2^scale` with `k` an integer, and a
+/// polynomial's sign (or a quotient of two) is that of the integers'. Also used by
+/// `voronoi-clip`'s exact side tests.
+#[derive(Copy, Clone, Debug)]
+pub struct IntScale {
     /// Every input is `k * 2^scale` with `k` an integer.
-    scale: i32,
+    pub scale: i32,
 }
 
-impl Scaled {
-    fn new(points: &[DVec3]) -> Scaled {
+impl IntScale {
+    /// The scale of all coordinates of `points`.
+    pub fn new(points: impl IntoIterator<Item = DVec3>) -> IntScale {
         let mut e = i32::MAX;
         for p in points {
             for c in 0..3 {
@@ -94,12 +99,13 @@ impl Scaled {
                 }
             }
         }
-        Scaled {
+        IntScale {
             scale: if e == i32::MAX { 0 } else { e },
         }
     }
 
-    fn int(&self, x: f64) -> BigInt {
+    /// `x / 2^scale`, exactly (`x` one of the inputs, or a multiple of `2^scale`).
+    pub fn int(&self, x: f64) -> BigInt {
         if x == 0.0 {
             return BigInt::zero();
         }
@@ -183,7 +189,7 @@ pub fn round_quotient(num: &BigInt, den: &BigInt, scale: i32) -> f64 {
 
 /// The exact intersection of three planes `a_k . x = b_k` (integers of `s`'s scale: `x`'s
 /// coordinates are `x_c * 2^scale`), rounded; `None` when they do not meet in one point.
-fn solve_exact(s: &Scaled, a: [V3; 3], b: [BigInt; 3]) -> Option<DVec3> {
+fn solve_exact(s: &IntScale, a: [V3; 3], b: [BigInt; 3]) -> Option<DVec3> {
     let c12 = cross(&a[1], &a[2]);
     let den = dot(&a[0], &c12);
     if den.is_zero() {
@@ -214,7 +220,7 @@ fn bisector_exact(p: &V3, q: &V3) -> (V3, BigInt) {
 /// The exact circumcentre of four points, rounded to the nearest `f64` per coordinate;
 /// `None` for a flat tetrahedron.
 pub fn circumcenter_exact(p: [DVec3; 4]) -> Option<DVec3> {
-    let s = Scaled::new(&p);
+    let s = IntScale::new(p);
     let q = p.map(|x| s.vec(x));
     let rows = [1, 2, 3].map(|k| bisector_exact(&q[0], &q[k]));
     let [(a0, b0), (a1, b1), (a2, b2)] = rows;
@@ -226,7 +232,7 @@ pub fn circumcenter_exact(p: [DVec3; 4]) -> Option<DVec3> {
 /// the sites are collinear.
 pub fn edge_plane_exact(x: [DVec3; 3], t: [DVec3; 3]) -> Option<DVec3> {
     let all = [x[0], x[1], x[2], t[0], t[1], t[2]];
-    let s = Scaled::new(&all);
+    let s = IntScale::new(all);
     let q = x.map(|v| s.vec(v));
     let tq = t.map(|v| s.vec(v));
     let n = cross(&sub(&tq[1], &tq[0]), &sub(&tq[2], &tq[0]));

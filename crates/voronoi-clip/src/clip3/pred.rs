@@ -32,6 +32,7 @@
 //! the weight coefficients in decreasing lexicographic order of the sites. The coefficient of
 //! the tested plane is never zero, so the perturbed sign is never zero.
 
+use delaunay3::construct::IntScale;
 use geom_predicates::lex_less;
 use glam::DVec3;
 use num_bigint::BigInt;
@@ -219,20 +220,11 @@ pub struct Exact<'a> {
     pub corners: [DVec3; 3],
     /// The cell's planes.
     pub planes: &'a [Plane],
-    /// The common exponent: every input is an integer multiple of `2^scale`.
-    scale: i32,
+    /// The common scale: every input is an integer multiple of `2^scale.scale`.
+    scale: IntScale,
 }
 
 type Int = BigInt;
-
-fn exponent(x: f64) -> i32 {
-    if x == 0.0 {
-        i32::MAX
-    } else {
-        let (_, e, _) = num_traits::float::FloatCore::integer_decode(x);
-        e as i32
-    }
-}
 
 fn det3(m: &[[Int; 3]; 3]) -> Int {
     &m[0][0] * (&m[1][1] * &m[2][2] - &m[1][2] * &m[2][1])
@@ -253,35 +245,20 @@ fn sgn(x: &Int) -> i8 {
 impl<'a> Exact<'a> {
     /// The exact evaluator of one (triangle, cell) pair.
     pub fn new(xi: DVec3, corners: [DVec3; 3], planes: &'a [Plane]) -> Exact<'a> {
-        let mut e = i32::MAX;
-        for p in std::iter::once(xi)
+        let points = std::iter::once(xi)
             .chain(corners.iter().copied())
-            .chain(planes.iter().map(|p| p.x))
-        {
-            for c in 0..3 {
-                e = e.min(exponent(p[c]));
-            }
-        }
+            .chain(planes.iter().map(|p| p.x));
         Exact {
             xi,
             corners,
             planes,
-            scale: if e == i32::MAX { 0 } else { e },
+            scale: IntScale::new(points),
         }
     }
 
     /// `x / 2^scale` as an exact integer.
     fn q(&self, x: f64) -> Int {
-        if x == 0.0 {
-            return Int::zero();
-        }
-        let (m, e, s) = num_traits::float::FloatCore::integer_decode(x);
-        let v = Int::from(m) << ((e as i32 - self.scale) as usize);
-        if s < 0 {
-            -v
-        } else {
-            v
-        }
+        self.scale.int(x)
     }
 }
 
@@ -316,7 +293,7 @@ impl Exact<'_> {
         let (cu, cw) = (self.corners[u], self.corners[w]);
         let c = |k: usize| {
             let num = self.q(cw[k]) * &f[u] - self.q(cu[k]) * &f[w];
-            delaunay3::construct::round_quotient(&num, &den, self.scale)
+            delaunay3::construct::round_quotient(&num, &den, self.scale.scale)
         };
         Some(DVec3::new(c(0), c(1), c(2)))
     }
