@@ -260,3 +260,36 @@ fn octahedron(c: DVec3, r: f64) -> TriMesh {
         ],
     }
 }
+
+/// Open fuzz finding `fail-87ccb94a4543f408`: the octahedron of radius 1e-3, sites at two of
+/// its vertices, near a face and a few ulps from a vertex (cell 0's boundary was open).
+#[test]
+fn fuzz_small_octahedron_open_boundary() {
+    let m = octahedron(DVec3::ZERO, 0.001);
+    let sites = [
+        DVec3::ZERO,
+        DVec3::new(0.0005, 0.001, 0.0005),
+        DVec3::new(-0.0008234683756771191, 0.0, -0.00017653162432288092),
+        DVec3::new(-0.0007812161440451667, 0.0002187838559548333, 0.0),
+        DVec3::new(0.0, 0.0, 0.001),
+        DVec3::new(-2.56e-13, 0.000999999999744, 2e-15),
+        DVec3::new(0.001, 0.0, 0.0),
+    ];
+    check(&m, &sites, true).unwrap();
+}
+
+/// Open fuzz finding `fail-ef9cc4607e51c59a`: the tetrahedron of size 1e-3, sites at two of
+/// its vertices, the midpoint of an edge and the origin repeated (cell 0's boundary was open).
+#[test]
+fn fuzz_small_tetrahedron_open_boundary() {
+    let v = DVec3::new;
+    for s in [0.001, 1.0] {
+        let m = TriMesh {
+            vertices: vec![v(0., 0., 0.), v(s, 0., 0.), v(0., s, 0.), v(0., 0., s)],
+            triangles: vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]],
+        };
+        let mut sites = vec![v(0., 0., s), v(s, 0., 0.), v(0., s / 2.0, s / 2.0)];
+        sites.extend(std::iter::repeat_n(DVec3::ZERO, 19));
+        check(&m, &sites, true).unwrap();
+    }
+}

@@ -1082,9 +1082,12 @@ pub fn clip_mesh(
                     along.sort_by(|x, y| x.0.total_cmp(&y.0));
                     // events closer than the rounding of their constructed positions (sites a
                     // few ulps apart pierce nearby triangles at points that agree to rounding)
-                    // count as simultaneous: their order comes from the exact jumps
+                    // count as simultaneous: their order comes from the exact jumps. The
+                    // rounding is absolute (coordinates' magnitude, the cell's size), not
+                    // relative to this edge, which can be a rounding-length edge itself.
                     let reach = along.iter().map(|x| x.3.distance(a)).fold(0.0, f64::max);
-                    let tol = 1e-12 * bb.distance(a) * reach;
+                    let scale = reach + a.distance(xi) + a.abs().max_element();
+                    let tol = 1e-12 * bb.distance(a) * scale;
                     let mut start = (chi[ta as usize] == 1).then_some((ka, a));
                     let mut e = 0;
                     while e < along.len() {
