@@ -461,6 +461,21 @@ fn run_ours(ctx: &Ctx<'_>, bin: &Path, file: &Path, runs: usize, threads: usize)
     t
 }
 
+/// What one point set's runs need besides the set.
+struct SetRun<'a> {
+    ctx: Ctx<'a>,
+    bins: Bins,
+    runs: usize,
+    /// Threads of the parallel runs.
+    par: usize,
+    pts_dir: PathBuf,
+}
+
+/// What peak RSS means in the report.
+const MEMORY_NOTE: &str = "peak RSS (ru_maxrss via wait4) of the whole process, divided by N; nothing is \
+        subtracted: it includes the executable, the parsed input (our .xyz text parse, CGAL's .bin \
+        buffer plus its Point_3 copy) and the triangulation; ours = max over the T=1 and T=par runs";
+
 /// Runs the benchmark; prints the table and writes `OUT/delaunay.json`.
 pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
     if args.runs == 0 {
@@ -491,150 +506,224 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
         }
     }
 
-    let ctx = Ctx {
-        root: &root,
-        timeout: Duration::from_secs(args.timeout_s),
-        quiet: QuietWait::new(&root, !args.no_wait),
+    let run = SetRun {
+        ctx: Ctx {
+            root: &root,
+            timeout: Duration::from_secs(args.timeout_s),
+            quiet: QuietWait::new(&root, !args.no_wait),
+        },
+        bins,
+        runs: args.runs,
+        par,
+        pts_dir,
     };
     let mut results = Vec::new();
     let mut cgal_version = None;
     for spec in &sets {
-        let pts = generate(spec.kind);
-        let n = pts.len();
-        let xyz = pts_dir.join(format!("{}.xyz", spec.stem));
-        let bin = pts_dir.join(format!("{}.bin", spec.stem));
-        eprintln!(
-            "\n== {} (N = {n}): writing {} and .bin",
-            spec.name,
-            xyz.display()
-        );
-        points::write_xyz(&xyz, &pts)?;
-        points::write_bin(&bin, &pts)?;
-        drop(pts);
-
-        let mut checks = Vec::new();
-        let mut cgal_seq = Timing::default();
-        let mut cgal_cells = None;
-        if let Some(b) = &bins.cgal_seq {
-            let (o, m, note) = run_cgal(&ctx, b, &bin, args.runs, 1);
-            cgal_version = cgal_version.or(o.version.clone());
-            cgal_seq.median_s = if note.is_none() { o.seq_median } else { None };
-            cgal_seq.maxrss_bytes = m.as_ref().map(|m| m.maxrss_bytes);
-            cgal_seq.process_wall_s = m.iter().map(|m| m.wall_s).collect();
-            cgal_seq.tets = o.finite_cells;
-            cgal_seq.distinct = o.vertices;
-            cgal_seq.note = note.or_else(|| {
-                o.seq_median
-                    .is_none()
-                    .then(|| "no RESULT cgal_seq line".to_string())
-            });
-            cgal_cells = o.finite_cells;
-            if o.invalid {
-                checks.push("CGAL's is_valid() failed".to_string());
-            }
-        } else {
-            cgal_seq.note = Some("CGAL peer not built".to_string());
-        }
-        let mut cgal_par = Timing::default();
-        let mut cgal_seq_tbb = None;
-        if let Some(b) = &bins.cgal_tbb {
-            let (o, m, note) = run_cgal(&ctx, b, &bin, args.runs, par);
-            cgal_seq_tbb = o.seq_median;
-            match (note, o.par_median) {
-                (None, Some((th, med))) => {
-                    cgal_par.median_s = Some(med);
-                    if th != par {
-                        checks.push(format!("CGAL par ran {th} threads, asked {par}"));
-                    }
-                }
-                (note, _) => {
-                    cgal_par.note =
-                        Some(note.unwrap_or_else(|| "no RESULT cgal_par line".to_string()))
-                }
-            }
-            cgal_par.maxrss_bytes = m.map(|m| m.maxrss_bytes);
-            cgal_par.tets = o.finite_cells;
-        } else {
-            cgal_par.note = Some("CGAL TBB build missing".to_string());
-        }
-
-        if let (Some(a), Some(b)) = (cgal_seq_tbb, cgal_seq.median_s) {
-            if (a - b).abs() > 0.2 * a.min(b) {
-                checks.push(format!(
-                    "CGAL seq medians of the two builds differ by more than 20 % ({b:.3} s, \
-                     {a:.3} s in the TBB build): the machine was probably busy; rerun"
-                ));
-            }
-        }
-        if let (Some(p), Some(q)) = (cgal_par.median_s, cgal_seq.median_s) {
-            if p > q {
-                checks.push(format!(
-                    "CGAL par ({p:.3} s) slower than CGAL seq ({q:.3} s): the machine was probably \
-                     busy (TBB threads spin under contention); rerun when it is idle"
-                ));
-            }
-        }
-        let (ours_seq, ours_par) = if let Some(b) = &bins.ours {
-            let s = run_ours(&ctx, b, &xyz, args.runs, 1);
-            let p = run_ours(&ctx, b, &xyz, args.runs, par);
-            (s, p)
-        } else {
-            let t = Timing {
-                note: Some("vcvt not built".to_string()),
-                ..Timing::default()
-            };
-            (t.clone(), t)
-        };
-        for (label, t) in [
-            ("ours seq", &ours_seq),
-            (&format!("ours par({par})"), &ours_par),
-        ] {
-            if t.median_s.is_none() {
-                continue;
-            }
-            if let Some(p) = t.points {
-                if p != n as u64 {
-                    checks.push(format!("{label}: points={p}, expected {n}"));
-                }
-            }
-            if let Some(d) = t.distinct {
-                if d != n as u64 {
-                    checks.push(format!("{label}: distinct={d}, expected {n}"));
-                }
-            }
-            // Uniform random points are in general position: the triangulation is unique.
-            if matches!(spec.kind, Kind::Uniform { .. }) {
-                if let (Some(a), Some(c)) = (t.tets, cgal_cells) {
-                    if a != c {
-                        checks.push(format!("{label}: {a} tets, CGAL {c}"));
-                    }
-                }
-            }
-        }
-        checks.extend(ctx.quiet.take_busy());
-        for c in &checks {
-            eprintln!("  check: {c}");
-        }
-        results.push(SetResult {
-            name: spec.name.clone(),
-            role: spec.role,
-            n,
-            xyz: xyz.display().to_string(),
-            bin: bin.display().to_string(),
-            ratio_ours_seq_over_cgal_seq: ratio(ours_seq.median_s, cgal_seq.median_s),
-            ratio_ours_par_over_cgal_seq: ratio(ours_par.median_s, cgal_seq.median_s),
-            cgal_seq,
-            cgal_par,
-            cgal_seq_in_tbb_build_s: cgal_seq_tbb,
-            ours_seq,
-            ours_par,
-            checks,
-        });
+        results.push(run_set(&run, spec, &mut cgal_version)?);
     }
+    let targets = targets_of(&results, args.quick, par);
+    let report = Report {
+        quick: args.quick,
+        runs: args.runs,
+        par_threads: par,
+        cores,
+        cgal_version,
+        cgal_tbb_built: run.bins.cgal_tbb.is_some(),
+        notes,
+        sets: results,
+        memory_note: MEMORY_NOTE.to_string(),
+        targets,
+    };
+    print!("{}", report_text(&report));
+    let json_path = out.join("delaunay.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&report)? + "\n")?;
+    println!("wrote {}", json_path.display());
+    Ok(())
+}
 
+/// One point set: written as .xyz and .bin, then CGAL seq and par, ours seq and par, and the
+/// cross-checks.
+fn run_set(
+    run: &SetRun<'_>,
+    spec: &SetSpec,
+    cgal_version: &mut Option<String>,
+) -> Result<SetResult> {
+    let pts = generate(spec.kind);
+    let n = pts.len();
+    let xyz = run.pts_dir.join(format!("{}.xyz", spec.stem));
+    let bin = run.pts_dir.join(format!("{}.bin", spec.stem));
+    eprintln!(
+        "\n== {} (N = {n}): writing {} and .bin",
+        spec.name,
+        xyz.display()
+    );
+    points::write_xyz(&xyz, &pts)?;
+    points::write_bin(&bin, &pts)?;
+    drop(pts);
+
+    let mut checks = Vec::new();
+    let (cgal_seq, cgal_cells) = cgal_seq_timing(run, &bin, cgal_version, &mut checks);
+    let (cgal_par, cgal_seq_tbb) = cgal_par_timing(run, &bin, &mut checks);
+    cgal_drift_checks(cgal_seq_tbb, &cgal_seq, &cgal_par, &mut checks);
+    let (ours_seq, ours_par) = if let Some(b) = &run.bins.ours {
+        let s = run_ours(&run.ctx, b, &xyz, run.runs, 1);
+        let p = run_ours(&run.ctx, b, &xyz, run.runs, run.par);
+        (s, p)
+    } else {
+        let t = Timing {
+            note: Some("vcvt not built".to_string()),
+            ..Timing::default()
+        };
+        (t.clone(), t)
+    };
+    let par_label = format!("ours par({})", run.par);
+    for (label, t) in [("ours seq", &ours_seq), (par_label.as_str(), &ours_par)] {
+        ours_checks(label, t, n, spec.kind, cgal_cells, &mut checks);
+    }
+    checks.extend(run.ctx.quiet.take_busy());
+    for c in &checks {
+        eprintln!("  check: {c}");
+    }
+    Ok(SetResult {
+        name: spec.name.clone(),
+        role: spec.role,
+        n,
+        xyz: xyz.display().to_string(),
+        bin: bin.display().to_string(),
+        ratio_ours_seq_over_cgal_seq: ratio(ours_seq.median_s, cgal_seq.median_s),
+        ratio_ours_par_over_cgal_seq: ratio(ours_par.median_s, cgal_seq.median_s),
+        cgal_seq,
+        cgal_par,
+        cgal_seq_in_tbb_build_s: cgal_seq_tbb,
+        ours_seq,
+        ours_par,
+        checks,
+    })
+}
+
+/// CGAL's sequential build on `bin`: its timing and its finite cell count.
+fn cgal_seq_timing(
+    run: &SetRun<'_>,
+    bin: &Path,
+    cgal_version: &mut Option<String>,
+    checks: &mut Vec<String>,
+) -> (Timing, Option<u64>) {
+    let mut cgal_seq = Timing::default();
+    let Some(b) = &run.bins.cgal_seq else {
+        cgal_seq.note = Some("CGAL peer not built".to_string());
+        return (cgal_seq, None);
+    };
+    let (o, m, note) = run_cgal(&run.ctx, b, bin, run.runs, 1);
+    *cgal_version = cgal_version.take().or(o.version.clone());
+    cgal_seq.median_s = if note.is_none() { o.seq_median } else { None };
+    cgal_seq.maxrss_bytes = m.as_ref().map(|m| m.maxrss_bytes);
+    cgal_seq.process_wall_s = m.iter().map(|m| m.wall_s).collect();
+    cgal_seq.tets = o.finite_cells;
+    cgal_seq.distinct = o.vertices;
+    cgal_seq.note = note.or_else(|| {
+        o.seq_median
+            .is_none()
+            .then(|| "no RESULT cgal_seq line".to_string())
+    });
+    if o.invalid {
+        checks.push("CGAL's is_valid() failed".to_string());
+    }
+    (cgal_seq, o.finite_cells)
+}
+
+/// CGAL's TBB build on `bin`: its parallel timing and its own sequential median.
+fn cgal_par_timing(
+    run: &SetRun<'_>,
+    bin: &Path,
+    checks: &mut Vec<String>,
+) -> (Timing, Option<f64>) {
+    let mut cgal_par = Timing::default();
+    let Some(b) = &run.bins.cgal_tbb else {
+        cgal_par.note = Some("CGAL TBB build missing".to_string());
+        return (cgal_par, None);
+    };
+    let par = run.par;
+    let (o, m, note) = run_cgal(&run.ctx, b, bin, run.runs, par);
+    match (note, o.par_median) {
+        (None, Some((th, med))) => {
+            cgal_par.median_s = Some(med);
+            if th != par {
+                checks.push(format!("CGAL par ran {th} threads, asked {par}"));
+            }
+        }
+        (note, _) => {
+            cgal_par.note = Some(note.unwrap_or_else(|| "no RESULT cgal_par line".to_string()))
+        }
+    }
+    cgal_par.maxrss_bytes = m.map(|m| m.maxrss_bytes);
+    cgal_par.tets = o.finite_cells;
+    (cgal_par, o.seq_median)
+}
+
+/// The signs of a busy machine: the two CGAL builds' sequential medians apart, or CGAL par
+/// slower than seq.
+fn cgal_drift_checks(
+    cgal_seq_tbb: Option<f64>,
+    cgal_seq: &Timing,
+    cgal_par: &Timing,
+    checks: &mut Vec<String>,
+) {
+    if let (Some(a), Some(b)) = (cgal_seq_tbb, cgal_seq.median_s) {
+        if (a - b).abs() > 0.2 * a.min(b) {
+            checks.push(format!(
+                "CGAL seq medians of the two builds differ by more than 20 % ({b:.3} s, \
+                 {a:.3} s in the TBB build): the machine was probably busy; rerun"
+            ));
+        }
+    }
+    if let (Some(p), Some(q)) = (cgal_par.median_s, cgal_seq.median_s) {
+        if p > q {
+            checks.push(format!(
+                "CGAL par ({p:.3} s) slower than CGAL seq ({q:.3} s): the machine was probably \
+                 busy (TBB threads spin under contention); rerun when it is idle"
+            ));
+        }
+    }
+}
+
+/// Our run's point counts, and its tetrahedra against CGAL's where the triangulation is unique.
+fn ours_checks(
+    label: &str,
+    t: &Timing,
+    n: usize,
+    kind: Kind,
+    cgal_cells: Option<u64>,
+    checks: &mut Vec<String>,
+) {
+    if t.median_s.is_none() {
+        return;
+    }
+    if let Some(p) = t.points {
+        if p != n as u64 {
+            checks.push(format!("{label}: points={p}, expected {n}"));
+        }
+    }
+    if let Some(d) = t.distinct {
+        if d != n as u64 {
+            checks.push(format!("{label}: distinct={d}, expected {n}"));
+        }
+    }
+    // Uniform random points are in general position: the triangulation is unique.
+    if matches!(kind, Kind::Uniform { .. }) {
+        if let (Some(a), Some(c)) = (t.tets, cgal_cells) {
+            if a != c {
+                checks.push(format!("{label}: {a} tets, CGAL {c}"));
+            }
+        }
+    }
+}
+
+/// The speed and memory targets.
+fn targets_of(results: &[SetResult], quick: bool, par: usize) -> Vec<TargetResult> {
     let by_role = |r: Role| results.iter().find(|s| s.role == r);
     let mut targets = Vec::new();
-    let tag = if args.quick {
+    let tag = if quick {
         " [--quick sizes: indicative only]"
     } else {
         ""
@@ -668,10 +757,6 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
             }
         }
     }
-    let memory_note = "peak RSS (ru_maxrss via wait4) of the whole process, divided by N; nothing is \
-        subtracted: it includes the executable, the parsed input (our .xyz text parse, CGAL's .bin \
-        buffer plus its Point_3 copy) and the triangulation; ours = max over the T=1 and T=par runs"
-        .to_string();
     if let Some(l) = by_role(Role::Large) {
         let ours_max = match (l.ours_seq.maxrss_bytes, l.ours_par.maxrss_bytes) {
             (Some(a), Some(b)) => Some(a.max(b)),
@@ -683,19 +768,24 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
             300.0,
         ));
     }
+    targets
+}
 
-    // ---- print
+/// The printed report: the table, per-set tets, notes and checks, memory, targets, notes.
+fn report_text(report: &Report) -> String {
+    let (par, results) = (report.par_threads, &report.sets);
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "\n3D Delaunay, median of {} run(s), triangulation seconds only; par = {par} threads ({cores} cores){}",
-        args.runs,
-        if args.quick { "; --quick sizes" } else { "" }
+        "\n3D Delaunay, median of {} run(s), triangulation seconds only; par = {par} threads ({} cores){}",
+        report.runs,
+        report.cores,
+        if report.quick { "; --quick sizes" } else { "" }
     );
     let _ = writeln!(
         s,
         "CGAL {} (Epick, range insertion); ours = target/release/vcvt delaunay FILE.xyz --threads T",
-        cgal_version.as_deref().unwrap_or("n/a")
+        report.cgal_version.as_deref().unwrap_or("n/a")
     );
     let header = [
         "point set".to_string(),
@@ -724,73 +814,66 @@ pub fn delaunay(args: &DelaunayArgs) -> Result<()> {
         .collect();
     s.push_str(&harness::markdown_table(&header, &rows));
     let _ = writeln!(s);
-    for r in &results {
-        let cs = |t: &Timing| t.tets.map_or("n/a".to_string(), |x| x.to_string());
-        let _ = writeln!(
-            s,
-            "{}: tets CGAL {} / ours seq {} / ours par {}{}",
-            r.name,
-            cs(&r.cgal_seq),
-            cs(&r.ours_seq),
-            cs(&r.ours_par),
-            r.cgal_seq_in_tbb_build_s.map_or(String::new(), |x| format!(
-                "; CGAL seq in the TBB build {x:.3} s"
-            )),
-        );
-        for (what, t) in [
-            ("CGAL seq", &r.cgal_seq),
-            ("CGAL par", &r.cgal_par),
-            ("ours seq", &r.ours_seq),
-            ("ours par", &r.ours_par),
-        ] {
-            if let Some(n) = &t.note {
-                let _ = writeln!(s, "  {what} n/a: {n}");
-            }
-        }
-        for c in &r.checks {
-            let _ = writeln!(s, "  CHECK: {c}");
-        }
+    for r in results {
+        set_lines(&mut s, r);
     }
-    if let Some(l) = by_role(Role::Large) {
-        let _ = writeln!(s, "\nmemory on {} (N = {}): {memory_note}", l.name, l.n);
-        for (what, t) in [
-            ("CGAL seq", &l.cgal_seq),
-            ("CGAL par", &l.cgal_par),
-            ("ours seq", &l.ours_seq),
-            ("ours par", &l.ours_par),
-        ] {
-            let v = t.maxrss_bytes.map_or("n/a".to_string(), |b| {
-                format!(
-                    "{:.1} MiB = {:.0} bytes/point",
-                    b as f64 / (1u64 << 20) as f64,
-                    b as f64 / l.n as f64
-                )
-            });
-            let _ = writeln!(s, "  {what:<9} {v}");
-        }
+    if let Some(l) = results.iter().find(|s| s.role == Role::Large) {
+        memory_lines(&mut s, l, &report.memory_note);
     }
-    s.push_str(&harness::format_targets(&targets));
-    for n in &notes {
+    s.push_str(&harness::format_targets(&report.targets));
+    for n in &report.notes {
         let _ = writeln!(s, "note: {n}");
     }
-    print!("{s}");
+    s
+}
 
-    let report = Report {
-        quick: args.quick,
-        runs: args.runs,
-        par_threads: par,
-        cores,
-        cgal_version,
-        cgal_tbb_built: bins.cgal_tbb.is_some(),
-        notes,
-        sets: results,
-        memory_note,
-        targets,
-    };
-    let json_path = out.join("delaunay.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&report)? + "\n")?;
-    println!("wrote {}", json_path.display());
-    Ok(())
+/// One set's tetrahedron counts, n/a notes and failed checks.
+fn set_lines(s: &mut String, r: &SetResult) {
+    let cs = |t: &Timing| t.tets.map_or("n/a".to_string(), |x| x.to_string());
+    let _ = writeln!(
+        s,
+        "{}: tets CGAL {} / ours seq {} / ours par {}{}",
+        r.name,
+        cs(&r.cgal_seq),
+        cs(&r.ours_seq),
+        cs(&r.ours_par),
+        r.cgal_seq_in_tbb_build_s.map_or(String::new(), |x| format!(
+            "; CGAL seq in the TBB build {x:.3} s"
+        )),
+    );
+    for (what, t) in [
+        ("CGAL seq", &r.cgal_seq),
+        ("CGAL par", &r.cgal_par),
+        ("ours seq", &r.ours_seq),
+        ("ours par", &r.ours_par),
+    ] {
+        if let Some(n) = &t.note {
+            let _ = writeln!(s, "  {what} n/a: {n}");
+        }
+    }
+    for c in &r.checks {
+        let _ = writeln!(s, "  CHECK: {c}");
+    }
+}
+
+/// Peak RSS of each configuration on the large set.
+fn memory_lines(s: &mut String, l: &SetResult, memory_note: &str) {
+    let _ = writeln!(s, "\nmemory on {} (N = {}): {memory_note}", l.name, l.n);
+    for (what, t) in [
+        ("CGAL seq", &l.cgal_seq),
+        ("CGAL par", &l.cgal_par),
+        ("ours seq", &l.ours_seq),
+        ("ours par", &l.ours_par),
+    ] {
+        let v = t.maxrss_bytes.map_or("n/a".to_string(), |b| {
+            format!(
+                "{:.1} MiB = {:.0} bytes/point",
+                b as f64 / (1u64 << 20) as f64,
+                b as f64 / l.n as f64
+            )
+        });
+        let _ = writeln!(s, "  {what:<9} {v}");
+    }
 }
 
 #[cfg(test)]

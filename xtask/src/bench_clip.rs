@@ -626,17 +626,46 @@ pub fn clip(args: &ClipArgs) -> Result<()> {
         meshless,
     };
     let results: Vec<RowResult> = rows.iter().map(|s| run_row(&ctx, s)).collect();
+    let (targets, status) = clip_targets(&results, args.quick, cores);
+    let report = Report {
+        quick: args.quick,
+        runs: args.runs,
+        threads: cores,
+        cores,
+        sample_seed: SAMPLE_SEED,
+        cube_seed: CUBE_SEED,
+        meshless_built: ctx.meshless.is_some(),
+        notes,
+        rows: results,
+        targets,
+    };
+    print!("{}", clip_text(&report, &status));
+    let json_path = out.join("clip.json");
+    std::fs::write(&json_path, serde_json::to_string_pretty(&report)? + "\n")?;
+    println!("wrote {}", json_path.display());
+    Ok(())
+}
 
-    // ---- targets
-    let tag = if args.quick {
+/// Each row's speed and conservation verdicts, for the tables.
+struct RowStatus {
+    speed: &'static str,
+    conservation: &'static str,
+}
+
+/// The speed target of each row (against its peer) and its conservation target.
+fn clip_targets(
+    results: &[RowResult],
+    quick: bool,
+    cores: usize,
+) -> (Vec<TargetResult>, Vec<RowStatus>) {
+    let tag = if quick {
         " [--quick sizes: indicative only]"
     } else {
         ""
     };
     let mut targets = Vec::new();
-    let mut speed_status = Vec::new();
-    let mut cons_status = Vec::new();
-    for r in &results {
+    let mut status = Vec::new();
+    for r in results {
         let t = match r.peer {
             Peer::Thesis => target_at_least(
                 format!(
@@ -667,8 +696,6 @@ pub fn clip(args: &ClipArgs) -> Result<()> {
                 1.0,
             ),
         };
-        speed_status.push(t.status);
-        targets.push(t);
         let c = target_below(
             format!(
                 "{}: conservation |sum of cell volumes - mesh volume| / mesh volume < 1e-9",
@@ -677,11 +704,20 @@ pub fn clip(args: &ClipArgs) -> Result<()> {
             r.rel_volume_error,
             CONSERVATION,
         );
-        cons_status.push(c.status);
+        status.push(RowStatus {
+            speed: t.status,
+            conservation: c.status,
+        });
+        targets.push(t);
         targets.push(c);
     }
+    (targets, status)
+}
 
-    // ---- print
+/// The printed report: the header, the thesis and peer tables, each row's details, the
+/// targets and the notes.
+fn clip_text(report: &Report, status: &[RowStatus]) -> String {
+    let (results, cores) = (&report.rows, report.cores);
     let mut s = String::new();
     let _ =
         writeln!(
@@ -690,19 +726,42 @@ pub fn clip(args: &ClipArgs) -> Result<()> {
          median of {} run(s) of the clip alone (Delaunay + clipping; mesh loading and site \
          sampling not timed, sites sampled once, seed {SAMPLE_SEED:#x}); ours on all {cores} \
          cores{}",
-        args.runs,
-        if args.quick { "; --quick: 1/10 the sites" } else { "" }
+        report.runs,
+        if report.quick { "; --quick: 1/10 the sites" } else { "" }
     );
     let _ = writeln!(
         s,
         "thesis = Table 6.1, C++/CGAL on one 3.3 GHz Xeon core; target: {SPEEDUP}x faster; \
          vol. error = |sum of cell volumes - mesh volume| / mesh volume"
     );
+    thesis_table(&mut s, results, status);
+    peer_table(&mut s, results, status);
+    let _ = writeln!(s);
+    for r in results {
+        row_lines(&mut s, r);
+    }
+    s.push_str(&harness::format_targets(&report.targets));
+    for n in &report.notes {
+        let _ = writeln!(s, "note: {n}");
+    }
+    if results.iter().any(|r| r.peer == Peer::GeogramLloyd) {
+        let _ = writeln!(
+            s,
+            "note: the geogram figure is the reference figure of ../shared/anchors/README.md \
+             (measured on this machine class, 2 threads, in a 9,295-tet mesh of {GEOGRAM_BALL}); \
+             geogram cannot be run here, so that row is not a side-by-side comparison"
+        );
+    }
+    s
+}
+
+/// The rows against the thesis's Table 6.1.
+fn thesis_table(s: &mut String, results: &[RowResult], status: &[RowStatus]) {
     let thesis_rows: Vec<Vec<String>> = results
         .iter()
-        .enumerate()
-        .filter(|(_, r)| r.peer == Peer::Thesis)
-        .map(|(i, r)| {
+        .zip(status)
+        .filter(|(r, _)| r.peer == Peer::Thesis)
+        .map(|(r, st)| {
             vec![
                 r.name.clone(),
                 r.domain.clone(),
@@ -713,9 +772,9 @@ pub fn clip(args: &ClipArgs) -> Result<()> {
                 fmt_opt(r.reference_s),
                 r.speedup
                     .map_or_else(|| "n/a".to_string(), |x| format!("{x:.1}x")),
-                speed_status[i].to_string(),
+                st.speed.to_string(),
                 fmt_err(r.rel_volume_error),
-                cons_status[i].to_string(),
+                st.conservation.to_string(),
             ]
         })
         .collect();
@@ -736,11 +795,15 @@ pub fn clip(args: &ClipArgs) -> Result<()> {
         .map(String::from);
         s.push_str(&harness::markdown_table(&header, &thesis_rows));
     }
+}
+
+/// The rows against a peer program (geogram's figure, meshless_voronoi run here).
+fn peer_table(s: &mut String, results: &[RowResult], status: &[RowStatus]) {
     let peer_rows: Vec<Vec<String>> = results
         .iter()
-        .enumerate()
-        .filter(|(_, r)| r.peer != Peer::Thesis)
-        .map(|(i, r)| {
+        .zip(status)
+        .filter(|(r, _)| r.peer != Peer::Thesis)
+        .map(|(r, st)| {
             let (peer, bound) = match r.peer {
                 Peer::GeogramLloyd => ("geogram Lloyd it. (README figure, not run)", "ours < peer"),
                 _ => ("meshless_voronoi (run here)", "ours/peer <= 1.0"),
@@ -756,9 +819,9 @@ pub fn clip(args: &ClipArgs) -> Result<()> {
                 fmt_secs(r.reference_s),
                 fmt_ratio(r.ratio_ours_over_reference),
                 bound.to_string(),
-                speed_status[i].to_string(),
+                st.speed.to_string(),
                 fmt_err(r.rel_volume_error),
-                cons_status[i].to_string(),
+                st.conservation.to_string(),
             ]
         })
         .collect();
@@ -782,81 +845,53 @@ pub fn clip(args: &ClipArgs) -> Result<()> {
         let _ = writeln!(s);
         s.push_str(&harness::markdown_table(&header, &peer_rows));
     }
-    let _ = writeln!(s);
-    for r in &results {
-        let runs: Vec<String> = r.ours_runs_s.iter().map(|x| format!("{x:.4}")).collect();
-        let _ =
-            writeln!(
-            s,
-            "{}: runs [{}] s; pieces {}, crossings {}, exact tests {}, duplicate sites {}; mesh \
-             volume {}, sum of cell volumes {}; load+validate {} s, sampling {} s (not timed)",
-            r.name,
-            runs.join(", "),
-            fmt_opt(r.pieces),
-            fmt_opt(r.crossings),
-            fmt_opt(r.exact_tests),
-            fmt_opt(r.duplicate_sites),
-            r.mesh_volume.map_or("n/a".to_string(), |v| format!("{v:.12e}")),
-            r.volume_sum.map_or("n/a".to_string(), |v| format!("{v:.12e}")),
-            fmt_secs(r.load_s),
-            fmt_secs(r.sample_s),
-        );
-        if r.reference_measured {
-            let _ = writeln!(
-                s,
-                "  meshless_voronoi: median {} s, volumes sum to {}, process wall {} s, peak RSS \
-                 {}; ratio ours/meshless_voronoi = {}",
-                fmt_secs(r.reference_s),
-                r.peer_volume
-                    .map_or("n/a".to_string(), |v| format!("{v:.12e}")),
-                fmt_secs(r.peer_process_wall_s),
-                r.peer_maxrss_bytes.map_or("n/a".to_string(), |b| format!(
-                    "{:.1} MiB",
-                    b as f64 / (1u64 << 20) as f64
-                )),
-                fmt_ratio(r.ratio_ours_over_reference),
-            );
-        }
-        for w in &r.mesh_warnings {
-            let _ = writeln!(s, "  mesh: {w}");
-        }
-        for n in &r.notes {
-            let _ = writeln!(s, "  n/a: {n}");
-        }
-        for c in &r.checks {
-            let _ = writeln!(s, "  CHECK: {c}");
-        }
-    }
-    s.push_str(&harness::format_targets(&targets));
-    for n in &notes {
-        let _ = writeln!(s, "note: {n}");
-    }
-    if results.iter().any(|r| r.peer == Peer::GeogramLloyd) {
+}
+
+/// One row's runs, counters, volumes, peer details, warnings, notes and checks.
+fn row_lines(s: &mut String, r: &RowResult) {
+    let runs: Vec<String> = r.ours_runs_s.iter().map(|x| format!("{x:.4}")).collect();
+    let _ = writeln!(
+        s,
+        "{}: runs [{}] s; pieces {}, crossings {}, exact tests {}, duplicate sites {}; mesh \
+         volume {}, sum of cell volumes {}; load+validate {} s, sampling {} s (not timed)",
+        r.name,
+        runs.join(", "),
+        fmt_opt(r.pieces),
+        fmt_opt(r.crossings),
+        fmt_opt(r.exact_tests),
+        fmt_opt(r.duplicate_sites),
+        r.mesh_volume
+            .map_or("n/a".to_string(), |v| format!("{v:.12e}")),
+        r.volume_sum
+            .map_or("n/a".to_string(), |v| format!("{v:.12e}")),
+        fmt_secs(r.load_s),
+        fmt_secs(r.sample_s),
+    );
+    if r.reference_measured {
         let _ = writeln!(
             s,
-            "note: the geogram figure is the reference figure of ../shared/anchors/README.md \
-             (measured on this machine class, 2 threads, in a 9,295-tet mesh of {GEOGRAM_BALL}); \
-             geogram cannot be run here, so that row is not a side-by-side comparison"
+            "  meshless_voronoi: median {} s, volumes sum to {}, process wall {} s, peak RSS \
+             {}; ratio ours/meshless_voronoi = {}",
+            fmt_secs(r.reference_s),
+            r.peer_volume
+                .map_or("n/a".to_string(), |v| format!("{v:.12e}")),
+            fmt_secs(r.peer_process_wall_s),
+            r.peer_maxrss_bytes.map_or("n/a".to_string(), |b| format!(
+                "{:.1} MiB",
+                b as f64 / (1u64 << 20) as f64
+            )),
+            fmt_ratio(r.ratio_ours_over_reference),
         );
     }
-    print!("{s}");
-
-    let report = Report {
-        quick: args.quick,
-        runs: args.runs,
-        threads: cores,
-        cores,
-        sample_seed: SAMPLE_SEED,
-        cube_seed: CUBE_SEED,
-        meshless_built: ctx.meshless.is_some(),
-        notes,
-        rows: results,
-        targets,
-    };
-    let json_path = out.join("clip.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&report)? + "\n")?;
-    println!("wrote {}", json_path.display());
-    Ok(())
+    for w in &r.mesh_warnings {
+        let _ = writeln!(s, "  mesh: {w}");
+    }
+    for n in &r.notes {
+        let _ = writeln!(s, "  n/a: {n}");
+    }
+    for c in &r.checks {
+        let _ = writeln!(s, "  CHECK: {c}");
+    }
 }
 
 #[cfg(test)]

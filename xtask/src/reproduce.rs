@@ -9,7 +9,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use regularity::polytopes;
@@ -74,20 +74,59 @@ pub(crate) fn load_config<T: serde::de::DeserializeOwned>(name: &str) -> Result<
     Ok((path, cfg))
 }
 
+/// Table 3.1, the 2D optima of 3.3 and the CVT experiments; writes `ch3.md`.
 fn ch3(quick: bool) -> Result<()> {
     let (cfg_path, cfg): (PathBuf, Ch3Config) = load_config("ch3.ron")?;
     let t0 = Instant::now();
-    let lattice =
-        |l: Lattice3| -> Result<f64> { Ok(lattice_cell(l).map_err(|e| format!("{l:?}: {e}"))?.g) };
-    let (h, prism) =
-        optimal_prism(cfg.prism_tolerance).map_err(|e| format!("hexagonal prism: {e}"))?;
-    let (sphere, seq) = polytopes::sphere_limit(cfg.sphere_levels);
-    let hex = lattice_cell_2d(Lattice2::Hexagonal).map_err(|e| format!("hexagon: {e}"))?;
-    let square = lattice_cell_2d(Lattice2::Square).map_err(|e| format!("square: {e}"))?;
+    let mut rows = table_3_1_rows(&cfg)?;
+    let seconds = t0.elapsed().as_secs_f64();
+    rows.sort_by(|a, b| b.ours.total_cmp(&a.ours).then(a.name.cmp(b.name)));
+    let mut md = String::new();
+    table_3_1_md(&mut md, &rows, quick, &cfg_path, seconds)?;
+    let out = workspace_root().join("target/reproduce/ch3");
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let json = serde_json::to_string_pretty(&rows)?;
+    std::fs::write(out.join("table_3_1.json"), json)
+        .map_err(|e| format!("{}: {e}", out.display()))?;
+    let md_dir = if quick {
+        workspace_root().join("target/reproduce")
+    } else {
+        workspace_root().join("docs/results")
+    };
+    let fig_dir = crate::figures::figure_dir("ch3", quick);
+    let notes = super::reproduce_ch3::run(&cfg.cvt, quick, &md_dir, &fig_dir, &mut md)?;
+    for n in &notes {
+        writeln!(md, "\nNote: {n}")?;
+    }
+    writeln!(
+        md,
+        "\n{:.0} s in all on {}.",
+        t0.elapsed().as_secs_f64(),
+        super::reproduce_ch4::machine()
+    )?;
+    print!("{md}");
+    std::fs::create_dir_all(&md_dir).map_err(|e| format!("{}: {e}", md_dir.display()))?;
+    let file = md_dir.join("ch3.md");
+    std::fs::write(&file, &md).map_err(|e| format!("{}: {e}", file.display()))?;
+    eprintln!("wrote {}", file.display());
+    for r in rows.iter().filter(|r| r.held == Some(false)) {
+        eprintln!(
+            "not held: {}: ours {:.10} (closed form {}), thesis {:.7}",
+            r.name,
+            r.ours,
+            r.closed_form.map_or("none".into(), |c| format!("{c:.10}")),
+            r.thesis.unwrap_or(f64::NAN)
+        );
+    }
+    Ok(())
+}
+
+/// The closed forms of Table 3.1's G values, where one is known.
+fn closed_forms() -> BTreeMap<&'static str, f64> {
     let pi = std::f64::consts::PI;
     let g2 = 5.0 / (36.0 * 3f64.sqrt());
     let (a, h_opt) = (3f64.sqrt() / 2.0, (6.0 * g2 * 3f64.sqrt()).sqrt());
-    let closed: BTreeMap<&str, f64> = [
+    [
         ("tetrahedron", 72f64.cbrt() / 40.0),
         ("cube", 1.0 / 12.0),
         ("octahedron", 0.4 / (3.0 * (4.0f64 / 3.0).powf(5.0 / 3.0))),
@@ -103,8 +142,20 @@ fn ch3(quick: bool) -> Result<()> {
         ("square (2D)", 1.0 / 12.0),
     ]
     .into_iter()
-    .collect();
-    let mut rows = vec![
+    .collect()
+}
+
+/// Table 3.1's rows: our G of each polytope beside its closed form and the thesis's value.
+fn table_3_1_rows(cfg: &Ch3Config) -> Result<Vec<Row>> {
+    let lattice =
+        |l: Lattice3| -> Result<f64> { Ok(lattice_cell(l).map_err(|e| format!("{l:?}: {e}"))?.g) };
+    let (h, prism) =
+        optimal_prism(cfg.prism_tolerance).map_err(|e| format!("hexagonal prism: {e}"))?;
+    let (sphere, seq) = polytopes::sphere_limit(cfg.sphere_levels);
+    let hex = lattice_cell_2d(Lattice2::Hexagonal).map_err(|e| format!("hexagon: {e}"))?;
+    let square = lattice_cell_2d(Lattice2::Square).map_err(|e| format!("square: {e}"))?;
+    let closed = closed_forms();
+    let rows = vec![
         (
             "tetrahedron",
             "regularity::polytopes (vertices (±1,±1,±1), even sign)".to_string(),
@@ -181,9 +232,17 @@ fn ch3(quick: bool) -> Result<()> {
         }
     })
     .collect::<Vec<_>>();
-    let seconds = t0.elapsed().as_secs_f64();
-    rows.sort_by(|a, b| b.ours.total_cmp(&a.ours).then(a.name.cmp(b.name)));
-    let mut md = String::new();
+    Ok(rows)
+}
+
+/// Table 3.1 in markdown, with the chapter's title.
+fn table_3_1_md(
+    md: &mut String,
+    rows: &[Row],
+    quick: bool,
+    cfg_path: &Path,
+    seconds: f64,
+) -> Result<()> {
     writeln!(
         md,
         "# Thesis chapter 3, reproduced{}",
@@ -196,7 +255,7 @@ fn ch3(quick: bool) -> Result<()> {
         if quick { " --quick" } else { "" },
         cfg_path
             .strip_prefix(workspace_root())
-            .unwrap_or(&cfg_path)
+            .unwrap_or(cfg_path)
             .display()
     )?;
     writeln!(
@@ -210,7 +269,7 @@ fn ch3(quick: bool) -> Result<()> {
         "| polytope | G ours | closed form | G thesis | ours - thesis | held | computed as |"
     )?;
     writeln!(md, "|---|---|---|---|---|---|---|")?;
-    for r in &rows {
+    for r in rows {
         let (t, d, held) = match r.thesis {
             Some(t) => (
                 format!("{t:.7}"),
@@ -231,41 +290,6 @@ fn ch3(quick: bool) -> Result<()> {
             "| {} | {:.10} | {cf} | {t} | {d} | {held} | {} |",
             r.name, r.ours, r.how
         )?;
-    }
-    let out = workspace_root().join("target/reproduce/ch3");
-    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let json = serde_json::to_string_pretty(&rows)?;
-    std::fs::write(out.join("table_3_1.json"), json)
-        .map_err(|e| format!("{}: {e}", out.display()))?;
-    let md_dir = if quick {
-        workspace_root().join("target/reproduce")
-    } else {
-        workspace_root().join("docs/results")
-    };
-    let fig_dir = crate::figures::figure_dir("ch3", quick);
-    let notes = super::reproduce_ch3::run(&cfg.cvt, quick, &md_dir, &fig_dir, &mut md)?;
-    for n in &notes {
-        writeln!(md, "\nNote: {n}")?;
-    }
-    writeln!(
-        md,
-        "\n{:.0} s in all on {}.",
-        t0.elapsed().as_secs_f64(),
-        super::reproduce_ch4::machine()
-    )?;
-    print!("{md}");
-    std::fs::create_dir_all(&md_dir).map_err(|e| format!("{}: {e}", md_dir.display()))?;
-    let file = md_dir.join("ch3.md");
-    std::fs::write(&file, &md).map_err(|e| format!("{}: {e}", file.display()))?;
-    eprintln!("wrote {}", file.display());
-    for r in rows.iter().filter(|r| r.held == Some(false)) {
-        eprintln!(
-            "not held: {}: ours {:.10} (closed form {}), thesis {:.7}",
-            r.name,
-            r.ours,
-            r.closed_form.map_or("none".into(), |c| format!("{c:.10}")),
-            r.thesis.unwrap_or(f64::NAN)
-        );
     }
     Ok(())
 }

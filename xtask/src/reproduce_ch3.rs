@@ -68,14 +68,29 @@ pub fn run(
     md: &mut String,
 ) -> Result<Vec<String>> {
     let mut notes = Vec::new();
-    // Table 3.2 / Figure 3.6
+    table_3_2(cfg, md_dir, fig_dir, md, &mut notes)?;
+    figure_3_7(cfg, quick, md_dir, fig_dir, md, &mut notes)?;
+    for a in &cfg.algorithm1 {
+        algorithm_1(a, quick, md_dir, fig_dir, md, &mut notes)?;
+    }
+    Ok(notes)
+}
+
+/// Table 3.2 / Figure 3.6: the 2D tessellations beside the thesis's rows.
+fn table_3_2(
+    cfg: &Ch3Cvt,
+    md_dir: &Path,
+    fig_dir: &Path,
+    md: &mut String,
+    notes: &mut Vec<String>,
+) -> Result<()> {
     writeln!(md, "\n## Table 3.2 and Figure 3.6: 2D tessellations\n")?;
     writeln!(md, "The thesis does not say how its four tessellations were made; ours are named in the table (random sites, seeded; `lbfgs` runs to `||g||/||X|| < 1e-10`). Ours / thesis: Gmax, Gmean, Gmedian ×1e-2, Gstd ×1e-3 beside the thesis's \"Grmse\" (decision 0005), and our printed-formula Grmse ×1e-3.\n")?;
     writeln!(md, "| | shape | sites | how | Gmax | Gmean | Gmedian | Gstd / thesis \"Grmse\" | Grmse (ours) |")?;
     writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
     let mut pics = Vec::new();
     for e in &cfg.examples {
-        let Some(shape) = Shape::named(&e.shape, &mut notes)? else {
+        let Some(shape) = Shape::named(&e.shape, notes)? else {
             continue;
         };
         let d = shape.domain();
@@ -128,11 +143,21 @@ pub fn run(
     for p in pics {
         writeln!(md, "{p}\n")?;
     }
+    Ok(())
+}
 
-    // Figure 3.7
+/// Figure 3.7: a 3D tessellation and its histogram of G.
+fn figure_3_7(
+    cfg: &Ch3Cvt,
+    quick: bool,
+    md_dir: &Path,
+    fig_dir: &Path,
+    md: &mut String,
+    notes: &mut Vec<String>,
+) -> Result<()> {
     let (name, n_full, n_quick) = &cfg.histogram_3d;
     let n = if quick { *n_quick } else { *n_full };
-    if let Some(shape) = Shape::named(name, &mut notes)? {
+    if let Some(shape) = Shape::named(name, notes)? {
         let d = shape.domain();
         let t0 = Instant::now();
         let x = initial_sites(d.as_ref(), n, Init::Random, 0)?.sites;
@@ -155,71 +180,79 @@ pub fn run(
             figures::link(md_dir, &hist)
         )?;
     }
+    Ok(())
+}
 
-    // Algorithm 1
-    for a in &cfg.algorithm1 {
-        let n = if quick { a.quick_sites } else { a.sites };
-        let Some(shape) = Shape::named(&a.shape, &mut notes)? else {
-            continue;
-        };
-        let d = shape.domain();
-        let dim = shape.dim();
-        eprintln!("{}: {n} sites", a.title);
+/// One run of Algorithm 1: L-BFGS from random sites to each target error in turn.
+fn algorithm_1(
+    a: &Algorithm1,
+    quick: bool,
+    md_dir: &Path,
+    fig_dir: &Path,
+    md: &mut String,
+    notes: &mut Vec<String>,
+) -> Result<()> {
+    let n = if quick { a.quick_sites } else { a.sites };
+    let Some(shape) = Shape::named(&a.shape, notes)? else {
+        return Ok(());
+    };
+    let d = shape.domain();
+    let dim = shape.dim();
+    eprintln!("{}: {n} sites", a.title);
+    writeln!(
+        md,
+        "\n## {} ({n} sites{})\n",
+        a.title,
+        if quick { ", --quick" } else { "" }
+    )?;
+    writeln!(md, "Algorithm 1: random sites (seed {}), then L-BFGS iterations while `Error(X) = (E - E_m) / E_m` exceeds the target (E_m of eq. 3.5 for the sites obtained); each target continues from the previous one. Gmax, Gmean, Gmedian ×1e-2, Gstd ×1e-3.\n", a.seed)?;
+    writeln!(md, "| target Error | reached Error | iterations (total) | seconds (total) | Gmax | Gmean | Gmedian | Gstd |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+    let t0 = Instant::now();
+    let mut x = initial_sites(d.as_ref(), n, Init::Random, a.seed)?.sites;
+    let mut iters = 0;
+    let mut pics = Vec::new();
+    for &e in &a.errors {
+        let out = lbfgs(
+            d.as_ref(),
+            &x,
+            Stop {
+                max_iters: 100_000,
+                grad: GradStop::Thesis(cvt_opt::THESIS_TOL),
+                rel_error: Some(e),
+            },
+            |_| true,
+        )?;
+        iters += out.progress.iter;
+        x = out.sites;
+        let title = format!(
+            "{} {n} sites, Error(X) = {:.4}",
+            a.shape, out.progress.rel_error
+        );
+        let png = fig_dir.join(format!("{}-error{e}.png", a.name));
+        let (gs, _) = figures::tessellation_png(&shape, &x, &title, &png)?;
+        let c = Criteria::of(&gs, dim).ok_or("no cell")?;
         writeln!(
             md,
-            "\n## {} ({n} sites{})\n",
-            a.title,
-            if quick { ", --quick" } else { "" }
+            "| {e} | {:.4} | {iters} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            out.progress.rel_error,
+            t0.elapsed().as_secs_f64(),
+            c.g_max * 100.0,
+            c.g_mean * 100.0,
+            c.g_median * 100.0,
+            c.g_std * 1000.0
         )?;
-        writeln!(md, "Algorithm 1: random sites (seed {}), then L-BFGS iterations while `Error(X) = (E - E_m) / E_m` exceeds the target (E_m of eq. 3.5 for the sites obtained); each target continues from the previous one. Gmax, Gmean, Gmedian ×1e-2, Gstd ×1e-3.\n", a.seed)?;
-        writeln!(md, "| target Error | reached Error | iterations (total) | seconds (total) | Gmax | Gmean | Gmedian | Gstd |")?;
-        writeln!(md, "|---|---|---|---|---|---|---|---|")?;
-        let t0 = Instant::now();
-        let mut x = initial_sites(d.as_ref(), n, Init::Random, a.seed)?.sites;
-        let mut iters = 0;
-        let mut pics = Vec::new();
-        for &e in &a.errors {
-            let out = lbfgs(
-                d.as_ref(),
-                &x,
-                Stop {
-                    max_iters: 100_000,
-                    grad: GradStop::Thesis(cvt_opt::THESIS_TOL),
-                    rel_error: Some(e),
-                },
-                |_| true,
-            )?;
-            iters += out.progress.iter;
-            x = out.sites;
-            let title = format!(
-                "{} {n} sites, Error(X) = {:.4}",
-                a.shape, out.progress.rel_error
-            );
-            let png = fig_dir.join(format!("{}-error{e}.png", a.name));
-            let (gs, _) = figures::tessellation_png(&shape, &x, &title, &png)?;
-            let c = Criteria::of(&gs, dim).ok_or("no cell")?;
-            writeln!(
-                md,
-                "| {e} | {:.4} | {iters} | {:.2} | {:.3} | {:.3} | {:.3} | {:.3} |",
-                out.progress.rel_error,
-                t0.elapsed().as_secs_f64(),
-                c.g_max * 100.0,
-                c.g_mean * 100.0,
-                c.g_median * 100.0,
-                c.g_std * 1000.0
-            )?;
-            if out.progress.rel_error > e {
-                notes.push(format!(
-                    "{}: Error {e} was not reached ({:?} at Error {:.4})",
-                    a.name, out.reason, out.progress.rel_error
-                ));
-            }
-            pics.push(format!("![{title}]({})", figures::link(md_dir, &png)));
+        if out.progress.rel_error > e {
+            notes.push(format!(
+                "{}: Error {e} was not reached ({:?} at Error {:.4})",
+                a.name, out.reason, out.progress.rel_error
+            ));
         }
-        writeln!(md)?;
-        for p in pics {
-            writeln!(md, "{p}\n")?;
-        }
+        pics.push(format!("![{title}]({})", figures::link(md_dir, &png)));
     }
-    Ok(notes)
+    writeln!(md)?;
+    for p in pics {
+        writeln!(md, "{p}\n")?;
+    }
+    Ok(())
 }
