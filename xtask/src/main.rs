@@ -1,6 +1,7 @@
 //! Workspace automation: `cargo xtask bench delaunay` (ours against CGAL, side by side),
 //! `cargo xtask bench clip` (clipped Voronoi cells against the thesis, geogram and
-//! meshless_voronoi) and `cargo xtask reproduce <chapter>` (the thesis experiments: ch3 so far).
+//! meshless_voronoi), `cargo xtask reproduce <chapter>` (the thesis experiments) and
+//! `cargo xtask tidy` (the crate layering and the function length, see [`tidy`]).
 
 mod bench;
 mod bench_clip;
@@ -19,6 +20,7 @@ mod reproduce;
 mod reproduce_ch3;
 mod reproduce_ch4;
 mod reproduce_ch5;
+mod tidy;
 
 use std::process::ExitCode;
 
@@ -53,6 +55,9 @@ enum Cmd {
     },
     /// Fuzz the readers and the clip (`fuzz/`): `cargo xtask fuzz [TARGET] --iters N`.
     Fuzz(fuzz::FuzzArgs),
+    /// House rules beyond fmt and clippy: the crate layering of `docs/architecture.md` (fails
+    /// on a violation) and the function length (warns).
+    Tidy(tidy::TidyArgs),
 }
 
 #[derive(Debug, Subcommand)]
@@ -101,6 +106,7 @@ fn main() -> ExitCode {
             only,
         } => exit(reproduce::reproduce(&chapter, quick, &only)),
         Cmd::Fuzz(args) => exit(fuzz::fuzz(&args)),
+        Cmd::Tidy(args) => exit(tidy::tidy(&args)),
     }
 }
 
