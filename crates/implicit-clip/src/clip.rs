@@ -275,8 +275,12 @@ pub struct ClipStats {
     pub cvt2_points: usize,
     /// Feature points added to cells (a point tied between cells counts in each).
     pub feature_points: usize,
-    /// Duplicate sites (empty cells).
+    /// Duplicate sites (empty cells): sites equal to an earlier one, and sites merged into an
+    /// earlier one by the near-duplicate rule ([`merge_near_duplicates`]).
     pub duplicate_sites: usize,
+    /// Of those, the sites that were not equal but within [`NEAR_DUPLICATE_REL`] of the box's
+    /// diagonal of an earlier site ([`merge_near_duplicates`]).
+    pub near_duplicate_sites: usize,
 }
 
 impl ClipStats {
@@ -290,6 +294,7 @@ impl ClipStats {
         self.cvt2_points += o.cvt2_points;
         self.feature_points += o.feature_points;
         self.duplicate_sites += o.duplicate_sites;
+        self.near_duplicate_sites += o.near_duplicate_sites;
     }
 }
 
@@ -376,14 +381,15 @@ pub fn clip_implicit(
         return Err(ClipError::BadBox { lo, hi });
     }
     let run = || -> Result<ImplicitClip, ClipError> {
-        let tri = Triangulation::from_slice(
-            sites,
-            &BuildOptions {
-                threads: 0,
-                seed: 0,
-            },
-        )
-        .map_err(ClipError::Delaunay)?;
+        let build = BuildOptions {
+            threads: 0,
+            seed: 0,
+        };
+        let mut tri = Triangulation::from_slice(sites, &build).map_err(ClipError::Delaunay)?;
+        let merged = merge_near_duplicates(&tri, NEAR_DUPLICATE_REL * (hi - lo).length());
+        if let Some((snapped, _)) = &merged {
+            tri.rebuild(snapped).map_err(ClipError::Delaunay)?;
+        }
         let ctx = Ctx::new(shape, &tri, opts, lo, hi);
         let n = sites.len();
         let outs: Vec<(Cell, CellMesh, ClipStats)> = (0..n as u32)
@@ -398,6 +404,15 @@ pub fn clip_implicit(
             cells.push(c);
             if opts.meshes {
                 meshes.push(m);
+            }
+        }
+        if let Some((_, count)) = merged {
+            stats.near_duplicate_sites = count;
+            // a merged site's empty cell sits at the site as given, not at its cluster's
+            for (c, &p) in cells.iter_mut().zip(sites) {
+                if c.volume == 0.0 {
+                    c.centroid = p;
+                }
             }
         }
         Ok(ImplicitClip {
@@ -415,6 +430,68 @@ pub fn clip_implicit(
             .map_err(|e| ClipError::ThreadPool(e.to_string()))?
             .install(run)
     }
+}
+
+/// Sites closer than this fraction of the diagonal of the shape's box are one site
+/// ([`merge_near_duplicates`]).
+pub const NEAR_DUPLICATE_REL: f64 = 1e-12;
+
+/// The near-duplicate rule: sites whose computed (`f64`) distance is at most `tol`
+/// ([`clip_implicit`] passes [`NEAR_DUPLICATE_REL`] times the diagonal of the shape's box) are
+/// one site. The clusters are the connected components of the graph of
+/// such pairs (single linkage); each cluster is represented by its lowest input index, and the
+/// others are moved onto it, so that the triangulation merges them as equal points (their cells
+/// are empty, counted in [`ClipStats::duplicate_sites`]).
+///
+/// Why: sites a few ulps apart on `S` (projections of points on one ray) have Voronoi edges
+/// and roots that agree up to rounding but not exactly, which left the merged boundary surface
+/// open (decision 0009); at 1e-12 of the box, the cells of such sites are far below the root
+/// tolerance's resolution. The pairs are found among the Delaunay edges: the Euclidean minimum
+/// spanning tree is a subgraph of the Delaunay graph, and its path between two sites has no
+/// edge longer than their distance, so the Delaunay edges of length `<= tol` connect every
+/// cluster (exact duplicates, which are not vertices, join their vertex). Returns the moved
+/// sites and the number merged, or `None` when none is (`tol = 0` merges only equal sites,
+/// which the triangulation does already).
+pub fn merge_near_duplicates(tri: &Triangulation, tol: f64) -> Option<(Vec<DVec3>, usize)> {
+    if tol <= 0.0 {
+        return None;
+    }
+    let pts = tri.points();
+    let mut parent: Vec<u32> = (0..pts.len() as u32).collect();
+    fn root(parent: &mut [u32], mut a: u32) -> u32 {
+        while parent[a as usize] != a {
+            let up = parent[parent[a as usize] as usize];
+            parent[a as usize] = up;
+            a = up;
+        }
+        a
+    }
+    // exact duplicates are not vertices: join each to its vertex first
+    for d in tri.duplicates() {
+        parent[d.index as usize] = d.of;
+    }
+    let mut any = false;
+    for [a, b] in tri.edges() {
+        if pts[a as usize].distance(pts[b as usize]) <= tol {
+            let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+            // the lower index is the root, so a cluster's root is its lowest index
+            parent[ra.max(rb) as usize] = ra.min(rb);
+            any = true;
+        }
+    }
+    if !any {
+        return None;
+    }
+    let mut snapped = pts.to_vec();
+    let mut count = 0;
+    for i in 0..pts.len() as u32 {
+        let r = root(&mut parent, i);
+        if r != i && pts[i as usize] != pts[r as usize] {
+            snapped[i as usize] = pts[r as usize];
+            count += 1;
+        }
+    }
+    Some((snapped, count))
 }
 
 fn bits(p: DVec3) -> [u64; 3] {
@@ -1209,6 +1286,50 @@ fn hermite_root(ta: f64, fa: f64, da: f64, tb: f64, fb: f64, db: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::shapes::Sphere;
+
+    /// A chain of sites 1e-14 apart (its ends 2e-14 apart) after an exact duplicate of its
+    /// middle, a pair 1e-11 apart and others: one cluster with the lowest index, the pair kept.
+    #[test]
+    fn near_duplicates_merge_by_single_linkage_to_the_lowest_index() {
+        let p = DVec3::new(0.25, 0.5, 0.125);
+        let d = DVec3::new(1e-14, 0.0, 0.0);
+        let q = DVec3::new(-0.5, 0.25, 0.5);
+        let pts = vec![
+            DVec3::new(0.9, 0.1, 0.2),
+            p + d, // 1: duplicated by 3
+            q,
+            p + d,
+            p + 2.0 * d,
+            p,
+            q + DVec3::new(0.0, 1e-11, 0.0),
+            DVec3::new(-0.3, -0.6, 0.1),
+        ];
+        let tri = Triangulation::from_slice(&pts, &BuildOptions::default()).unwrap();
+        assert!(merge_near_duplicates(&tri, 0.0).is_none());
+        assert!(merge_near_duplicates(&tri, 1e-16).is_none());
+        let (snapped, n) = merge_near_duplicates(&tri, 1.5e-14).unwrap();
+        assert_eq!(n, 2, "4 and 5 moved (3 is equal to 1 already)");
+        for i in [1, 3, 4, 5] {
+            assert_eq!(snapped[i], pts[1], "site {i}");
+        }
+        for i in [0, 2, 6, 7] {
+            assert_eq!(snapped[i], pts[i], "site {i}");
+        }
+        // the clip reports them, and their empty cells sit at the sites as given
+        // (the rule's distance: 1e-12 of the box's diagonal 2 sqrt(3))
+        let shape = Sphere {
+            center: DVec3::ZERO,
+            r: 1.0,
+        };
+        let c = clip_implicit(&shape, &pts, &ClipOptions::default()).unwrap();
+        assert_eq!(c.stats.near_duplicate_sites, 2);
+        assert_eq!(c.stats.duplicate_sites, 3);
+        for i in [3, 4, 5] {
+            assert_eq!(c.cells[i].volume, 0.0);
+            assert_eq!(c.cells[i].centroid, pts[i]);
+        }
+        assert!(c.cells[6].volume > 0.0);
+    }
 
     fn sites(n: usize, seed: u64, half: f64) -> Vec<DVec3> {
         let mut r = crate::SplitMix64::new(seed);

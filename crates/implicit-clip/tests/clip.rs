@@ -359,8 +359,9 @@ fn degenerate_sites() {
             // the cells tile the volume of their boundary surface, and the surface is closed:
             // degenerate Voronoi vertices and flat pieces of the hull are computed once for
             // all cells (canonical representatives), circumcentres from the shortest edge.
-            // Left open: sites a few ulps apart on S (the last case), whose roots on the
-            // Voronoi edges between them coincide up to rounding but not exactly.
+            // Sites a few ulps apart on S (the last case), whose roots on the Voronoi edges
+            // between them coincide up to rounding but not exactly, are merged by the
+            // near-duplicate rule (`merge_near_duplicates`).
             let (bv, bt) = c.boundary_surface();
             let mv = regularity::mesh_moments(&bv, &bt, DVec3::ZERO).volume;
             let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
@@ -376,11 +377,13 @@ fn degenerate_sites() {
                 (v - mv).abs() <= 1e-10 * mv,
                 "{name}: cells {v} vs surface {mv}"
             );
+            assert_eq!(open, 0, "{name}: open edges, {:?}", c.stats);
+            let near = c.stats.near_duplicate_sites;
             if name == "grid + its projection" {
-                // measured: 18 of about 15,500 edges
-                assert!(open * 200 < edges.len(), "{name}: {open} open edges");
+                // the projections of grid points on one ray from the centre
+                assert!(near > 0, "{name}: no near-duplicates merged");
             } else {
-                assert_eq!(open, 0, "{name}: open edges");
+                assert_eq!(near, 0, "{name}: near-duplicates merged");
             }
             println!(
                 "{name} {method:?}: {} sites, volume rel. error {:+.3e}, {:?}",
