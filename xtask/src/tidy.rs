@@ -728,6 +728,22 @@ mod tests {
     }
 
     #[test]
+    fn the_architecture_page_declares_the_layers() {
+        let text = std::fs::read_to_string(workspace_root().join("docs/architecture.md")).unwrap();
+        let levels = parse_layers(&text).unwrap();
+        assert!(levels.len() >= 2, "{levels:?}");
+        for c in [
+            "geom-predicates",
+            "delaunay3",
+            "voronoi-clip",
+            "cvt-opt",
+            "xtask",
+        ] {
+            assert!(levels.iter().flatten().any(|x| x == c), "{c} not listed");
+        }
+    }
+
+    #[test]
     fn a_crate_listed_twice_is_an_error() {
         let levels = parse_layers("## Layers\n```layers\na\nb a\n```\n").unwrap();
         let r = check_layers(&levels, &Graph::default());
