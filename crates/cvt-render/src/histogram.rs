@@ -11,11 +11,12 @@
 //! title gives the counts and the criteria. The text is DejaVu Sans,
 //! compiled in (crate `dejavu`): no font is looked up on the system.
 
+use crate::colormap::ColorScale;
 use plotters::backend::RGBPixel;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use regularity::criteria::{ColorScale, Criteria, Dim, Histogram};
+use regularity::criteria::{Criteria, Dim, Histogram};
 use std::io::{self, BufWriter, Write};
 
 /// Width of the picture in pixels.

@@ -2,18 +2,20 @@
 //! fonts (DejaVu Sans is compiled in).
 //!
 //! - [`tessellation`]: clipped cells coloured by their G (eq. 3.4) with the workspace's one
-//!   colour map (`regularity::criteria::ColorScale`, blue regular to red far from it) and a
+//!   colour map ([`colormap::ColorScale`], blue regular to red far from it) and a
 //!   colour bar; 2D cells filled, 3D a cut (cells whose centroid lies behind a plane),
 //!   flat-shaded with a light, from a fixed camera — thesis Figures 3.6, 3.8, 3.9, 4.4-4.9;
 //! - [`histogram`]: the histogram of G over fixed bins (Figures 3.7, 4.5, 4.6);
 //! - [`curves`]: line charts with labelled axes (Figure 4.10);
 //! - [`surface`]: a closed triangle surface coloured by one value per triangle, z-buffered and
 //!   flat-shaded, from a chosen [`surface::View`], with a colour bar (Figures 5.5, 5.6);
-//! - [`bars`]: grouped bar charts with a legend and optional error bars (Figure 5.7).
+//! - [`bars`]: grouped bar charts with a legend and optional error bars (Figure 5.7);
+//! - [`colormap`]: the workspace's one colour map and the scale from G to colour.
 //!
 //! Used by `vcvt` (`--png`) and by `cargo xtask reproduce`.
 
 pub mod bars;
+pub mod colormap;
 pub mod curves;
 pub mod histogram;
 pub mod surface;

@@ -1,7 +1,7 @@
 //! A closed triangle surface coloured by one value per triangle, as a PNG picture: thesis
 //! Figure 5.5 (the distance of the surface to the implicit form, blue low to red high) and
 //! Figure 5.6 (the G of the cell each surface triangle belongs to, with the range
-//! `regularity::criteria::ColorScale::for_dim(Dim::Three)`).
+//! `crate::colormap::ColorScale::for_dim(Dim::Three)`).
 //!
 //! The picture is [`WIDTH`] x [`HEIGHT`] pixels: a title band on top (the title and a line with
 //! the triangle count and the values' extent), the surface on the left, fitted with a margin
@@ -20,6 +20,7 @@
 //! triangles does not matter and nothing is culled. A million triangles take well under a
 //! second in a release build.
 
+use crate::colormap::colormap;
 use crate::histogram::{register_font, FONT};
 use crate::tessellation::{Canvas, SUPERSAMPLE};
 use glam::{DVec2, DVec3};
@@ -27,7 +28,6 @@ use plotters::backend::RGBPixel;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontTransform;
-use regularity::criteria::colormap;
 
 /// Width of the picture in pixels.
 pub const WIDTH: u32 = 900;

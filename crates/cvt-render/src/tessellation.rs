@@ -20,12 +20,13 @@
 //!   two faces of a cell on different supports meet (the Voronoi faces and the surface, not
 //!   the triangulation's diagonals).
 
+use crate::colormap::ColorScale;
 use crate::histogram as plot;
 use glam::{DVec2, DVec3};
 use plotters::backend::RGBPixel;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use regularity::criteria::{ColorScale, Criteria, Dim};
+use regularity::criteria::{Criteria, Dim};
 use std::collections::HashMap;
 use std::io::{self, Write};
 use voronoi_clip::clip2::{Cell2, Polygon};

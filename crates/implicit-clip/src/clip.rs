@@ -38,9 +38,9 @@ use crate::hull::HullBuilder;
 use crate::Implicit;
 use delaunay3::{circumcenter_accurate, BuildError, BuildOptions, Triangulation, INF};
 use geom_predicates::{check_point3, insphere, orient3d, InputError};
+use geometry::{mesh_moments, Moments3};
 use glam::{DMat3, DVec3};
 use rayon::prelude::*;
-use regularity::{mesh_moments, Moments3};
 use std::collections::HashMap;
 use std::fmt;
 use std::sync::Mutex;
@@ -189,7 +189,7 @@ impl fmt::Display for ClipError {
 impl std::error::Error for ClipError {}
 
 /// One clipped cell: `voronoi_clip`'s cell type (volume, centroid, second moment about the
-/// centroid, area on `S`, faces, boundary flag, G), computed with `regularity`'s moments, so
+/// centroid, area on `S`, faces, boundary flag, G), computed with `geometry`'s moments, so
 /// that every consumer of a mesh clip (writers, pictures, `cvt-opt`) takes implicit cells
 /// unchanged.
 pub use voronoi_clip::Cell;
@@ -312,7 +312,7 @@ pub struct ImplicitClip {
 impl ImplicitClip {
     /// The sum of the cell volumes.
     pub fn volume(&self) -> f64 {
-        let mut s = regularity::CompensatedSum::default();
+        let mut s = geometry::CompensatedSum::default();
         for c in &self.cells {
             s.add(c.volume);
         }

@@ -431,7 +431,7 @@ impl Implicit for GridField {
                 if p.is_nan() {
                     return f64::NAN;
                 }
-                let d2 = regularity::bvh::box_dist2(p, self.origin, self.upper());
+                let d2 = geometry::bvh::box_dist2(p, self.origin, self.upper());
                 self.outside + d2.sqrt()
             }
         }

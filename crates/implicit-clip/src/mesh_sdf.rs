@@ -1,8 +1,8 @@
 //! [`MeshSdf`]: the signed distance to a closed triangle mesh, robust to small defects.
 //!
 //! - **Distance**: the exact unsigned distance to the nearest triangle, found with the
-//!   bounding-volume hierarchy [`regularity::bvh::Bvh`] and the closest-point routine
-//!   [`regularity::surface::closest_point_on_triangle`].
+//!   bounding-volume hierarchy [`geometry::bvh::Bvh`] and the closest-point routine
+//!   [`geometry::surface::closest_point_on_triangle`].
 //! - **Sign**: the generalised winding number `w(p)` of Jacobson, Kavan and Sorkine-Hornung
 //!   (2013), "Robust inside-outside segmentation using generalized winding numbers": the sum of
 //!   the signed solid angles of the triangles seen from `p` over `4 pi` (Van Oosterom–Strackee
@@ -36,10 +36,10 @@
 //! winding number, the nodes near `p` at the `beta` scale (a few hundred on typical meshes).
 
 use crate::Implicit;
+use geometry::bvh::{box_dist2, Bvh};
+use geometry::solid_angle;
 use glam::{DMat3, DVec3};
-use regularity::bvh::{box_dist2, Bvh};
-use regularity::solid_angle;
-use regularity::surface::closest_point_on_triangle;
+
 use std::f64::consts::PI;
 use std::fmt;
 
@@ -238,14 +238,9 @@ impl MeshSdf {
 
     /// The closest point of the surface to `p` (exact up to rounding); `None` for a NaN `p`.
     pub fn closest(&self, p: DVec3) -> Option<Closest> {
-        let tris = &self.tris;
-        let (t, d2) = self.bvh.nearest(p, |i| {
-            let [a, b, c] = tris[i as usize];
-            (closest_point_on_triangle(p, a, b, c) - p).length_squared()
-        })?;
-        let [a, b, c] = self.tris[t as usize];
+        let (t, point, d2) = geometry::closest_on_triangles(&self.bvh, &self.tris, p)?;
         Some(Closest {
-            point: closest_point_on_triangle(p, a, b, c),
+            point,
             triangle: t,
             distance: d2.sqrt(),
         })
@@ -259,12 +254,7 @@ impl MeshSdf {
     /// The generalised winding number at `p` by the exact sum over all triangles (`O(T)`; a
     /// reference for [`MeshSdf::winding_number`]).
     pub fn winding_number_exact(&self, p: DVec3) -> f64 {
-        let total: f64 = self
-            .tris
-            .iter()
-            .map(|[a, b, c]| solid_angle(*a - p, *b - p, *c - p))
-            .sum();
-        total / (4.0 * PI)
+        geometry::winding_number(&self.tris, p)
     }
 
     /// The generalised winding number at `p` by the hierarchical dipole approximation (Barill

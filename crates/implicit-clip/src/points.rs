@@ -33,7 +33,7 @@
 //! distance to the nearest point (positive). The gradient is the analytic derivative of `f`
 //! (of the fallback `n_j` beyond `3h`).
 //!
-//! Both queries use a bounding-volume hierarchy of the points ([`regularity::bvh::Bvh`], median
+//! Both queries use a bounding-volume hierarchy of the points ([`geometry::bvh::Bvh`], median
 //! splits: a k-d tree with boxes): building is `O(n log n)` plus `n` 8-nearest-neighbour
 //! queries (in parallel), an evaluation visits the points within `3h` (about 60 for `h` equal
 //! to the neighbour spacing).
@@ -62,9 +62,9 @@
 //!   distance field farther away.
 
 use crate::Implicit;
+use geometry::bvh::{box_dist2, Bvh};
 use glam::DVec3;
 use rayon::prelude::*;
-use regularity::bvh::{box_dist2, Bvh};
 use std::fmt;
 use std::path::{Path, PathBuf};
 use voronoi_clip::mesh::{ply, MeshError};

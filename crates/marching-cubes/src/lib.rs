@@ -20,7 +20,7 @@
 //! `j = y`, `k = x`. scikit-image's vertex columns `(i, j, k)` are then our `(z, y, x)`
 //! (and its `spacing = (sz, sy, sx)`). Triangles are oriented with their normals (right-hand
 //! rule) towards *increasing* values: outward from the region `value <= iso` (a signed
-//! distance's inside), so [`regularity::mesh_moments`] of a closed surface gives the
+//! distance's inside), so [`geometry::mesh_moments`] of a closed surface gives the
 //! enclosed volume with a positive sign. This is the same geometric orientation as
 //! scikit-image's default `gradient_direction="descent"` output (whose triangles, in its
 //! `(i, j, k)` frame, also have positive signed volume around the low-value region);
@@ -272,7 +272,7 @@ impl Mesh {
     /// surface around the low-value region.
     pub fn volume(&self) -> f64 {
         let o = self.vertices.iter().copied().sum::<DVec3>() / self.vertices.len().max(1) as f64;
-        regularity::mesh_moments(&self.vertices, &self.triangles, o).volume
+        geometry::mesh_moments(&self.vertices, &self.triangles, o).volume
     }
 }
 

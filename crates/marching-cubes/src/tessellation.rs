@@ -12,12 +12,12 @@
 //!   and neighbouring cubes agree on their shared face.
 //!
 //! Moments are taken about each cube's min corner (cones from it; the three faces through
-//! it contribute nothing), with [`regularity::Moments3`].
+//! it contribute nothing), with [`geometry::Moments3`].
 
 use crate::{mc, Grid, McError};
+use geometry::Moments3;
 use glam::DVec3;
 use rayon::prelude::*;
-use regularity::Moments3;
 
 /// A boundary cube clipped to the inside.
 #[derive(Clone, Copy, Debug)]
@@ -73,7 +73,7 @@ impl Tessellation {
     }
     /// Total volume of all cells.
     pub fn volume(&self) -> f64 {
-        let mut s = regularity::CompensatedSum::ZERO;
+        let mut s = geometry::CompensatedSum::ZERO;
         let v = self.spacing.x * self.spacing.y * self.spacing.z;
         s.add(v * self.inner.len() as f64);
         for c in &self.boundary {

@@ -1,6 +1,6 @@
 //! Regularity criteria over a tessellation (thesis 3.3), the optimal CVT energy and the relative
-//! error of Algorithm 1 (thesis 3.4, eq. 3.5), fixed-bin histograms of G and the workspace's one
-//! colour map.
+//! error of Algorithm 1 (thesis 3.4, eq. 3.5), fixed-bin histograms of G and the fixed range of
+//! G the figures colour ([`Dim::g_range`]; the colour map itself is `cvt_render::colormap`).
 //!
 //! # `g_rmse` and `g_std`
 //!
@@ -36,6 +36,17 @@ impl Dim {
         match self {
             Dim::Two => G2_HEXAGON,
             Dim::Three => G3_TRUNCATED_OCTAHEDRON,
+        }
+    }
+
+    /// The fixed range `(lo, hi)` of G over which the workspace's figures run their colour
+    /// scale (`cvt_render::colormap::ColorScale::for_dim`) and where [`Histogram::fixed`]
+    /// starts: `[0.0765, 0.0885]` in 3D, `[0.0795, 0.0915]` in 2D (`G_m` lies 1.9e-3 / 0.7e-3
+    /// above the lower end).
+    pub fn g_range(self) -> (f64, f64) {
+        match self {
+            Dim::Three => (0.0765, 0.0885),
+            Dim::Two => (0.0795, 0.0915),
         }
     }
 
@@ -229,11 +240,11 @@ impl Histogram {
     /// The workspace's fixed bins for G in dimension `dim`: 48 bins of width 0.0005 from
     /// 0.0765 (just below the sphere's 0.0769670, which no cell can beat) to 0.1005 in 3D;
     /// from 0.0795 (just below the disk's `1/(4 pi) = 0.0795775`) to 0.1035 in 2D. The range
-    /// starts at [`ColorScale::for_dim`]'s and is twice as wide: random sites (3D Gmean about
+    /// starts at [`Dim::g_range`]'s and is twice as wide: random sites (3D Gmean about
     /// 0.096 measured on 3000 sites in the ball) stay inside it, CVTs fill its first bins.
     pub fn fixed(dim: Dim) -> Histogram {
-        let s = ColorScale::for_dim(dim);
-        Histogram::new(s.lo, s.lo + 2.0 * (s.hi - s.lo), 48)
+        let (lo, hi) = dim.g_range();
+        Histogram::new(lo, lo + 2.0 * (hi - lo), 48)
     }
 
     /// Counts `g`.
@@ -327,59 +338,6 @@ impl Histogram {
     }
 }
 
-/// The workspace's one colour map, blue (regular, `t = 0`) through cyan, green and yellow to
-/// red (far from regular, `t = 1`), as in the thesis's colour-coded figures (3.6, 3.8, 4.4).
-/// `t` is clamped to `[0, 1]`; NaN gives grey.
-pub fn colormap(t: f64) -> [u8; 3] {
-    if t.is_nan() {
-        return [128, 128, 128];
-    }
-    // stops: blue, cyan, green, yellow, red
-    const STOPS: [[f64; 3]; 5] = [
-        [0.0, 0.0, 1.0],
-        [0.0, 1.0, 1.0],
-        [0.0, 1.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [1.0, 0.0, 0.0],
-    ];
-    let x = t.clamp(0.0, 1.0) * 4.0;
-    let k = (x as usize).min(3);
-    let f = x - k as f64;
-    let (a, b) = (STOPS[k], STOPS[k + 1]);
-    [0, 1, 2].map(|i| ((a[i] + (b[i] - a[i]) * f) * 255.0).round() as u8)
-}
-
-/// The map from G to colour: `G <= lo` is blue, `G >= hi` red ([`colormap`] in between).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct ColorScale {
-    /// G drawn pure blue.
-    pub lo: f64,
-    /// G drawn pure red.
-    pub hi: f64,
-}
-
-impl ColorScale {
-    /// The fixed scale of dimension `dim` (where [`Histogram::fixed`] starts): `[0.0765, 0.0885]`
-    /// in 3D, `[0.0795, 0.0915]` in 2D (`G_m` lies 1.9e-3 / 0.7e-3 above the lower end).
-    pub fn for_dim(dim: Dim) -> ColorScale {
-        match dim {
-            Dim::Three => ColorScale {
-                lo: 0.0765,
-                hi: 0.0885,
-            },
-            Dim::Two => ColorScale {
-                lo: 0.0795,
-                hi: 0.0915,
-            },
-        }
-    }
-
-    /// The colour of `g`.
-    pub fn color(&self, g: f64) -> [u8; 3] {
-        colormap((g - self.lo) / (self.hi - self.lo))
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -459,23 +417,5 @@ mod tests {
         assert_eq!(f.total(), 2);
         let k = ((G3_TRUNCATED_OCTAHEDRON - f.lo) / f.bin_width()) as usize;
         assert_eq!(f.counts[k], 1);
-    }
-
-    #[test]
-    fn colours_run_blue_to_red() {
-        assert_eq!(colormap(0.0), [0, 0, 255]);
-        assert_eq!(colormap(1.0), [255, 0, 0]);
-        assert_eq!(colormap(0.5), [0, 255, 0]);
-        assert_eq!(colormap(-3.0), colormap(0.0));
-        assert_eq!(colormap(f64::NAN), [128, 128, 128]);
-        let s = ColorScale::for_dim(Dim::Three);
-        // redness grows with G
-        let mut last = i32::MIN;
-        for k in 0..=20 {
-            let [r, _, b] = s.color(s.lo + (s.hi - s.lo) * k as f64 / 20.0);
-            let red = r as i32 - b as i32;
-            assert!(red >= last, "{k}");
-            last = red;
-        }
     }
 }

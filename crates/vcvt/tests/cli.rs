@@ -1390,7 +1390,7 @@ fn regularity_png_is_a_picture_of_the_histogram() {
     let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
     let info = reader.next_frame(&mut rgb).unwrap();
     assert_eq!(info.color_type, png::ColorType::Rgb);
-    let scale = regularity::criteria::ColorScale::for_dim(regularity::criteria::Dim::Three);
+    let scale = cvt_render::colormap::ColorScale::for_dim(regularity::criteria::Dim::Three);
     let centre = |g: f64| {
         let k = ((g - scale.lo) / 0.0005) as usize;
         scale.lo + (k as f64 + 0.5) * 0.0005

@@ -217,7 +217,7 @@ pub(super) fn figures_of(name: &str, s: FigureSurfaces, dir: &Path) -> Result<Ve
         ));
     }
     // Figure 5.6: the G colour scale of the other pictures
-    let scale = regularity::criteria::ColorScale::for_dim(regularity::criteria::Dim::Three);
+    let scale = cvt_render::colormap::ColorScale::for_dim(regularity::criteria::Dim::Three);
     let mc_gp = Painted {
         vertices: mc_d.vertices,
         triangles: mc_d.triangles,

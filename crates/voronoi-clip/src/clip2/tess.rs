@@ -4,9 +4,9 @@
 use super::exact::{closer_to_b, crossing_order, exits_before};
 use super::{Cell2, Clip2Error};
 use geom_predicates::{incircle, Sign};
+use geometry::Moments2;
 use glam::{DMat2, DVec2};
 use rayon::prelude::*;
-use regularity::Moments2;
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
 const NONE: u32 = u32::MAX;

@@ -1,157 +1,25 @@
 //! Closed triangle meshes: the volume `V` of the clipped tessellations.
 //!
-//! - [`TriMesh`]: vertices and triangles, with generated test shapes ([`TriMesh::cube`],
-//!   [`TriMesh::icosphere`], [`TriMesh::torus`], [`TriMesh::l_shape`]).
-//! - [`load`]: OBJ, glTF/GLB, OFF and PLY files; [`validate`]: the checks that make a mesh the
-//!   boundary of a volume (closed, manifold, consistently oriented, not self-intersecting,
-//!   outward, non-zero volume); [`load_validated`] does both.
+//! The mesh type and its queries ([`TriMesh`], [`validate`], [`Inside`], [`sample_inside`],
+//! [`self_intersections`], [`MeshError`]) live in `geometry::mesh`, re-exported here; this
+//! module keeps the readers:
+//!
+//! - [`load`]: OBJ, glTF/GLB, OFF and PLY files; [`load_validated`] loads and validates.
 //! - [`ply`]: the PLY reader, also public for the scalar vertex properties of any PLY file
 //!   ([`ply::read_vertex_properties`], [`ply::for_each_vertex`]: e.g. oriented point clouds).
-//! - [`Inside`]: exact point-in-volume queries (ray parity with exact predicates and a symbolic
-//!   perturbation) and the generalized winding number.
-//! - [`sample_inside`]: uniform random points in the volume; [`self_intersections`]: exact
-//!   triangle–triangle intersection tests.
 //!
 //! Every problem with the input is a [`MeshError`] that names the file and the line, element,
 //! vertices or triangles concerned; nothing here panics on bad input.
 
-mod error;
 mod gltf_load;
-mod inside;
-mod intersect;
 mod obj;
 mod off;
 pub mod ply;
-mod sample;
-mod shapes;
 mod text;
-mod validate;
 
-pub use error::{MeshError, Origin, ERROR_EXAMPLES};
-pub use inside::Inside;
-pub use intersect::{check_self_intersections, self_intersections};
-pub use sample::sample_inside;
-pub(crate) use sample::{rejection_sample, unit_f64};
-pub use validate::{validate, validate_with, Checks};
+pub use geometry::mesh::*;
 
-use glam::DVec3;
 use std::path::Path;
-
-/// A triangle mesh: vertex positions and triangles of 0-based vertex indices.
-///
-/// A mesh that bounds a volume has each triangle counter-clockwise seen from outside (normal
-/// `(b - a) x (c - a)` pointing out); [`validate`] checks that and fixes an inward mesh.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct TriMesh {
-    /// Vertex positions.
-    pub vertices: Vec<DVec3>,
-    /// Triangles as vertex indices.
-    pub triangles: Vec<[u32; 3]>,
-}
-
-/// What [`validate`] found and did.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct MeshReport {
-    /// The triangles were all reversed because the signed volume was negative.
-    pub flipped: bool,
-    /// Vertices used by no triangle: dropped (the others renumbered in order).
-    pub unreferenced_vertices: usize,
-    /// Triangles of zero area (exactly collinear corners), kept: indices into the triangle list
-    /// (unchanged by validation).
-    pub degenerate_triangles: Vec<u32>,
-    /// Edge-connected components of the surface.
-    pub components: usize,
-    /// Enclosed volume (positive after validation).
-    pub volume: f64,
-    /// Human-readable notes on what was found or changed (`"inward orientation: flipped"`,
-    /// dropped vertices, zero-area triangles, ...).
-    pub warnings: Vec<String>,
-}
-
-impl TriMesh {
-    /// A mesh from its parts, checking that every index is in range and every coordinate is
-    /// admissible for the exact predicates ([`geom_predicates::check_point3`]: finite, zero or
-    /// of magnitude in `[2^-120, 2^120]`).
-    ///
-    /// Errors: [`MeshError::InvalidCoordinate`] naming the first bad vertex and axis,
-    /// [`MeshError::IndexOutOfRange`] naming the first bad triangle. An empty mesh is accepted
-    /// here ([`validate`] rejects it).
-    pub fn new(vertices: Vec<DVec3>, triangles: Vec<[u32; 3]>) -> Result<TriMesh, MeshError> {
-        for (vertex, &p) in vertices.iter().enumerate() {
-            if let Err((axis, e)) = geom_predicates::check_point3(p) {
-                return Err(MeshError::InvalidCoordinate {
-                    path: None,
-                    vertex,
-                    axis,
-                    message: text::coordinate_problem(e),
-                });
-            }
-        }
-        let n = vertices.len();
-        for (triangle, t) in triangles.iter().enumerate() {
-            for &index in t {
-                if index as usize >= n {
-                    return Err(MeshError::IndexOutOfRange {
-                        path: None,
-                        triangle,
-                        index,
-                        vertices: n,
-                    });
-                }
-            }
-        }
-        Ok(TriMesh {
-            vertices,
-            triangles,
-        })
-    }
-
-    /// Signed enclosed volume by the divergence theorem (sum of the signed tetrahedra from the
-    /// bounding-box centre, [`regularity::mesh_moments`]): positive for a closed outward mesh.
-    ///
-    /// # Panics
-    /// If a triangle has an index out of range (impossible for a mesh from [`TriMesh::new`],
-    /// [`load`] or [`validate`]; the same holds for every function taking a `&TriMesh`).
-    pub fn volume(&self) -> f64 {
-        if self.triangles.is_empty() {
-            return 0.0;
-        }
-        let (lo, hi) = self.bbox();
-        regularity::mesh_moments(&self.vertices, &self.triangles, (lo + hi) * 0.5).volume
-    }
-
-    /// Total surface area.
-    ///
-    /// # Panics
-    /// If a triangle has an index out of range (see [`TriMesh::volume`]).
-    pub fn area(&self) -> f64 {
-        self.triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|i| self.vertices[i as usize]);
-                0.5 * (b - a).cross(c - a).length()
-            })
-            .sum()
-    }
-
-    /// Axis-aligned bounding box `(min, max)` of all vertices; `(+inf, -inf)` when there are
-    /// none.
-    pub fn bbox(&self) -> (DVec3, DVec3) {
-        self.vertices.iter().fold(
-            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(lo, hi), &p| (lo.min(p), hi.max(p)),
-        )
-    }
-
-    /// The same surface with every triangle reversed (inside out).
-    #[must_use]
-    pub fn flipped(&self) -> TriMesh {
-        TriMesh {
-            vertices: self.vertices.clone(),
-            triangles: self.triangles.iter().map(|&[a, b, c]| [a, c, b]).collect(),
-        }
-    }
-}
 
 /// Loads a triangle mesh, by the file's extension (case-insensitive):
 ///
@@ -212,7 +80,7 @@ fn load_lines(path: &Path) -> Result<Read, MeshError> {
     };
     let bytes = std::fs::read(path).map_err(|e| MeshError::Io {
         path: path.to_path_buf(),
-        message: error::io_reason(&e),
+        message: io_reason(&e),
     })?;
     let (mesh, lines) = reader(path, &bytes).map_err(|e| e.in_file(path))?;
     if mesh.triangles.is_empty() {

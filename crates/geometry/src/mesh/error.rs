@@ -8,7 +8,7 @@ pub const ERROR_EXAMPLES: usize = 8;
 
 /// Where the elements a validation error names come from: how the file numbers its vertices
 /// and the lines of the faces concerned. [`validate`](super::validate) fills `triangles`;
-/// [`load_validated`](super::load_validated) fills `vertex_base` and `lines`.
+/// the `mesh-io` crate's `load_validated` fills `vertex_base` and `lines`.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Origin {
     /// The number of the first vertex in the file's own numbering, used for the vertex
@@ -224,7 +224,7 @@ impl MeshError {
     /// The same error with its [`Origin`] told how the file numbers vertices (`vertex_base`)
     /// and on which line each triangle's face is (`tri_lines[t]`, 1-based; empty: no lines).
     #[must_use]
-    pub(crate) fn locate(mut self, vertex_base: u32, tri_lines: &[u32]) -> MeshError {
+    pub fn locate(mut self, vertex_base: u32, tri_lines: &[u32]) -> MeshError {
         if let MeshError::OpenBoundary { origin, .. }
         | MeshError::NonManifold { origin, .. }
         | MeshError::InconsistentOrientation { origin, .. }
@@ -395,7 +395,7 @@ impl fmt::Display for MeshError {
 impl std::error::Error for MeshError {}
 
 /// The operating system's message without the " (os error N)" suffix.
-pub(crate) fn io_reason(e: &std::io::Error) -> String {
+pub fn io_reason(e: &std::io::Error) -> String {
     let s = e.to_string();
     match s.rfind(" (os error ") {
         Some(k) if s.ends_with(')') => s[..k].to_string(),

@@ -1,10 +1,9 @@
 //! [`Inside`]: exact point-in-volume queries.
 
 use super::TriMesh;
+use crate::bvh::Bvh;
 use geom_predicates::{orient2d, orient3d, Sign};
 use glam::{DVec2, DVec3};
-use regularity::bvh::Bvh;
-use regularity::solid_angle;
 
 /// Point-in-volume queries for a closed, consistently oriented mesh (a [`validate`]d one).
 ///
@@ -150,12 +149,7 @@ impl Inside {
     /// gracefully. `O(T)`, floating point: a cross-check for [`contains`](Inside::contains),
     /// not a replacement.
     pub fn winding_number(&self, p: DVec3) -> f64 {
-        let total: f64 = self
-            .tris
-            .iter()
-            .map(|[a, b, c]| solid_angle(*a - p, *b - p, *c - p))
-            .sum();
-        total / (4.0 * std::f64::consts::PI)
+        crate::winding_number(&self.tris, p)
     }
 }
 
@@ -233,13 +227,5 @@ mod tests {
             DVec3::new(0.0, 0.5, 1.0),
         );
         assert!(!crosses(DVec3::new(-1.0, 0.5, 0.5), d, e, f));
-    }
-
-    #[test]
-    fn solid_angle_of_an_octant() {
-        // the triangle (x, y, z unit points) covers an eighth of the sphere seen from 0
-        let w = solid_angle(DVec3::X, DVec3::Y, DVec3::Z);
-        assert!((w - std::f64::consts::PI / 2.0).abs() < 1e-14, "{w}");
-        assert!((solid_angle(DVec3::X, DVec3::Z, DVec3::Y) + w).abs() < 1e-14);
     }
 }

@@ -2,16 +2,6 @@
 
 use super::TriMesh;
 use glam::DVec3;
-use regularity::polytopes::Polytope;
-
-impl From<Polytope> for TriMesh {
-    fn from(p: Polytope) -> TriMesh {
-        TriMesh {
-            vertices: p.vertices,
-            triangles: p.triangles,
-        }
-    }
-}
 
 impl TriMesh {
     /// The axis-aligned box `[lo, hi]`: 8 vertices, 12 outward triangles (two per face).
@@ -20,7 +10,7 @@ impl TriMesh {
     /// `lo` otherwise. Each face is split along the diagonal through its corners with the
     /// lowest and the highest index.
     pub fn cube(lo: DVec3, hi: DVec3) -> TriMesh {
-        TriMesh::from(regularity::polytopes::cuboid(lo, hi))
+        crate::polytopes::cuboid(lo, hi)
     }
 
     /// A geodesic sphere of radius `radius` centred at the origin: the regular icosahedron
@@ -28,7 +18,7 @@ impl TriMesh {
     /// sphere (`10 * 4^s + 2` vertices, `20 * 4^s` triangles, outward). Its volume tends to
     /// `4/3 pi r^3` from below, the error shrinking by about 4 per subdivision.
     pub fn icosphere(subdivisions: u32, radius: f64) -> TriMesh {
-        TriMesh::from(regularity::polytopes::icosphere(subdivisions, radius))
+        crate::polytopes::icosphere(subdivisions, radius)
     }
 
     /// A torus around the z axis: tube centre circle of radius `major` in the plane `z = 0`,

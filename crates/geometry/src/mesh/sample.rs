@@ -1,14 +1,14 @@
 //! [`sample_inside`]: uniform random points in the volume.
 
 use super::{Inside, TriMesh};
+use crate::rng::SplitMix64;
 use glam::DVec3;
 use rayon::prelude::*;
-use regularity::rng::SplitMix64;
 
 /// Candidates per block: each block has its own random stream, seeded by `(seed, block)`.
 const BLOCK: usize = 4096;
 
-/// The next 64 bits of `regularity`'s SplitMix64 with state `x` (the blocks' streams).
+/// The next 64 bits of [`SplitMix64`] with state `x` (the blocks' streams).
 #[inline]
 fn splitmix(x: &mut u64) -> u64 {
     let mut g = SplitMix64(*x);
@@ -39,7 +39,8 @@ fn block<T>(seed: u64, b: u64, candidate: &(impl Fn(&mut u64) -> Option<T> + Syn
 /// blocks of 4096 with per-block streams derived from `(seed, block index)`, blocks tested in
 /// parallel and kept in block order (the result does not depend on the number of threads);
 /// gives up after `10^4 n / rate + 10^7` candidates (`rate` the expected acceptance rate).
-pub(crate) fn rejection_sample<T: Send + Copy>(
+/// `candidate` draws from the block's stream with [`unit_f64`].
+pub fn rejection_sample<T: Send + Copy>(
     n: usize,
     rate: f64,
     seed: u64,
@@ -71,7 +72,7 @@ pub(crate) fn rejection_sample<T: Send + Copy>(
 }
 
 /// A uniform `f64` in `[0, 1)` from a sampler stream (for the 2D sampler).
-pub(crate) fn unit_f64(state: &mut u64) -> f64 {
+pub fn unit_f64(state: &mut u64) -> f64 {
     unit(state)
 }
 

@@ -1,10 +1,10 @@
 //! [`self_intersections`]: exact triangle–triangle intersection tests.
 
 use super::{MeshError, Origin, TriMesh, ERROR_EXAMPLES};
+use crate::bvh::Bvh;
 use geom_predicates::{collinear3, orient2d, orient3d, Sign};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
-use regularity::bvh::Bvh;
 use std::collections::{HashMap, HashSet};
 
 /// Triangles tested per parallel round (the search stops after the round that reaches `max`).

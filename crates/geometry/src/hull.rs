@@ -76,7 +76,7 @@ pub fn convex_hull(points: &[DVec3]) -> Result<Hull, HullError> {
 
 /// Reusable buffers for repeated hulls (one per worker thread in the clipper).
 #[derive(Default)]
-pub(crate) struct HullBuilder {
+pub struct HullBuilder {
     faces: Vec<[u32; 3]>,
     alive: Vec<bool>,
     visible: Vec<usize>,
@@ -86,7 +86,7 @@ pub(crate) struct HullBuilder {
 
 impl HullBuilder {
     /// Builds the hull of `points` into the builder's face list.
-    pub(crate) fn build(&mut self, points: &[DVec3]) -> Result<(), HullError> {
+    pub fn build(&mut self, points: &[DVec3]) -> Result<(), HullError> {
         self.faces.clear();
         self.alive.clear();
         for (index, &p) in points.iter().enumerate() {
@@ -202,7 +202,7 @@ impl HullBuilder {
     }
 
     /// The live triangles of the last [`HullBuilder::build`].
-    pub(crate) fn triangles(&self) -> impl Iterator<Item = [u32; 3]> + '_ {
+    pub fn triangles(&self) -> impl Iterator<Item = [u32; 3]> + '_ {
         self.faces
             .iter()
             .zip(&self.alive)
@@ -284,7 +284,7 @@ mod tests {
         let h = convex_hull(&grid).expect("grid");
         check(&grid, &h);
         // the volume of the hull is the cube's
-        let m = regularity::mesh_moments(&grid, &h.triangles, DVec3::splat(0.3));
+        let m = crate::mesh_moments(&grid, &h.triangles, DVec3::splat(0.3));
         assert!((m.volume - 1.0).abs() < 1e-12);
     }
 
