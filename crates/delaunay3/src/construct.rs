@@ -77,51 +77,7 @@ pub fn bisector_row(p: DVec3, q: DVec3, o: DVec3) -> Row {
     }
 }
 
-/// The inputs of one exact computation, scaled to integers by one common power of two (the
-/// smallest exponent among them): every input is `k * 2^scale` with `k` an integer, and a
-/// polynomial's sign (or a quotient of two) is that of the integers'. Also used by
-/// `voronoi-clip`'s exact side tests.
-#[derive(Copy, Clone, Debug)]
-pub struct IntScale {
-    /// Every input is `k * 2^scale` with `k` an integer.
-    pub scale: i32,
-}
-
-impl IntScale {
-    /// The scale of all coordinates of `points`.
-    pub fn new(points: impl IntoIterator<Item = DVec3>) -> IntScale {
-        let mut e = i32::MAX;
-        for p in points {
-            for c in 0..3 {
-                if p[c] != 0.0 {
-                    let (_, ex, _) = num_traits::float::FloatCore::integer_decode(p[c]);
-                    e = e.min(ex as i32);
-                }
-            }
-        }
-        IntScale {
-            scale: if e == i32::MAX { 0 } else { e },
-        }
-    }
-
-    /// `x / 2^scale`, exactly (`x` one of the inputs, or a multiple of `2^scale`).
-    pub fn int(&self, x: f64) -> BigInt {
-        if x == 0.0 {
-            return BigInt::zero();
-        }
-        let (m, e, s) = num_traits::float::FloatCore::integer_decode(x);
-        let v = BigInt::from(m) << ((e as i32 - self.scale) as usize);
-        if s < 0 {
-            -v
-        } else {
-            v
-        }
-    }
-
-    fn vec(&self, p: DVec3) -> [BigInt; 3] {
-        [self.int(p.x), self.int(p.y), self.int(p.z)]
-    }
-}
+pub use geom_predicates::IntScale;
 
 type V3 = [BigInt; 3];
 
@@ -221,7 +177,7 @@ fn bisector_exact(p: &V3, q: &V3) -> (V3, BigInt) {
 /// `None` for a flat tetrahedron.
 pub fn circumcenter_exact(p: [DVec3; 4]) -> Option<DVec3> {
     let s = IntScale::new(p);
-    let q = p.map(|x| s.vec(x));
+    let q = p.map(|x| s.vec3(x));
     let rows = [1, 2, 3].map(|k| bisector_exact(&q[0], &q[k]));
     let [(a0, b0), (a1, b1), (a2, b2)] = rows;
     solve_exact(&s, [a0, a1, a2], [b0, b1, b2])
@@ -233,8 +189,8 @@ pub fn circumcenter_exact(p: [DVec3; 4]) -> Option<DVec3> {
 pub fn edge_plane_exact(x: [DVec3; 3], t: [DVec3; 3]) -> Option<DVec3> {
     let all = [x[0], x[1], x[2], t[0], t[1], t[2]];
     let s = IntScale::new(all);
-    let q = x.map(|v| s.vec(v));
-    let tq = t.map(|v| s.vec(v));
+    let q = x.map(|v| s.vec3(v));
+    let tq = t.map(|v| s.vec3(v));
     let n = cross(&sub(&tq[1], &tq[0]), &sub(&tq[2], &tq[0]));
     // n . x = n . t_0 in the integer units (a row may be scaled freely: Cramer's rule does not
     // see it)

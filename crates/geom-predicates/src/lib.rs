@@ -24,13 +24,24 @@
 //!
 //! Predicates are kept apart from constructions (CGAL's rule): this crate decides, it never builds
 //! a point.
+//!
+//! Besides the classic four, the crate holds the clippers' exact side tests, as cascades of the
+//! same shape (a filter with a rigorous forward error bound, exact big integers, a symbolic
+//! perturbation consistent with the triangulation's): [`surface_clip`] for the cells of a
+//! triangle mesh (`voronoi_clip::clip3`) and [`polygon_clip`] for the 2D clipper
+//! (`voronoi_clip::clip2`). [`IntScale`] turns `f64` inputs into exact integers at one common
+//! power-of-two scale (also used by `delaunay3`'s exact constructions).
 #![deny(missing_docs)]
 
 use glam::{DVec2, DVec3};
 use robust::{Coord, Coord3D};
 
+mod int_scale;
 mod lattice;
+pub mod polygon_clip;
 mod sos;
+pub mod surface_clip;
+pub use int_scale::IntScale;
 pub use lattice::{insphere_int, orient3d_int, LatticeScale, LATTICE_MAX};
 pub use sos::{
     incircle_sos, insphere_sos, insphere_sos_int, insphere_sos_lex, insphere_sos_perturbed,

@@ -63,7 +63,7 @@
 //! Duplicate sites: the first copy (in input order) owns the cell; every later copy gets an
 //! empty cell (`area == 0`, no loops, `g` NaN, centroid = the site).
 
-mod exact;
+use geom_predicates::polygon_clip as exact;
 mod tess;
 
 use geom_predicates::{check_point2, orient2d, InputError, Sign};

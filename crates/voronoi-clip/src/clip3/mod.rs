@@ -33,9 +33,11 @@
 //! every ghost, and no ghost changes a cell inside `V`.
 
 pub mod output;
-pub mod pred;
+/// The exact side tests of the surface clip (moved to `geom-predicates`; re-exported here).
+pub use geom_predicates::surface_clip as pred;
 
 use delaunay3::{Adjacency, BuildError, BuildOptions, Triangulation};
+use geom_predicates::Sign;
 use glam::{DMat3, DVec3};
 pub use output::{CellMesh, ON_SURFACE};
 use output::{MeshBuilder, VKey};
@@ -291,10 +293,10 @@ fn side_of(
         .plus(fl[1].times(v.lam[1]))
         .plus(fl[2].times(v.lam[2]));
     match val.sign() {
-        Some(s) => s * norm,
+        Some(s) => s as i8 * norm,
         None => {
             *exact += 1;
-            Exact::new(ctx.xi, *corners, &ctx.planes).side(v.kind, l)
+            Exact::new(ctx.xi, *corners, &ctx.planes).side(v.kind, l) as i8
         }
     }
 }
@@ -331,7 +333,7 @@ fn clip_triangle(
         * (1.0 + 1e-12);
     for (l, pl) in ctx.planes.iter().enumerate() {
         match pl.ball_side(centre, rho) {
-            Some(-1) => continue,
+            Some(Sign::Negative) => continue,
             Some(_) => {
                 poly.clear();
                 return;
@@ -342,10 +344,10 @@ fn clip_triangle(
         let mut cs = [0i8; 3];
         for m in 0..3 {
             cs[m] = match fl[m].sign() {
-                Some(s) => s,
+                Some(s) => s as i8,
                 None => {
                     *exact += 1;
-                    ex().side(Kind::Corner(m as u8), l)
+                    ex().side(Kind::Corner(m as u8), l) as i8
                 }
             };
         }
@@ -399,7 +401,7 @@ fn clip_triangle(
                         } else {
                             (c1, c0)
                         };
-                        let p = edge_point(&fl, u, w, corners, || ex().edge_point(l, u, w));
+                        let p = edge_point(&fl, u, w, corners, || edge_point_exact(&ex(), l, u, w));
                         PV {
                             kind: Kind::Edge {
                                 a: ia as u8,
@@ -420,10 +422,10 @@ fn clip_triangle(
                         ];
                         let sum = lam[0].plus(lam[1]).plus(lam[2]);
                         let norm = match sum.sign() {
-                            Some(s) => s,
+                            Some(s) => s as i8,
                             None => {
                                 *exact += 1;
-                                ex().norm(j as usize, l)
+                                ex().norm(j as usize, l) as i8
                             }
                         };
                         debug_assert!(norm != 0, "Voronoi edge parallel to the triangle");
@@ -479,6 +481,24 @@ fn edge_point(
         return corners[u] + (corners[w] - corners[u]) * t;
     }
     exact().unwrap_or(corners[u] + (corners[w] - corners[u]) * t)
+}
+
+/// The point where the triangle's edge from corner `u` to corner `w` crosses the bisector of
+/// plane `l`, exactly (`t = F_l(u) / (F_l(u) - F_l(w))`, from the side tests' exact rows) and
+/// rounded once; `None` when the edge is parallel to the bisector (then it has no crossing,
+/// perturbed or not).
+fn edge_point_exact(ex: &Exact<'_>, l: usize, u: usize, w: usize) -> Option<DVec3> {
+    let f = ex.exact_row(l);
+    let den = &f[u] - &f[w];
+    if num_traits::Zero::is_zero(&den) {
+        return None;
+    }
+    let (cu, cw) = (ex.corners[u], ex.corners[w]);
+    let c = |k: usize| {
+        let num = ex.int(cw[k]) * &f[u] - ex.int(cu[k]) * &f[w];
+        delaunay3::construct::round_quotient(&num, &den, ex.scale().scale)
+    };
+    Some(DVec3::new(c(0), c(1), c(2)))
 }
 
 /// Where the Voronoi edge of the sites `s` (three (id, position) pairs, any order) pierces the

@@ -32,8 +32,7 @@
 //! the weight coefficients in decreasing lexicographic order of the sites. The coefficient of
 //! the tested plane is never zero, so the perturbed sign is never zero.
 
-use delaunay3::construct::IntScale;
-use geom_predicates::lex_less;
+use crate::{lex_less, IntScale, Sign};
 use glam::DVec3;
 use num_bigint::BigInt;
 use num_traits::{Signed, Zero};
@@ -97,15 +96,15 @@ impl Ap {
             e: self.e,
         }
     }
-    /// The certain sign (+1 / -1), or `None`.
+    /// The certain sign (never [`Sign::Zero`]), or `None`.
     #[inline(always)]
-    pub fn sign(self) -> Option<i8> {
+    pub fn sign(self) -> Option<Sign> {
         // the bound itself was computed with a few roundings
         let e = self.e * (1.0 + 1e-10);
         if self.v > e {
-            Some(1)
+            Some(Sign::Positive)
         } else if self.v < -e {
-            Some(-1)
+            Some(Sign::Negative)
         } else {
             None
         }
@@ -150,20 +149,21 @@ impl Plane {
         }
     }
 
-    /// The pre-test of a clip: `Some(-1)` when every point within `rho` of `c` is certainly
-    /// strictly inside the half-space (`F_k < 0`), `Some(1)` when certainly strictly outside,
+    /// The pre-test of a clip: `Some(Negative)` when every point within `rho` of `c` is
+    /// certainly strictly inside the half-space (`F_k < 0`), `Some(Positive)` when certainly
+    /// strictly outside,
     /// `None` otherwise. `rho` must bound the distance from `c` to the points. `F_k` is affine
     /// with gradient `2 (x_k - x_i)`, so over the ball it lies within `2 |d| rho` of `F_k(c)`;
     /// the rounding of `F_k(c)` is below `6u sum_c |d_c| (2|c_c| + |x_ic| + |x_kc|)` (bounded
     /// here by `1e-15` instead of `6u = 6.7e-16`).
     #[inline(always)]
-    pub fn ball_side(&self, c: DVec3, rho: f64) -> Option<i8> {
+    pub fn ball_side(&self, c: DVec3, rho: f64) -> Option<Sign> {
         let v = self.df.dot(2.0 * c - self.sf);
         let e = 1e-15 * self.dabs.dot(2.0 * c.abs() + self.sabs) + 2.0 * self.dn * rho;
         if v + e < 0.0 {
-            Some(-1)
+            Some(Sign::Negative)
         } else if v - e > 0.0 {
-            Some(1)
+            Some(Sign::Positive)
         } else {
             None
         }
@@ -232,6 +232,14 @@ fn det3(m: &[[Int; 3]; 3]) -> Int {
         + &m[0][2] * (&m[1][0] * &m[2][1] - &m[1][1] * &m[2][0])
 }
 
+fn sign_of(s: i8) -> Sign {
+    match s {
+        1 => Sign::Positive,
+        -1 => Sign::Negative,
+        _ => Sign::Zero,
+    }
+}
+
 fn sgn(x: &Int) -> i8 {
     if x.is_zero() {
         0
@@ -281,33 +289,37 @@ impl Exact<'_> {
         })
     }
 
-    /// The point where the triangle's edge from corner `u` to corner `w` crosses the bisector
-    /// of plane `l`, exactly (`t = F_l(u) / (F_l(u) - F_l(w))`) and rounded once; `None` when
-    /// the edge is parallel to the bisector (then it has no crossing, perturbed or not).
-    pub fn edge_point(&self, l: usize, u: usize, w: usize) -> Option<DVec3> {
-        let f = self.row(l);
-        let den = &f[u] - &f[w];
-        if den.is_zero() {
-            return None;
-        }
-        let (cu, cw) = (self.corners[u], self.corners[w]);
-        let c = |k: usize| {
-            let num = self.q(cw[k]) * &f[u] - self.q(cu[k]) * &f[w];
-            delaunay3::construct::round_quotient(&num, &den, self.scale.scale)
-        };
-        Some(DVec3::new(c(0), c(1), c(2)))
+    /// The common scale of the inputs (every one an integer multiple of `2^scale`).
+    pub fn scale(&self) -> IntScale {
+        self.scale
+    }
+
+    /// The exact row `F_l` over the three corners, times `2^(-2 scale)`: the values the side
+    /// tests take signs of, for constructions that round them once (`voronoi-clip`'s exact
+    /// edge crossings).
+    pub fn exact_row(&self, l: usize) -> [BigInt; 3] {
+        self.row(l)
+    }
+
+    /// A corner coordinate `x / 2^scale`, exactly.
+    pub fn int(&self, x: f64) -> BigInt {
+        self.q(x)
     }
 
     /// Exact sign of `det[1; F_j; F_k]` (perturbation-invariant; zero when the line of the
     /// two bisectors is parallel to the triangle).
-    pub fn norm(&self, j: usize, k: usize) -> i8 {
+    pub fn norm(&self, j: usize, k: usize) -> Sign {
         let one = Int::from(1);
         let m = [[one.clone(), one.clone(), one], self.row(j), self.row(k)];
-        sgn(&det3(&m))
+        sign_of(sgn(&det3(&m)))
     }
 
     /// The perturbed sign of `F_l` at the vertex `kind` (never zero).
-    pub fn side(&self, kind: Kind, l: usize) -> i8 {
+    pub fn side(&self, kind: Kind, l: usize) -> Sign {
+        sign_of(self.side_i8(kind, l))
+    }
+
+    fn side_i8(&self, kind: Kind, l: usize) -> i8 {
         let fl = self.row(l);
         let one = || Int::from(1);
         // the determinant, and the coefficients c_k of the rows' perturbation (plane index,
@@ -391,7 +403,7 @@ mod tests {
         // exact value 2^-39 + 2^-80
         let exact = 2f64.powi(-39) + 2f64.powi(-80);
         assert!((d.v - exact).abs() <= d.e);
-        assert_eq!(d.sign(), Some(1));
+        assert_eq!(d.sign(), Some(Sign::Positive));
         let z = a.minus(a);
         assert_eq!(z.sign(), None);
     }
@@ -409,8 +421,8 @@ mod tests {
         assert_eq!(planes[0].f(corners[0]).sign(), None);
         let ex = Exact::new(xi, corners, &planes);
         // moving the mesh by +e in x moves the corner towards k: outside (positive)
-        assert_eq!(ex.side(Kind::Corner(0), 0), 1);
-        assert_eq!(ex.side(Kind::Corner(1), 0), -1);
+        assert_eq!(ex.side(Kind::Corner(0), 0), Sign::Positive);
+        assert_eq!(ex.side(Kind::Corner(1), 0), Sign::Negative);
         // a neighbour at (-2, 0, 0): the corner (-1, 0, 0) moved by +e is inside
         let planes = [Plane::new(xi, 1, DVec3::new(-2.0, 0.0, 0.0))];
         let ex = Exact::new(
@@ -418,6 +430,6 @@ mod tests {
             [DVec3::new(-1.0, 0.0, 0.0), corners[1], corners[2]],
             &planes,
         );
-        assert_eq!(ex.side(Kind::Corner(0), 0), -1);
+        assert_eq!(ex.side(Kind::Corner(0), 0), Sign::Negative);
     }
 }

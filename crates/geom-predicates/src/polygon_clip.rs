@@ -1,13 +1,13 @@
-//! Exact, symbolically perturbed predicates of the 2D clipper.
+//! Exact, symbolically perturbed predicates of the 2D clipper (`voronoi_clip::clip2`).
 //!
-//! Every decision of [`super::clip_voronoi_2d`] is the sign of a polynomial in the input
+//! Every decision of `voronoi_clip::clip2::clip_voronoi_2d` is the sign of a polynomial in the input
 //! coordinates (sites and polygon vertices), evaluated as a cascade:
 //!
 //! 1. a floating-point evaluation with a running forward error bound ([`Fe`]): certain when
 //!    `|value| > 2 · bound`;
 //! 2. exact evaluation in dyadic big integers ([`Dyadic`]: `m · 2^e`, no division, no gcd);
 //! 3. when the exact value is zero, the **symbolic perturbation** of the module doc of
-//!    [`super`]: the polygon is translated by `(ε, ε²)` for an infinitesimal `ε > 0`. The
+//!    `voronoi_clip::clip2`: the polygon is translated by `(ε, ε²)` for an infinitesimal `ε > 0`. The
 //!    polynomial is evaluated over `Q[ε]` ([`EpsPoly`]), polygon coordinates entering as
 //!    `x + ε` and `y + ε²`, sites unchanged; the sign is that of the first non-zero coefficient.
 //!
@@ -16,7 +16,7 @@
 //! position with respect to the fixed Voronoi diagram), so the combinatorics built from them
 //! are always those of a valid arrangement.
 
-use geom_predicates::Sign;
+use crate::Sign;
 use glam::DVec2;
 use num_bigint::BigInt;
 use num_traits::{Signed, Zero};
@@ -312,7 +312,7 @@ impl Pred for Side {
 /// `Positive` iff (the translated) `x` is strictly closer to `b`. Never `Zero` for `a != b`:
 /// on the bisector, the `ε` and `ε²` coefficients are `2 (b - a).x` and `2 (b - a).y`.
 #[inline]
-pub(crate) fn closer_to_b(x: DVec2, a: DVec2, b: DVec2) -> Sign {
+pub fn closer_to_b(x: DVec2, a: DVec2, b: DVec2) -> Sign {
     perturbed_sign(&Side { x, a, b })
 }
 
@@ -345,7 +345,7 @@ impl Pred for ExitOrder {
 /// p`, `u = b - a`): never both zero unless `a, bj, bk` are collinear, whose bisectors are
 /// parallel and cannot cross the edge at one point.
 #[inline]
-pub(crate) fn exits_before(a: DVec2, bj: DVec2, bk: DVec2, p: DVec2, q: DVec2) -> bool {
+pub fn exits_before(a: DVec2, bj: DVec2, bk: DVec2, p: DVec2, q: DVec2) -> bool {
     perturbed_sign(&ExitOrder { a, bj, bk, p, q }).is_negative()
 }
 
@@ -391,7 +391,7 @@ impl Pred for DotDir {
 /// Exact sign of `(b - a) · (q - p)`: positive iff the polygon edge `p -> q` runs from the side
 /// of `a` to the side of `b` of their bisector (unaffected by the translation perturbation).
 #[inline]
-pub(crate) fn dir_sign(a: DVec2, b: DVec2, p: DVec2, q: DVec2) -> Sign {
+pub fn dir_sign(a: DVec2, b: DVec2, p: DVec2, q: DVec2) -> Sign {
     perturbed_sign(&DotDir { a, b, p, q })
 }
 
@@ -404,7 +404,7 @@ pub(crate) fn dir_sign(a: DVec2, b: DVec2, p: DVec2, q: DVec2) -> Sign {
 /// For `y = x1 + s d` on the bisector, `orient(p1, q1, y) = s (r1 × d) = s (r1 · u)`, `u = b -
 /// a`; and `orient(p1, q1, x2) = N / D2` with `N = D2 (r1 × (p2 - p1)) + f(p2) (r1 × r2)`,
 /// `D2 = f(p2) - f(q2) = -2 u · r2` (degree 4).
-pub(crate) fn crossing_order(
+pub fn crossing_order(
     a: DVec2,
     b: DVec2,
     (p1, q1): (DVec2, DVec2),
