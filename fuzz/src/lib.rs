@@ -9,20 +9,6 @@
 pub mod clip;
 pub mod readers;
 
-// `vcvt` is a binary crate: its readers are compiled here from their sources.
-#[path = "../../crates/vcvt/src/cells.rs"]
-#[allow(missing_docs)]
-pub mod cells;
-#[path = "../../crates/vcvt/src/io.rs"]
-#[allow(missing_docs)]
-pub mod io;
-
-/// The one item of `vcvt`'s `output` module that `cells.rs` needs (a test checks the copy).
-mod output {
-    /// The header of `vcvt`'s per-cell CSV.
-    pub const CSV_HEADER: &str = "index,volume,cx,cy,cz,boundary,g";
-}
-
 /// What one execution of a target found.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Verdict {
@@ -88,13 +74,6 @@ pub fn class_of(message: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn csv_header_copy_matches_vcvt() {
-        let src = include_str!("../../crates/vcvt/src/output.rs");
-        let want = format!("pub const CSV_HEADER: &str = {:?};", output::CSV_HEADER);
-        assert!(src.contains(&want), "update fuzz/src/lib.rs: {want}");
-    }
 
     #[test]
     fn classes_blank_numbers() {

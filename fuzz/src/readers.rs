@@ -42,10 +42,10 @@ fn verdict<T, E: Display>(r: Result<T, E>, path: &Path) -> Verdict {
     }
 }
 
-/// A mesh reader through `voronoi_clip::mesh::load_validated` (reading, then validation).
+/// A mesh reader through `mesh_io::load_validated` (reading, then validation).
 fn mesh(ext: &str, bytes: &[u8]) -> Verdict {
     let path = scratch(ext, bytes);
-    verdict(voronoi_clip::mesh::load_validated(&path), &path)
+    verdict(mesh_io::load_validated(&path), &path)
 }
 
 fn obj(bytes: &[u8]) -> Verdict {
@@ -58,11 +58,11 @@ fn off(bytes: &[u8]) -> Verdict {
 
 fn ply(bytes: &[u8]) -> Verdict {
     let path = scratch("ply", bytes);
-    let props = voronoi_clip::mesh::ply::read_vertex_properties(&path, bytes, &["x", "z"]);
+    let props = mesh_io::ply::read_vertex_properties(&path, bytes, &["x", "z"]);
     if let Verdict::Fail(f) = verdict(props, &path) {
         return Verdict::Fail(f);
     }
-    verdict(voronoi_clip::mesh::load_validated(&path), &path)
+    verdict(mesh_io::load_validated(&path), &path)
 }
 
 /// glTF: `.glb` when the input starts with the binary magic, else `.gltf`.
@@ -80,8 +80,8 @@ fn gltf(bytes: &[u8]) -> Verdict {
 /// `vcvt`'s points files, read as 3D and as 2D points.
 fn xyz(bytes: &[u8]) -> Verdict {
     let path = scratch("xyz", bytes);
-    let three = verdict(crate::io::read_points3(&path), &path);
-    let _ = crate::io::read_points2(&path);
+    let three = verdict(mesh_io::xyz::read_points3(&path), &path);
+    let _ = mesh_io::xyz::read_points2(&path);
     three
 }
 
@@ -102,7 +102,7 @@ fn polygon(bytes: &[u8]) -> Verdict {
 /// `vcvt regularity`'s per-cell CSV.
 fn cells(bytes: &[u8]) -> Verdict {
     let path = Path::new("in.csv");
-    verdict(crate::cells::parse_cells_csv(bytes, "in.csv"), path)
+    verdict(mesh_io::cells_csv::parse_cells_csv(bytes, "in.csv"), path)
 }
 
 /// The `--implicit SPEC` parser (the bytes as UTF-8, invalid sequences replaced).
@@ -312,16 +312,11 @@ pub fn targets() -> Vec<Target> {
     vec![
         t(
             "obj",
-            "voronoi_clip::mesh::load_validated on .obj",
+            "mesh_io::load_validated on .obj",
             obj as fn(&[u8]) -> Verdict,
             OBJ_DICT,
         ),
-        t(
-            "off",
-            "voronoi_clip::mesh::load_validated on .off",
-            off,
-            OFF_DICT,
-        ),
+        t("off", "mesh_io::load_validated on .off", off, OFF_DICT),
         t(
             "ply",
             "mesh::ply::read_vertex_properties and load_validated on .ply",
@@ -330,7 +325,7 @@ pub fn targets() -> Vec<Target> {
         ),
         t(
             "gltf",
-            "voronoi_clip::mesh::load_validated on .gltf / .glb",
+            "mesh_io::load_validated on .gltf / .glb",
             gltf,
             GLTF_DICT,
         ),

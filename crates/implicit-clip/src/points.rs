@@ -7,7 +7,7 @@
 //!   `vertex` must have the properties `x y z nx ny nz`, of any scalar type (`float` and
 //!   `double` in practice), in any order; other properties (colours, confidence, lists) and
 //!   other elements (faces, ...) are skipped. ASCII bodies have one element instance a line.
-//!   The reading is voronoi-clip's PLY reader ([`voronoi_clip::mesh::ply::for_each_vertex`]).
+//!   The reading is `mesh-io`'s PLY reader ([`mesh_io::ply::for_each_vertex`]).
 //! - `.xyz` ([`parse_xyz`]): one point a line, `x y z nx ny nz` separated by white space;
 //!   further numbers on a line are ignored; empty lines and lines starting with `#` skipped.
 //!
@@ -63,11 +63,12 @@
 
 use crate::Implicit;
 use geometry::bvh::{box_dist2, Bvh};
+use geometry::MeshError;
 use glam::DVec3;
+use mesh_io::ply;
 use rayon::prelude::*;
 use std::fmt;
 use std::path::{Path, PathBuf};
-use voronoi_clip::mesh::{ply, MeshError};
 
 /// Why a point cloud could not be read or reconstructed.
 #[derive(Clone, Debug, PartialEq)]
@@ -262,7 +263,7 @@ pub fn parse_xyz(path: &Path, bytes: &[u8]) -> Result<OrientedPoints, PointsErro
 const NEEDED: [&str; 6] = ["x", "y", "z", "nx", "ny", "nz"];
 
 /// Parses a PLY file's bytes (`path` names it in errors); see the [module docs](self). The
-/// reading is [`voronoi_clip::mesh::ply::for_each_vertex`]'s; its errors keep their file and
+/// reading is [`mesh_io::ply::for_each_vertex`]'s; its errors keep their file and
 /// line or element ([`PointsError::Parse`], [`PointsError::Invalid`]).
 pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<OrientedPoints, PointsError> {
     let mut cloud = OrientedPoints::default();

@@ -116,11 +116,9 @@
 //! set; the message names the file and, where it applies, the line); 1 on any other failure.
 //! The full interface is documented in `docs/vcvt-cli.md`.
 
-mod cells;
 mod cmd;
 mod cvt;
 mod implicit;
-mod io;
 mod memory;
 mod mesh_input;
 mod output;
@@ -129,6 +127,7 @@ mod report;
 
 use clap::{Parser, Subcommand};
 use cmd::{clip::ClipArgs, delaunay::DelaunayArgs, regularity::RegularityArgs, sample::SampleArgs};
+use mesh_io::{cells_csv as cells, xyz as io};
 use report::{eprint_line, Failure, Log};
 use std::process::ExitCode;
 

@@ -34,8 +34,8 @@ use std::io::{self, BufWriter, Write};
 use voronoi_clip::clip2::Cell2;
 use voronoi_clip::{Cell, CellMesh};
 
-/// The header line of the per-cell CSV (without the line end).
-pub const CSV_HEADER: &str = "index,volume,cx,cy,cz,boundary,g";
+/// The header line of the per-cell CSV (without the line end), `mesh-io`'s.
+pub use mesh_io::CSV_HEADER;
 
 /// `VTK_POLYGON`.
 const VTK_POLYGON: u8 = 7;

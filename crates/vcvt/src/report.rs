@@ -1,6 +1,5 @@
 //! How a command reports: its failure (and exit status), log lines, the JSON summary.
 
-use crate::io;
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
@@ -21,7 +20,7 @@ pub(crate) fn stdout_failure(e: &std::io::Error) -> Failure {
     if e.kind() == std::io::ErrorKind::BrokenPipe {
         Failure::BrokenPipe
     } else {
-        Failure::Other(format!("cannot write to stdout: {}", io::io_reason(e)))
+        Failure::Other(format!("cannot write to stdout: {}", mesh_io::io_reason(e)))
     }
 }
 
@@ -63,6 +62,6 @@ pub(crate) fn write_failure(path: &Path, e: &std::io::Error) -> Failure {
     Failure::Other(format!(
         "cannot write {}: {}",
         path.display(),
-        io::io_reason(e)
+        mesh_io::io_reason(e)
     ))
 }

@@ -393,12 +393,3 @@ impl fmt::Display for MeshError {
 }
 
 impl std::error::Error for MeshError {}
-
-/// The operating system's message without the " (os error N)" suffix.
-pub fn io_reason(e: &std::io::Error) -> String {
-    let s = e.to_string();
-    match s.rfind(" (os error ") {
-        Some(k) if s.ends_with(')') => s[..k].to_string(),
-        _ => s,
-    }
-}

@@ -21,7 +21,7 @@ mod sample;
 mod shapes;
 mod validate;
 
-pub use error::{io_reason, MeshError, Origin, ERROR_EXAMPLES};
+pub use error::{MeshError, Origin, ERROR_EXAMPLES};
 pub use inside::Inside;
 pub use intersect::{check_self_intersections, self_intersections};
 pub use sample::{rejection_sample, sample_inside, unit_f64};

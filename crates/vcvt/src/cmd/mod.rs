@@ -8,7 +8,6 @@ pub(crate) mod regularity;
 pub(crate) mod sample;
 pub(crate) mod sites;
 
-use crate::io;
 use crate::mesh_input;
 use crate::progress::Progress;
 use crate::report::{Failure, Log};
@@ -91,7 +90,7 @@ pub(crate) fn create_out(out: &Option<PathBuf>) -> Result<Option<std::fs::File>,
             Failure::Other(format!(
                 "cannot write {}: {}",
                 path.display(),
-                io::io_reason(&e)
+                mesh_io::io_reason(&e)
             ))
         })?)),
         None => Ok(None),

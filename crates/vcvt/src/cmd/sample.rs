@@ -3,7 +3,7 @@
 use super::{create_out, load_mesh, load_polygon_logged, one_shape, parse_count, write_points};
 use crate::progress::Progress;
 use crate::report::{eprint_line, print_json, stdout_failure, Failure, Log};
-use crate::{implicit, io, memory};
+use crate::{implicit, memory};
 use clap::{ArgGroup, Args};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -76,7 +76,7 @@ pub(crate) fn finish_sample<const D: usize>(
                 Failure::Other(format!(
                     "cannot write {}: {}",
                     path.display(),
-                    io::io_reason(&e)
+                    mesh_io::io_reason(&e)
                 ))
             })?;
             print_json(&summary)

@@ -4,11 +4,11 @@
 //! no line numbers): vertex indices stay global, so that groups sharing vertices stay
 //! connected and unreferenced vertices are counted, and every error names its line.
 
-use super::text::{self, fields, lines, parse_i64, point_fields, show, strip_comment};
-use super::{MeshError, TriMesh};
+use crate::text::{self, fields, lines, parse_i64, point_fields, show, strip_comment};
+use geometry::{MeshError, TriMesh};
 use std::path::Path;
 
-/// Parses OBJ text (see [`super::load`]): the mesh and the 1-based line of each triangle's
+/// Parses OBJ text (see [`crate::load`]): the mesh and the 1-based line of each triangle's
 /// face.
 pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<(TriMesh, Vec<u32>), MeshError> {
     let err = |line: usize, message: String| MeshError::Parse {

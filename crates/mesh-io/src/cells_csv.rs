@@ -1,5 +1,5 @@
 //! Reading the per-cell CSV that `vcvt clip --out` writes (`index,volume,cx,cy,cz,boundary,g`,
-//! see module `output`), for `vcvt regularity`.
+//! see `vcvt`'s module `output`), for `vcvt regularity`.
 //!
 //! # What is accepted
 //! - The first non-blank line is the header: comma-separated column names (blanks around a
@@ -23,7 +23,8 @@
 use std::fmt;
 use std::path::Path;
 
-use crate::output::CSV_HEADER;
+/// The header line of the per-cell CSV (without the line end), as `vcvt clip --out` writes it.
+pub const CSV_HEADER: &str = "index,volume,cx,cy,cz,boundary,g";
 
 /// The cells of a per-cell CSV, as `vcvt regularity` needs them: one entry per row, in file
 /// order.
@@ -161,7 +162,7 @@ impl fmt::Display for CsvError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             CsvError::Read { file, error } => {
-                write!(f, "cannot read {file}: {}", crate::io::io_reason(error))
+                write!(f, "cannot read {file}: {}", crate::io_reason(error))
             }
             CsvError::Line {
                 file,

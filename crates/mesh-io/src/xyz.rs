@@ -90,7 +90,7 @@ impl fmt::Display for InputError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             InputError::Read { file, error } => {
-                write!(f, "cannot read {file}: {}", io_reason(error))
+                write!(f, "cannot read {file}: {}", crate::io_reason(error))
             }
             InputError::Line {
                 file,
@@ -107,15 +107,6 @@ impl std::error::Error for InputError {
             InputError::Read { error, .. } => Some(error),
             InputError::Line { .. } => None,
         }
-    }
-}
-
-/// The operating system's message without the " (os error N)" suffix.
-pub fn io_reason(e: &std::io::Error) -> String {
-    let s = e.to_string();
-    match s.rfind(" (os error ") {
-        Some(k) if s.ends_with(')') => s[..k].to_string(),
-        _ => s,
     }
 }
 

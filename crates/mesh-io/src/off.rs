@@ -8,11 +8,11 @@
 //! ```
 //! `#` starts a comment, blank lines are ignored. Polygons are fan-triangulated.
 
-use super::text::{self, fields, lines, parse_i64, point_fields, show, strip_comment};
-use super::{MeshError, TriMesh};
+use crate::text::{self, fields, lines, parse_i64, point_fields, show, strip_comment};
+use geometry::{MeshError, TriMesh};
 use std::path::Path;
 
-/// Parses OFF text (see [`super::load`]): the mesh and the 1-based line of each triangle's
+/// Parses OFF text (see [`crate::load`]): the mesh and the 1-based line of each triangle's
 /// face.
 pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<(TriMesh, Vec<u32>), MeshError> {
     let err = |line: usize, message: String| MeshError::Parse {

@@ -1,13 +1,13 @@
 //! glTF 2.0 (`.gltf` with external or embedded buffers, `.glb`), through the `gltf` crate.
 
-use super::text;
-use super::{MeshError, TriMesh};
+use crate::text;
+use geometry::{MeshError, TriMesh};
 use glam::{DMat4, DQuat, DVec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use std::path::Path;
 
-/// Parses a glTF document (see [`super::load`]).
+/// Parses a glTF document (see [`crate::load`]).
 pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
     let invalid = |element: &str, message: String| MeshError::Invalid {
         path: path.to_path_buf(),

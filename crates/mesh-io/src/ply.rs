@@ -6,7 +6,7 @@
 //! one element instance a line (empty lines skipped); binary bodies are read value by value.
 //!
 //! One reader serves two uses:
-//! - the mesh loader ([`super::load`]): element `vertex` (properties `x`, `y`, `z`, any numeric
+//! - the mesh loader ([`crate::load`]): element `vertex` (properties `x`, `y`, `z`, any numeric
 //!   type) and element `face` (list `vertex_indices` or `vertex_index`, any integer types),
 //!   fan-triangulated; every other element and property is skipped;
 //! - [`read_vertex_properties`] and [`for_each_vertex`]: any named scalar properties of the
@@ -16,8 +16,8 @@
 //! Every error is a [`MeshError`] naming the file and the line (`Parse`: header, ASCII body)
 //! or the element instance (`Invalid`, e.g. `vertex 12`, `face 7` in a binary body).
 
-use super::text::{self, fields, lines, show};
-use super::{MeshError, TriMesh};
+use crate::text::{self, fields, lines, show};
+use geometry::{MeshError, TriMesh};
 use glam::DVec3;
 use std::path::Path;
 
@@ -682,7 +682,7 @@ pub fn for_each_vertex(
     Ok(header.elements[vi].count)
 }
 
-/// Parses a PLY file into a mesh (see [`super::load`]): the mesh and, for an ASCII body, the
+/// Parses a PLY file into a mesh (see [`crate::load`]): the mesh and, for an ASCII body, the
 /// 1-based line of each triangle's face (empty for a binary body).
 pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<(TriMesh, Vec<u32>), MeshError> {
     let header = Header::parse(path, bytes)?;
