@@ -632,7 +632,7 @@ impl PlyVertices {
 ///
 /// ```
 /// use std::path::Path;
-/// use voronoi_clip::mesh::ply::read_vertex_properties;
+/// use mesh_io::ply::read_vertex_properties;
 /// let text = b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty uchar red\n\
 ///              property float y\nend_header\n1 255 2\n3 0 4\n";
 /// let v = read_vertex_properties(Path::new("a.ply"), text, &["y", "x"]).unwrap();
