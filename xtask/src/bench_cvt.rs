@@ -8,11 +8,12 @@
 
 use std::path::PathBuf;
 
-use cvt_opt::{lbfgs, Domain, GradStop, MeshDomain, PolygonDomain, Stop};
+use cvt_opt::{lbfgs, Domain, GradStop, Stop, Tessellated};
 use regularity::Criteria;
 use serde::Serialize;
 use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::load_validated;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
 use crate::harness::{
     self, format_targets, markdown_table, target, workspace_root, QuietWait, Result, TargetResult,
@@ -239,9 +240,13 @@ struct RowOut {
 
 fn domain(shape: Shape, root: &std::path::Path) -> Result<Box<dyn Domain>> {
     Ok(match shape {
-        Shape::Square => Box::new(PolygonDomain::new(Polygon::try_square(1.0)?)),
+        Shape::Square => Box::new(Tessellated::new(PolygonDomain::new(Polygon::try_square(
+            1.0,
+        )?))),
         // the thesis's five-branch star (see `Polygon::star`)
-        Shape::Star => Box::new(PolygonDomain::new(Polygon::try_star(5, 1.0, 0.382)?)),
+        Shape::Star => Box::new(Tessellated::new(PolygonDomain::new(Polygon::try_star(
+            5, 1.0, 0.382,
+        )?))),
         Shape::Model(f) | Shape::Anchor(f) => {
             let dir = if matches!(shape, Shape::Model(_)) {
                 "models"
@@ -251,7 +256,7 @@ fn domain(shape: Shape, root: &std::path::Path) -> Result<Box<dyn Domain>> {
             let path = root.join("../shared").join(dir).join(f);
             let (mesh, _) =
                 load_validated(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-            Box::new(MeshDomain::new(mesh, 0))
+            Box::new(Tessellated::new(MeshDomain::new(mesh, 0)))
         }
     })
 }

@@ -16,8 +16,9 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use cvt_opt::{lloyd, Domain, GradStop, ImplicitDomain, Stop};
+use cvt_opt::{lloyd, Domain, GradStop, Stop, Tessellated};
 use glam::DVec3;
+use implicit_clip::ImplicitDomain;
 use implicit_clip::{clip_implicit, AnalyticShape, ClipOptions, Implicit, Method};
 use regularity::Criteria;
 
@@ -99,7 +100,7 @@ fn ten(
         tolerance: tolerance(shape.as_ref()),
         ..ClipOptions::default()
     };
-    let d = ImplicitDomain::new(shape.clone(), opts, Some(volume))?;
+    let d = Tessellated::new(ImplicitDomain::new(shape.clone(), opts, Some(volume))?);
     let t0 = Instant::now();
     let out = lloyd(
         &d,
@@ -271,10 +272,9 @@ fn implicit_picture(
             ..ClipOptions::default()
         },
     )?;
-    let meshes: Vec<voronoi_clip::CellMesh> =
-        c.meshes.iter().map(|m| m.to_voronoi_clip()).collect();
+    let meshes = &c.meshes;
     let cells = &c.cells;
-    let (mut rgb, _) = cvt_render::tessellation::render3(cells, &meshes)?;
+    let (mut rgb, _) = cvt_render::tessellation::render3(cells, meshes)?;
     cvt_render::tessellation::draw_title(&mut rgb, title)?;
     cvt_render::save_png(
         png,

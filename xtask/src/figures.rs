@@ -4,13 +4,14 @@
 
 use std::path::{Path, PathBuf};
 
-use cvt_opt::{Domain, MeshDomain, PolygonDomain};
+use cvt_opt::{Domain, Tessellated};
 use cvt_render::{curves, histogram, save_png, tessellation};
 use glam::{DVec2, DVec3};
 use regularity::criteria::{Criteria, Dim, Histogram};
 use voronoi_clip::clip2::{clip_voronoi_2d, Polygon};
 use voronoi_clip::mesh::{load_validated, TriMesh};
 use voronoi_clip::ClipOptions;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
 use crate::harness::{workspace_root, Result};
 
@@ -65,8 +66,8 @@ impl Shape {
     /// The optimiser's domain over this shape (clips on all threads).
     pub fn domain(&self) -> Box<dyn Domain> {
         match self {
-            Shape::Polygon(p) => Box::new(PolygonDomain::new(p.clone())),
-            Shape::Mesh(m) => Box::new(MeshDomain::new(m.clone(), 0)),
+            Shape::Polygon(p) => Box::new(Tessellated::new(PolygonDomain::new(p.clone()))),
+            Shape::Mesh(m) => Box::new(Tessellated::new(MeshDomain::new(m.clone(), 0))),
         }
     }
 

@@ -3,9 +3,10 @@
 //! [SCALE]`; the default rule is the dimensionless `scaled` (1e-7), `thesis` is
 //! `||g||/||X|| < 1e-10`; `SCALE` multiplies the shape's coordinates (and so the initial
 //! sites). Prints iterations, clips, time, both gradient measures, Gmean.
-use cvt_opt::{lbfgs, Domain, GradStop, MeshDomain, PolygonDomain, Stop};
+use cvt_opt::{lbfgs, Domain, GradStop, Stop, Tessellated};
 use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::TriMesh;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
 /// The gradient rule of its command-line word.
 fn rule(word: &str) -> GradStop {
@@ -26,16 +27,21 @@ fn main() {
     let grad = rule(a.get(5).map_or("scaled", |s| s.as_str()));
     let scale: f64 = a.get(6).map_or(1.0, |s| s.parse().unwrap());
     let d: Box<dyn Domain> = match a[1].as_str() {
-        "square" => Box::new(PolygonDomain::new(Polygon::try_square(scale).unwrap())),
-        "star" => Box::new(PolygonDomain::new(
+        "square" => Box::new(Tessellated::new(PolygonDomain::new(
+            Polygon::try_square(scale).unwrap(),
+        ))),
+        "star" => Box::new(Tessellated::new(PolygonDomain::new(
             Polygon::try_star(5, scale, 0.4 * scale).unwrap(),
-        )),
+        ))),
         path => {
             let m = voronoi_clip::mesh::load_validated(std::path::Path::new(path))
                 .unwrap()
                 .0;
             let v = m.vertices.iter().map(|p| *p * scale).collect();
-            Box::new(MeshDomain::new(TriMesh::new(v, m.triangles).unwrap(), 0))
+            Box::new(Tessellated::new(MeshDomain::new(
+                TriMesh::new(v, m.triangles).unwrap(),
+                0,
+            )))
         }
     };
     let x = d.sample(n, seed);

@@ -18,7 +18,7 @@
 //! different from the request.
 
 use glam::{DMat3, DVec3};
-use voronoi_clip::lattice::Lattice3;
+use tessellation::Lattice3;
 
 use crate::rng::SplitMix;
 use crate::{CvtError, Domain};

@@ -1,7 +1,8 @@
 //! Centroidal Voronoi tessellation by optimisation (thesis 2.4.1.2, 2.4.4, 3.4).
 //!
-//! - [`Domain`]: what is clipped (a triangle mesh, a polygon, an implicit shape:
-//!   [`ImplicitDomain`]); the optimiser only sees cell moments.
+//! - [`Domain`]: what is clipped (a triangle mesh, a polygon, an implicit shape: any
+//!   [`tessellation::Tessellator`], through [`Tessellated`]); the optimiser only sees cell
+//!   moments and depends on no clipper.
 //! - [`evaluate`]: the CVT energy `E(X) = Σ_i ∫_{Ω_i} |x - x_i|^2` (eq. 2.12, uniform density)
 //!   and its gradient `dE/dx_i = 2 m_i (x_i - c_i)` (`m_i` the cell's mass, `c_i` its centroid).
 //! - [`lloyd`] (each site moved to its cell's centroid) and [`lbfgs`] (Liu et al. 2009), with
@@ -20,14 +21,12 @@
 //! Sites are flat `f64` slices, `m` coordinates per site, in the domain's dimension.
 
 mod domain;
-mod implicit;
 mod init;
 mod lbfgs;
 mod montecarlo;
 mod rng;
 
-pub use domain::{CellMoments, Density, Domain, MeshDomain, PolygonDomain};
-pub use implicit::{ImplicitDomain, REFERENCE_SITES};
+pub use domain::{CellMoments, Density, Domain, Tessellated};
 pub use init::{
     initial_sites, Init, InitResult, HAMMERSLEY_MARGIN, HAMMERSLEY_MAX_TRIES, HAMMERSLEY_ROTATIONS,
     LATTICE_BISECTIONS, LATTICE_OFFSETS,
@@ -41,10 +40,11 @@ use regularity::{optimal_energy, relative_error, CompensatedSum, Criteria};
 use std::time::Instant;
 
 /// Why an optimisation stopped early.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub enum CvtError {
-    /// The clipper failed (its message, naming the element).
-    Clip(String),
+    /// The tessellator failed (its typed error, naming the element; also the
+    /// [`std::error::Error::source`]).
+    Clip(std::sync::Arc<dyn std::error::Error + Send + Sync>),
     /// The site array's length is not a multiple of the dimension, or is empty.
     BadSites {
         /// What is wrong.
@@ -70,7 +70,14 @@ impl std::fmt::Display for CvtError {
     }
 }
 
-impl std::error::Error for CvtError {}
+impl std::error::Error for CvtError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            CvtError::Clip(e) => Some(&**e),
+            _ => None,
+        }
+    }
+}
 
 /// Energy, gradient and cells of one configuration.
 #[derive(Clone, Debug)]
@@ -130,7 +137,7 @@ pub fn grad_scaled(domain: &dyn Domain, n: usize, grad_norm: f64) -> f64 {
     grad_norm / grad_scale(domain, n).max(f64::MIN_POSITIVE)
 }
 
-fn check_sites(domain: &dyn Domain, x: &[f64]) -> Result<usize, CvtError> {
+pub(crate) fn check_sites(domain: &dyn Domain, x: &[f64]) -> Result<usize, CvtError> {
     let m = domain.dim().m() as usize;
     if x.is_empty() || x.len() % m != 0 {
         return Err(CvtError::BadSites {

@@ -1,26 +1,28 @@
 //! The energy's gradient against finite differences, Lloyd's monotone descent and L-BFGS
 //! convergence, in 2D and 3D, on shapes the code generates.
 
-use cvt_opt::{
-    evaluate, lbfgs, lloyd, Domain, GradStop, MeshDomain, PolygonDomain, Stop, StopReason,
-};
+use cvt_opt::{evaluate, lbfgs, lloyd, Domain, GradStop, Stop, StopReason, Tessellated};
 use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::TriMesh;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
-fn square() -> PolygonDomain {
-    PolygonDomain::new(Polygon::try_square(1.0).unwrap())
+fn square() -> Tessellated<PolygonDomain> {
+    Tessellated::new(PolygonDomain::new(Polygon::try_square(1.0).unwrap()))
 }
 
-fn star() -> PolygonDomain {
-    PolygonDomain::new(Polygon::try_star(5, 1.0, 0.4).unwrap())
+fn star() -> Tessellated<PolygonDomain> {
+    Tessellated::new(PolygonDomain::new(Polygon::try_star(5, 1.0, 0.4).unwrap()))
 }
 
-fn cube() -> MeshDomain {
-    MeshDomain::new(TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE), 1)
+fn cube() -> Tessellated<MeshDomain> {
+    Tessellated::new(MeshDomain::new(
+        TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE),
+        1,
+    ))
 }
 
-fn l_shape() -> MeshDomain {
-    MeshDomain::new(TriMesh::l_shape(), 1)
+fn l_shape() -> Tessellated<MeshDomain> {
+    Tessellated::new(MeshDomain::new(TriMesh::l_shape(), 1))
 }
 
 /// Central differences on `k` coordinates of a random configuration: relative error of each
@@ -159,10 +161,14 @@ fn density_moments_and_gradient() {
     // rho = 1: the quadrature path gives the clipper's own moments
     let one: cvt_opt::Density = Arc::new(|_| 1.0);
     let sq = square();
-    let sq1 = PolygonDomain::new(Polygon::try_square(1.0).unwrap()).with_density(one.clone());
+    let sq1 = Tessellated::new(
+        PolygonDomain::new(Polygon::try_square(1.0).unwrap()).with_density(one.clone()),
+    );
     let cu = cube();
-    let cu1 = MeshDomain::new(TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE), 1)
-        .with_density(one.clone());
+    let cu1 = Tessellated::new(
+        MeshDomain::new(TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE), 1)
+            .with_density(one.clone()),
+    );
     for (a, b, n) in [
         (&sq as &dyn Domain, &sq1 as &dyn Domain, 100),
         (&cu, &cu1, 80),
@@ -183,7 +189,9 @@ fn density_moments_and_gradient() {
     // a linear density: the degree-3 rules are exact for rho |x - x_i|^2, so the gradient
     // 2 m_i (x_i - c_i) must match finite differences; the mass is the integral of rho
     let lin: cvt_opt::Density = Arc::new(|p: glam::DVec3| 1.0 + 0.8 * p.x + 0.3 * p.y);
-    let sq_l = PolygonDomain::new(Polygon::try_square(1.0).unwrap()).with_density(lin.clone());
+    let sq_l = Tessellated::new(
+        PolygonDomain::new(Polygon::try_square(1.0).unwrap()).with_density(lin.clone()),
+    );
     check_gradient(&sq_l, 150, 8);
     let e = evaluate(&sq_l, &sq_l.sample(150, 8)).unwrap();
     let mass: f64 = e.cells.iter().map(|c| c.mass).sum();
@@ -191,8 +199,9 @@ fn density_moments_and_gradient() {
         (mass - 1.0).abs() < 1e-12,
         "∫ rho over the centred square = 1: {mass}"
     );
-    let cu_l =
-        MeshDomain::new(TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE), 1).with_density(lin);
+    let cu_l = Tessellated::new(
+        MeshDomain::new(TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE), 1).with_density(lin),
+    );
     check_gradient(&cu_l, 100, 8);
     let e = evaluate(&cu_l, &cu_l.sample(100, 8)).unwrap();
     let mass: f64 = e.cells.iter().map(|c| c.mass).sum();
@@ -237,7 +246,7 @@ fn lattice_energy_tends_to_the_optimum() {
     // that are the same pattern at every scale (the domain a whole number of lattice periods)
     // the relative error must fall steadily towards 0 as n grows.
     let h = 0.75f64.sqrt(); // hexagonal row spacing for unit spacing
-    let rect = PolygonDomain::new(
+    let rect = Tessellated::new(PolygonDomain::new(
         Polygon::new(vec![
             glam::DVec2::new(0.0, 0.0),
             glam::DVec2::new(1.0, 0.0),
@@ -245,7 +254,7 @@ fn lattice_energy_tends_to_the_optimum() {
             glam::DVec2::new(0.0, h),
         ])
         .unwrap(),
-    );
+    ));
     let mut errs = Vec::new();
     for k in [4usize, 8, 16, 32, 64] {
         let s = 1.0 / k as f64;
@@ -287,10 +296,10 @@ fn lattice_energy_tends_to_the_optimum() {
 }
 
 /// `TriMesh::l_shape` with every coordinate multiplied by `s`.
-fn l_shape_scaled(s: f64) -> MeshDomain {
+fn l_shape_scaled(s: f64) -> Tessellated<MeshDomain> {
     let m = TriMesh::l_shape();
     let v = m.vertices.iter().map(|p| *p * s).collect();
-    MeshDomain::new(TriMesh::new(v, m.triangles).unwrap(), 1)
+    Tessellated::new(MeshDomain::new(TriMesh::new(v, m.triangles).unwrap(), 1))
 }
 
 /// Issue 16, class 3: the default stop rule is dimensionless. A CVT of the L-shaped prism and
@@ -319,9 +328,9 @@ fn the_default_stop_rule_is_dimensionless() {
         ),
         (
             "square",
-            &PolygonDomain::new(Polygon::try_square(1.0).unwrap()),
-            &PolygonDomain::new(Polygon::try_square(1e-3).unwrap()),
-            &PolygonDomain::new(Polygon::try_square(1e3).unwrap()),
+            &Tessellated::new(PolygonDomain::new(Polygon::try_square(1.0).unwrap())),
+            &Tessellated::new(PolygonDomain::new(Polygon::try_square(1e-3).unwrap())),
+            &Tessellated::new(PolygonDomain::new(Polygon::try_square(1e3).unwrap())),
         ),
     ] {
         let base = run(a, Stop::default());

@@ -2,27 +2,26 @@
 //! where not, every site inside, the low discrepancy of the Hammersley set, the lattice's
 //! nearest-neighbour structure, determinism and typed errors.
 
-use cvt_opt::{
-    initial_sites, CellMoments, CvtError, Domain, Init, InitResult, MeshDomain, PolygonDomain,
-};
+use cvt_opt::{initial_sites, CellMoments, CvtError, Domain, Init, InitResult, Tessellated};
 use glam::DVec3;
 use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::TriMesh;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
-fn square() -> PolygonDomain {
-    PolygonDomain::new(Polygon::try_square(1.0).unwrap())
+fn square() -> Tessellated<PolygonDomain> {
+    Tessellated::new(PolygonDomain::new(Polygon::try_square(1.0).unwrap()))
 }
 
-fn star() -> PolygonDomain {
-    PolygonDomain::new(Polygon::try_star(5, 1.0, 0.4).unwrap())
+fn star() -> Tessellated<PolygonDomain> {
+    Tessellated::new(PolygonDomain::new(Polygon::try_star(5, 1.0, 0.4).unwrap()))
 }
 
-fn cube() -> MeshDomain {
-    MeshDomain::new(TriMesh::cube(DVec3::ZERO, DVec3::ONE), 1)
+fn cube() -> Tessellated<MeshDomain> {
+    Tessellated::new(MeshDomain::new(TriMesh::cube(DVec3::ZERO, DVec3::ONE), 1))
 }
 
-fn ball() -> MeshDomain {
-    MeshDomain::new(TriMesh::icosphere(3, 1.0), 1)
+fn ball() -> Tessellated<MeshDomain> {
+    Tessellated::new(MeshDomain::new(TriMesh::icosphere(3, 1.0), 1))
 }
 
 /// The invariants of every result: the count it claims, all sites inside, "closest" in the
@@ -311,7 +310,9 @@ impl Domain for Broken {
         self.volume
     }
     fn cells(&self, sites: &[f64]) -> Result<Vec<CellMoments>, CvtError> {
-        Err(CvtError::Clip(format!("{} coordinates", sites.len())))
+        Err(CvtError::BadSites {
+            message: format!("{} coordinates", sites.len()),
+        })
     }
     fn sample(&self, _n: usize, _seed: u64) -> Vec<f64> {
         Vec::new()

@@ -1,14 +1,13 @@
 //! The global Monte-Carlo minimisation of Lu et al. 2012 (thesis 2.4.4, 4.2.3): monotone
 //! acceptance, a real improvement on a small square, determinism, typed errors.
 
-use cvt_opt::{
-    evaluate, lbfgs, monte_carlo, CvtError, Domain, MeshDomain, MonteCarlo, PolygonDomain, Stop,
-};
+use cvt_opt::{evaluate, lbfgs, monte_carlo, CvtError, Domain, MonteCarlo, Stop, Tessellated};
 use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::TriMesh;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
-fn square() -> PolygonDomain {
-    PolygonDomain::new(Polygon::try_square(1.0).unwrap())
+fn square() -> Tessellated<PolygonDomain> {
+    Tessellated::new(PolygonDomain::new(Polygon::try_square(1.0).unwrap()))
 }
 
 fn opts(perturbations: usize, seed: u64) -> MonteCarlo {
@@ -73,7 +72,10 @@ fn monte_carlo_lowers_the_energy_on_the_square() {
 
 #[test]
 fn monte_carlo_never_raises_the_energy_in_3d() {
-    let d = MeshDomain::new(TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE), 1);
+    let d = Tessellated::new(MeshDomain::new(
+        TriMesh::cube(glam::DVec3::ZERO, glam::DVec3::ONE),
+        1,
+    ));
     let x = d.sample(40, 4);
     let o = monte_carlo(&d, &x, opts(4, 1), |_| true).unwrap();
     check_monotone(&d, &x, &o, 4);

@@ -29,8 +29,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use regularity::criteria::{Criteria, Dim};
 use std::collections::HashMap;
 use std::io::{self, Write};
-use voronoi_clip::clip2::{Cell2, Polygon};
-use voronoi_clip::{Cell, CellMesh};
+use tessellation::{Cell, Cell2, CellMesh};
 
 /// Width of the picture in pixels.
 pub const WIDTH: u32 = 900;
@@ -332,10 +331,13 @@ fn shaded(scale: &ColorScale, g: f64, shade: f64) -> [u8; 3] {
 
 /// The picture of 2D cells in `outline` (see the module documentation), as `WIDTH x HEIGHT`
 /// RGB bytes, and the number of cells drawn.
-pub fn render2(cells: &[Cell2], outline: &Polygon) -> Result<(Vec<u8>, usize), String> {
+pub fn render2(
+    cells: &[Cell2],
+    outline: &(impl AsRef<[DVec2]> + ?Sized),
+) -> Result<(Vec<u8>, usize), String> {
     let dim = Dim::Two;
     let scale = ColorScale::for_dim(dim);
-    let v = &outline.vertices;
+    let v = outline.as_ref();
     let (lo, hi) = v
         .iter()
         .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(lo, hi), &p| {
@@ -553,7 +555,11 @@ fn write(out: impl Write, picture: Result<(Vec<u8>, usize), String>) -> io::Resu
 }
 
 /// Writes the PNG picture of 2D cells in `outline` ([`render2`]); returns the cells drawn.
-pub fn png2(out: impl Write, cells: &[Cell2], outline: &Polygon) -> io::Result<usize> {
+pub fn png2(
+    out: impl Write,
+    cells: &[Cell2],
+    outline: &(impl AsRef<[DVec2]> + ?Sized),
+) -> io::Result<usize> {
     write(out, render2(cells, outline))
 }
 
@@ -566,7 +572,7 @@ pub fn png3(out: impl Write, cells: &[Cell], meshes: &[CellMesh]) -> io::Result<
 mod tests {
     use super::*;
     use glam::DMat3;
-    use voronoi_clip::ON_SURFACE;
+    use tessellation::Support;
 
     fn pixel(rgb: &[u8], x: u32, y: u32) -> [u8; 3] {
         let k = 3 * (y * WIDTH + x) as usize;
@@ -636,13 +642,12 @@ mod tests {
     #[test]
     fn cells_2d_take_the_colour_of_their_g() {
         let scale = ColorScale::for_dim(Dim::Two);
-        let outline = Polygon::new(vec![
+        let outline = [
             DVec2::new(0.0, 0.0),
             DVec2::new(2.0, 0.0),
             DVec2::new(2.0, 1.0),
             DVec2::new(0.0, 1.0),
-        ])
-        .unwrap();
+        ];
         let (g0, g1) = (0.081, 0.089);
         let cells = [square_cell(0, 0.0, g0), square_cell(1, 1.0, g1)];
         let (rgb, n) = render2(&cells, &outline).unwrap();
@@ -679,7 +684,13 @@ mod tests {
         let box_ = regularity::polytopes::cuboid(lo, lo + DVec3::ONE);
         let (vertices, triangles) = (box_.vertices, box_.triangles);
         let support = (0..12)
-            .map(|t| if t < 2 { ON_SURFACE } else { t / 2 })
+            .map(|t| {
+                if t < 2 {
+                    Support::Surface
+                } else {
+                    Support::Bisector(t / 2)
+                }
+            })
             .collect();
         let cell = Cell {
             site,
@@ -769,7 +780,7 @@ mod tests {
             .iter()
             .all(|&v| v == 255));
         let mut bytes = Vec::new();
-        let outline = Polygon::square(1.0);
+        let outline = [DVec2::ZERO, DVec2::X, DVec2::ONE, DVec2::Y];
         assert_eq!(png2(&mut bytes, &[], &outline).unwrap(), 0);
         assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
     }

@@ -1,8 +1,9 @@
 //! `hier square|star|MESH.obj N [random|lattice] [s] [seed]`: a hierarchical CVT; prints each
 //! level (thesis Table 4.1 columns, iterations, clips, Gmean) and the total time.
-use cvt_opt::{Domain, MeshDomain, PolygonDomain};
+use cvt_opt::{Domain, Tessellated};
 use hier_cvt::{hierarchical, HierOptions, Start};
 use voronoi_clip::clip2::Polygon;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -14,16 +15,18 @@ fn main() {
     let s: u32 = a.get(4).map_or(u32::MAX, |s| s.parse().unwrap());
     let seed: u64 = a.get(5).map_or(0, |s| s.parse().unwrap());
     let d: Box<dyn Domain> = match a[1].as_str() {
-        "square" => Box::new(PolygonDomain::new(Polygon::try_square(1.0).unwrap())),
-        "star" => Box::new(PolygonDomain::new(
+        "square" => Box::new(Tessellated::new(PolygonDomain::new(
+            Polygon::try_square(1.0).unwrap(),
+        ))),
+        "star" => Box::new(Tessellated::new(PolygonDomain::new(
             Polygon::try_star(5, 1.0, 0.382).unwrap(),
-        )),
-        path => Box::new(MeshDomain::new(
+        ))),
+        path => Box::new(Tessellated::new(MeshDomain::new(
             voronoi_clip::mesh::load_validated(std::path::Path::new(path))
                 .unwrap()
                 .0,
             0,
-        )),
+        ))),
     };
     let t0 = std::time::Instant::now();
     let h = hierarchical(

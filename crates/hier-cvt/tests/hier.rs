@@ -1,11 +1,12 @@
 //! The schedule of thesis 4.1.2, the subdivision of optimal lattices, and whole hierarchies in
 //! 2D and 3D on generated shapes.
 
-use cvt_opt::{lbfgs, Domain, GradStop, MeshDomain, PolygonDomain, Stop};
+use cvt_opt::{lbfgs, Domain, GradStop, Stop, Tessellated};
 use hier_cvt::{delaunay_edges, hierarchical, schedule, HierOptions, Start};
 use regularity::Dim;
 use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::TriMesh;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
 #[test]
 fn schedule_of_the_thesis() {
@@ -103,7 +104,7 @@ fn bcc_sites_have_fourteen_delaunay_edges() {
 
 #[test]
 fn a_square_hierarchy_reaches_n_with_its_schedule() {
-    let d = PolygonDomain::new(Polygon::try_square(1.0).unwrap());
+    let d = Tessellated::new(PolygonDomain::new(Polygon::try_square(1.0).unwrap()));
     let h = hierarchical(
         &d,
         1033,
@@ -137,7 +138,7 @@ fn a_square_hierarchy_reaches_n_with_its_schedule() {
 
 #[test]
 fn a_ball_hierarchy_in_3d() {
-    let d = MeshDomain::new(TriMesh::icosphere(2, 1.0), 0);
+    let d = Tessellated::new(MeshDomain::new(TriMesh::icosphere(2, 1.0), 0));
     let n = 300;
     // a looser stop than the thesis's 1e-10 keeps the test short
     let stop = Stop {
@@ -182,6 +183,6 @@ fn a_ball_hierarchy_in_3d() {
 
 #[test]
 fn zero_sites_is_an_error() {
-    let d = PolygonDomain::new(Polygon::try_square(1.0).unwrap());
+    let d = Tessellated::new(PolygonDomain::new(Polygon::try_square(1.0).unwrap()));
     assert!(hierarchical(&d, 0, HierOptions::default(), |_, _| true).is_err());
 }

@@ -188,20 +188,14 @@ impl fmt::Display for ClipError {
 
 impl std::error::Error for ClipError {}
 
-/// One clipped cell: `voronoi_clip`'s cell type (volume, centroid, second moment about the
+/// One clipped cell: the workspace's one cell type (volume, centroid, second moment about the
 /// centroid, area on `S`, faces, boundary flag, G), computed with `geometry`'s moments, so
 /// that every consumer of a mesh clip (writers, pictures, `cvt-opt`) takes implicit cells
 /// unchanged.
-pub use voronoi_clip::Cell;
+pub use tessellation::Cell;
 
 /// What a triangle of a cell's boundary lies on.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
-pub enum Support {
-    /// The surface `S` (a facet of the clipped cell's hull between surface points).
-    Surface,
-    /// The bisector with this Delaunay neighbour.
-    Bisector(u32),
-}
+pub use tessellation::Support;
 
 /// Identity of a cell-boundary vertex, shared by all cells that have it.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -223,35 +217,29 @@ pub enum VertexKey {
     },
 }
 
-/// A cell's boundary, triangulated, outward.
+/// A cell's boundary as one cell's step builds it: the [`tessellation::CellMesh`] and its
+/// vertex identities, split by [`clip_implicit`] into [`ImplicitClip::meshes`] and
+/// [`ImplicitClip::keys`].
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct CellMesh {
-    /// Vertex positions.
-    pub vertices: Vec<DVec3>,
-    /// Vertex identities (same length as `vertices`).
-    pub keys: Vec<VertexKey>,
-    /// Triangles, counter-clockwise seen from outside the cell.
-    pub triangles: Vec<[u32; 3]>,
-    /// What each triangle lies on.
-    pub support: Vec<Support>,
+struct KeyedMesh {
+    vertices: Vec<DVec3>,
+    keys: Vec<VertexKey>,
+    triangles: Vec<[u32; 3]>,
+    support: Vec<Support>,
 }
 
-impl CellMesh {
-    /// The same boundary as `voronoi_clip`'s cell mesh (surface triangles flagged
-    /// [`voronoi_clip::ON_SURFACE`]), for its writers and pictures.
-    pub fn to_voronoi_clip(&self) -> voronoi_clip::CellMesh {
-        voronoi_clip::CellMesh {
-            vertices: self.vertices.clone(),
-            triangles: self.triangles.clone(),
-            support: self
-                .support
-                .iter()
-                .map(|s| match s {
-                    Support::Surface => voronoi_clip::ON_SURFACE,
-                    Support::Bisector(w) => *w,
-                })
-                .collect(),
-        }
+/// The name the cell step builds its boundary under.
+type CellMesh = KeyedMesh;
+
+impl KeyedMesh {
+    /// The mesh and the keys, moved (no copy).
+    fn split(self) -> (tessellation::CellMesh, Vec<VertexKey>) {
+        let mesh = tessellation::CellMesh {
+            vertices: self.vertices,
+            triangles: self.triangles,
+            support: self.support,
+        };
+        (mesh, self.keys)
     }
 }
 
@@ -304,7 +292,10 @@ pub struct ImplicitClip {
     /// One cell per input site, in input order.
     pub cells: Vec<Cell>,
     /// Each cell's boundary, when [`ClipOptions::meshes`] (otherwise empty).
-    pub meshes: Vec<CellMesh>,
+    pub meshes: Vec<tessellation::CellMesh>,
+    /// The identities of each mesh's vertices (parallel to [`ImplicitClip::meshes`] and to
+    /// each mesh's vertices), shared by all cells that have the vertex.
+    pub keys: Vec<Vec<VertexKey>>,
     /// Counters.
     pub stats: ClipStats,
 }
@@ -326,13 +317,13 @@ impl ImplicitClip {
         let mut map: HashMap<VertexKey, u32> = HashMap::new();
         let mut verts = Vec::new();
         let mut tris = Vec::new();
-        for m in &self.meshes {
+        for (m, keys) in self.meshes.iter().zip(&self.keys) {
             for (t, s) in m.triangles.iter().zip(&m.support) {
                 if *s != Support::Surface {
                     continue;
                 }
                 tris.push(t.map(|v| {
-                    *map.entry(m.keys[v as usize]).or_insert_with(|| {
+                    *map.entry(keys[v as usize]).or_insert_with(|| {
                         verts.push(m.vertices[v as usize]);
                         (verts.len() - 1) as u32
                     })
@@ -399,11 +390,14 @@ pub fn clip_implicit(
         let mut stats = ClipStats::default();
         let mut cells = Vec::with_capacity(n);
         let mut meshes = Vec::new();
+        let mut keys = Vec::new();
         for (c, m, s) in outs {
             stats.add(&s);
             cells.push(c);
             if opts.meshes {
+                let (m, k) = m.split();
                 meshes.push(m);
+                keys.push(k);
             }
         }
         if let Some((_, count)) = merged {
@@ -418,6 +412,7 @@ pub fn clip_implicit(
         Ok(ImplicitClip {
             cells,
             meshes,
+            keys,
             stats,
         })
     };

@@ -13,6 +13,8 @@
 //! - [`spec`]: the command-line syntax of those shapes (`difference(box(1,1,1), sphere(1.3))`);
 //! - [`hull`]: an exact-predicate 3D convex hull (thesis 5.2.2.2), `geometry::hull`
 //!   re-exported;
+//! - [`domain`]: [`ImplicitDomain`], the clipper as a `tessellation::Tessellator` (what
+//!   `cvt-opt` optimises);
 //! - [`clip`]: the clipped Voronoi tessellation, CVT1 / CVT2 and sharp features (thesis 5.2.2,
 //!   Figures 5.1 and 5.3), and the reconstructed boundary surface.
 
@@ -23,21 +25,24 @@ pub mod points;
 use glam::DVec3;
 
 pub mod clip;
+pub mod domain;
 pub mod dual;
 pub mod shapes;
 pub mod spec;
 
 pub use clip::{
-    boundary_surface, clip_implicit, Cell, CellMesh, ClipError, ClipOptions, ClipStats, Cvt2Rays,
+    boundary_surface, clip_implicit, Cell, ClipError, ClipOptions, ClipStats, Cvt2Rays,
     ImplicitClip, Method, RootFinder, Support, VertexKey,
 };
 pub use geometry::hull::{self, convex_hull, Hull, HullError};
 pub use geometry::implicit::{Implicit, Indicator};
+pub use domain::{DomainError, ImplicitDomain, REFERENCE_SITES};
 pub use shapes::{
     AnalyticShape, BoxShape, Capsule, Difference, GyroidInSphere, Intersection, Sphere, Torus,
     Union,
 };
 pub use spec::{parse, SpecError, SpecProblem};
+pub use tessellation::CellMesh;
 
 pub use geometry::rng::SplitMix64;
 

@@ -29,12 +29,13 @@ use crate::{
     MeshShape, Progress, SitesFrom,
 };
 use clap::{ArgGroup, Args, ValueEnum};
-use cvt_opt::{CvtError, Domain, GradStop, MeshDomain, Outcome, PolygonDomain, Stop, StopReason};
+use cvt_opt::{CvtError, Domain, GradStop, Outcome, Stop, StopReason, Tessellated};
 use glam::{DVec2, DVec3};
 use regularity::criteria::{optimal_energy, relative_error, Criteria};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use voronoi_clip::{MeshDomain, PolygonDomain};
 
 /// What one iteration reports (`cvt_opt::Progress`; renamed beside the spinner `Progress`).
 type Step = cvt_opt::Progress;
@@ -486,12 +487,14 @@ pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
         if let Some(shape) = crate::implicit::load(&args.shape, &progress, log)? {
             let opts = shape.options(&args.shape, args.sites, threads);
             progress.phase(format!("measuring the volume of {}", shape.name));
-            let domain = cvt_opt::ImplicitDomain::new(
-                shape.shape.clone(),
-                opts.clone(),
-                shape.exact_volume(),
-            )
-            .map_err(|e| Failure::Input(format!("{}: {e}", shape.name)))?;
+            let domain = Tessellated::new(
+                implicit_clip::ImplicitDomain::new(
+                    shape.shape.clone(),
+                    opts.clone(),
+                    shape.exact_volume(),
+                )
+                .map_err(|e| Failure::Input(format!("{}: {e}", shape.name)))?,
+            );
             return run(
                 args,
                 &domain,
@@ -526,7 +529,7 @@ pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
             (None, Some(path)) => {
                 crate::implicit::refuse_implicit_options(&args.shape, "--polygon")?;
                 let polygon = load_polygon_logged(path, &progress, log)?;
-                let domain = PolygonDomain::new(polygon);
+                let domain = Tessellated::new(PolygonDomain::new(polygon));
                 run(
                     args,
                     &domain,
@@ -540,7 +543,7 @@ pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
                             .collect();
                         clip2_write(
                             path,
-                            domain.polygon(),
+                            domain.lock().polygon(),
                             &sites,
                             SitesFrom::Computed,
                             outputs,
@@ -592,15 +595,16 @@ fn cvt_mesh(
     progress: &Progress,
     log: &Log,
 ) -> Result<CvtSummary, Failure> {
-    let domain = MeshDomain::new(mesh, threads);
+    let domain = Tessellated::new(MeshDomain::new(mesh, threads));
     run(args, &domain, png, progress, log, |sites, outputs| {
         let sites: Vec<DVec3> = sites
             .chunks_exact(3)
             .map(|c| DVec3::new(c[0], c[1], c[2]))
             .collect();
+        let tessellator = domain.lock();
         let shape = MeshShape {
             path,
-            mesh: domain.mesh(),
+            mesh: tessellator.mesh(),
             volume: report.volume,
         };
         clip3_write(

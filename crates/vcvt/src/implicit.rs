@@ -302,8 +302,7 @@ pub fn clip_write(
     })?;
     let seconds = t0.elapsed().as_secs_f64();
     let cells = &clipped.cells;
-    let meshes: Vec<voronoi_clip::CellMesh> =
-        clipped.meshes.iter().map(|m| m.to_voronoi_clip()).collect();
+    let meshes = &clipped.meshes;
     let mut summary = ClipSummary::of(cells.iter().map(CellRow::from), 3);
     summary.domain_volume = domain_volume(shape, &clipped);
     summary.seconds = seconds;
@@ -311,7 +310,7 @@ pub fn clip_write(
         "{} cells ({} on the boundary, {} empty) in {seconds:.3} s",
         summary.cells, summary.boundary_cells, summary.empty_cells
     ));
-    crate::write_cells3(outputs, cells, &meshes, shrink, progress, log)?;
+    crate::write_cells3(outputs, cells, meshes, shrink, progress, log)?;
     Ok(summary)
 }
 

@@ -395,14 +395,14 @@ pub fn write_obj2(out: impl Write, cells: &[Cell2], shrink: f64) -> io::Result<u
 mod tests {
     use super::*;
     use glam::DMat3;
-    use voronoi_clip::ON_SURFACE;
+    use voronoi_clip::Support;
 
     /// The unit cube `[0, 1]^3` as a closed outward cell mesh (12 triangles).
     fn cube_mesh(offset: DVec3) -> CellMesh {
         // the box's 12 outward triangles, two per face (regularity owns the construction)
         let box_ = regularity::polytopes::cuboid(offset, offset + DVec3::ONE);
         let (vertices, triangles) = (box_.vertices, box_.triangles);
-        let support = vec![ON_SURFACE; triangles.len()];
+        let support = vec![Support::Surface; triangles.len()];
         CellMesh {
             vertices,
             triangles,

@@ -13,62 +13,7 @@ use crate::mesh::TriMesh;
 use crate::{clip, Cell, ClipError, ClipOptions};
 use glam::{DVec2, DVec3};
 
-/// A 3D lattice with nearest-neighbour distance 1 (the prism's layers 1 apart in the plane).
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub enum Lattice3 {
-    /// `Z^3`: cells are unit cubes.
-    Cubic,
-    /// Body-centred cubic: cells are truncated octahedra (the optimal lattice, `G_3`).
-    Bcc,
-    /// Face-centred cubic: cells are rhombic dodecahedra.
-    Fcc,
-    /// Layers of the hexagonal (triangular) planar lattice stacked `height` apart: cells are
-    /// hexagonal prisms of side `1/sqrt 3` and the given height.
-    HexagonalPrism {
-        /// Distance between the layers (positive, finite).
-        height: f64,
-    },
-}
-
-impl Lattice3 {
-    /// The basis vectors.
-    pub fn basis(&self) -> [DVec3; 3] {
-        match *self {
-            Lattice3::Cubic => [DVec3::X, DVec3::Y, DVec3::Z],
-            // nearest neighbours at (±1, ±1, ±1) / sqrt 3 * ... scaled to distance 1
-            Lattice3::Bcc => {
-                let s = 1.0 / 3f64.sqrt();
-                [
-                    DVec3::new(1.0, 1.0, -1.0) * s,
-                    DVec3::new(1.0, -1.0, 1.0) * s,
-                    DVec3::new(-1.0, 1.0, 1.0) * s,
-                ]
-            }
-            Lattice3::Fcc => {
-                let s = 1.0 / 2f64.sqrt();
-                [
-                    DVec3::new(1.0, 1.0, 0.0) * s,
-                    DVec3::new(1.0, 0.0, 1.0) * s,
-                    DVec3::new(0.0, 1.0, 1.0) * s,
-                ]
-            }
-            Lattice3::HexagonalPrism { height } => [
-                DVec3::X,
-                DVec3::new(0.5, 0.75f64.sqrt(), 0.0),
-                DVec3::new(0.0, 0.0, height),
-            ],
-        }
-    }
-}
-
-/// A 2D lattice with nearest-neighbour distance 1.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum Lattice2 {
-    /// `Z^2`: cells are unit squares.
-    Square,
-    /// The hexagonal (triangular) lattice: cells are regular hexagons (optimal, `G_2`).
-    Hexagonal,
-}
+pub use tessellation::{Lattice2, Lattice3};
 
 /// Why a lattice cell could not be computed.
 #[derive(Clone, Debug, PartialEq)]
@@ -94,13 +39,21 @@ impl std::fmt::Display for LatticeError {
         match self {
             LatticeError::BadParameter { name, problem } => write!(f, "{name}: {problem}"),
             LatticeError::Clip(e) => write!(f, "{e}"),
-            LatticeError::Clip2(e) => write!(f, "{e:?}"),
+            LatticeError::Clip2(e) => write!(f, "{e}"),
             LatticeError::NotInterior => write!(f, "the origin's cell meets the bounding box"),
         }
     }
 }
 
-impl std::error::Error for LatticeError {}
+impl std::error::Error for LatticeError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            LatticeError::Clip(e) => Some(e),
+            LatticeError::Clip2(e) => Some(e),
+            _ => None,
+        }
+    }
+}
 
 /// The Voronoi cell of the origin in the lattice `l`, clipped by [`crate::clip`] among the
 /// 729 lattice points `i a1 + j a2 + k a3`, `|i|, |j|, |k| <= 4`, in their bounding box.
@@ -147,10 +100,7 @@ pub fn lattice_cell(l: Lattice3) -> Result<Cell, LatticeError> {
 
 /// The 2D analogue of [`lattice_cell`] with [`clip_voronoi_2d`].
 pub fn lattice_cell_2d(l: Lattice2) -> Result<Cell2, LatticeError> {
-    let b = match l {
-        Lattice2::Square => [DVec2::X, DVec2::Y],
-        Lattice2::Hexagonal => [DVec2::X, DVec2::new(0.5, 0.75f64.sqrt())],
-    };
+    let b = l.basis();
     let reach = 4.0;
     let mut sites = vec![DVec2::ZERO];
     for i in -10i32..=10 {

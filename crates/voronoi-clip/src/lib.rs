@@ -4,11 +4,16 @@
 
 pub mod clip2;
 pub mod clip3;
+pub mod domain;
 pub mod lattice;
 pub mod mesh;
 
+pub use domain::{MeshDomain, PolygonDomain};
+pub use tessellation::{Tessellation, Tessellator};
+
 pub use clip3::{
-    clip_mesh, Cell, CellMesh, ClipError, ClipOptions, ClipStats, ClipTimes, Clipped, ON_SURFACE,
+    clip_mesh, Cell, CellMesh, ClipError, ClipOptions, ClipStats, ClipTimes, Clipped, Support,
+    ON_SURFACE,
 };
 
 /// [`clip_mesh`] for a [`mesh::TriMesh`] (validate it first: [`mesh::validate`]).

@@ -296,7 +296,7 @@ fn check_meshes(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3]) {
         if let Err(e) = m.check_closed() {
             for (k, tr) in m.triangles.iter().enumerate() {
                 if tr.contains(&e[0]) || tr.contains(&e[1]) {
-                    eprintln!("tri {k} {:?} support {}", tr, m.support[k]);
+                    eprintln!("tri {k} {:?} support {:?}", tr, m.support[k]);
                 }
             }
             eprintln!(

@@ -4,9 +4,9 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use cvt_opt::{lloyd, GradStop, ImplicitDomain, Stop};
+use cvt_opt::{lloyd, GradStop, Stop, Tessellated};
 use glam::DVec3;
-use implicit_clip::{clip_implicit, ClipOptions, Implicit, ImplicitClip, Method};
+use implicit_clip::{clip_implicit, ClipOptions, Implicit, ImplicitClip, ImplicitDomain, Method};
 use regularity::surface::Surface;
 
 use super::metrics::{
@@ -60,7 +60,8 @@ pub(super) fn mc_cut_cells(
                     .map(|side| (2 * a + side) as u32)
             });
             m.triangles.push(ids);
-            m.support.push(face.unwrap_or(voronoi_clip::ON_SURFACE));
+            m.support
+                .push(face.map_or(voronoi_clip::ON_SURFACE, voronoi_clip::Support::Bisector));
         }
         let (volume, centroid, g) = match b {
             Some(b) => (b.volume(), b.centroid(), b.g()),
@@ -259,7 +260,7 @@ pub(super) fn cvt_rows(
         ("CVT1 (10 it.)", Method::Cvt1),
         ("CVT2 (10 it.)", Method::Cvt2),
     ] {
-        let dom = ImplicitDomain::new(f.clone(), opts(method), d.volume)?;
+        let dom = Tessellated::new(ImplicitDomain::new(f.clone(), opts(method), d.volume)?);
         let t0 = Instant::now();
         let out = lloyd(
             &dom,
@@ -409,7 +410,7 @@ fn cvt_figures(
     if method == Method::Cvt1 {
         surf.cvt1_cells = Some(CutCells {
             cells: c.cells.clone(),
-            meshes: c.meshes.iter().map(|m| m.to_voronoi_clip()).collect(),
+            meshes: c.meshes.clone(),
         });
         let g = cell_g_per_surface_triangle(c);
         if g.len() == bt.len() {

@@ -67,7 +67,7 @@ use geom_predicates::polygon_clip as exact;
 mod tess;
 
 use geom_predicates::{check_point2, orient2d, InputError, Sign};
-use glam::{DMat2, DVec2};
+use glam::DVec2;
 use regularity::CompensatedSum;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -428,6 +428,13 @@ impl Polygon {
     }
 }
 
+/// The vertices (for consumers that need only the outline, e.g. `cvt-render`).
+impl AsRef<[DVec2]> for Polygon {
+    fn as_ref(&self) -> &[DVec2] {
+        &self.vertices
+    }
+}
+
 /// Parses the polygon file format; returns the vertices and the 1-based line of each.
 fn parse_polygon(text: &str) -> Result<(Vec<DVec2>, Vec<usize>), (usize, String)> {
     let mut vertices = Vec::new();
@@ -538,31 +545,9 @@ fn check_simple(v: &[DVec2]) -> Result<(), Clip2Error> {
     }
 }
 
-/// One clipped Voronoi cell `Ω_i = C_i ∩ P` (eq. 2.10) with its moments.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Cell2 {
-    /// Index of the site (input order).
-    pub site: u32,
-    /// `|Ω_i|` (0 for an empty cell).
-    pub area: f64,
-    /// Centroid `∫ x / |Ω_i|` (eq. 2.11 with uniform density); the site itself for an empty
-    /// cell.
-    pub centroid: DVec2,
-    /// Second moment about the centroid, `∫ (x - c)(x - c)^T` (its trace is the cell's term of
-    /// the CVT energy, eq. 2.12).
-    pub second: DMat2,
-    /// The cell meets the polygon boundary (see the module doc on the perturbation for cells
-    /// touching `∂P` only along a Voronoi edge or in a point).
-    pub boundary: bool,
-    /// `G` of eq. 3.4 with m = 2; NaN for an empty cell.
-    pub g: f64,
-    /// Boundary loops of `Ω_i`, each closed (the last vertex joins the first, not repeated)
-    /// and counter-clockwise; several when `C_i` meets a non-convex polygon in several pieces;
-    /// empty for an empty cell. Consecutive equal points are merged and loops of fewer than
-    /// three points (zero area) dropped. With degenerate input two loops, or two stretches of
-    /// one loop, may touch (the limit of the perturbed configuration, see the module doc).
-    pub loops: Vec<Vec<DVec2>>,
-}
+/// One clipped Voronoi cell `Ω_i = C_i ∩ P` (eq. 2.10) with its moments (the workspace's one
+/// 2D cell type, from `tessellation`).
+pub use tessellation::Cell2;
 
 /// The clipped Voronoi tessellation of `poly` by `sites` (thesis section 6.1 in 2D, eq. 2.10):
 /// one [`Cell2`] per input site, in input order. Sites may lie outside `poly` (their clipped

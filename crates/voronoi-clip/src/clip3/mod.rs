@@ -39,7 +39,7 @@ pub use geom_predicates::surface_clip as pred;
 use delaunay3::{Adjacency, BuildError, BuildOptions, Triangulation};
 use geom_predicates::Sign;
 use glam::{DMat3, DVec3};
-pub use output::{CellMesh, ON_SURFACE};
+pub use output::{CellMesh, Support, ON_SURFACE};
 use output::{MeshBuilder, VKey};
 use pred::{Ap, Exact, Kind, Plane};
 use rayon::prelude::*;
@@ -56,31 +56,8 @@ pub struct ClipOptions {
     pub meshes: bool,
 }
 
-/// One clipped cell `Omega_i ∩ V`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Cell {
-    /// The site's index in the input.
-    pub site: u32,
-    /// Volume (0 for an empty cell: a site outside `V` whose cell misses it, or a duplicate).
-    pub volume: f64,
-    /// Centroid (the site itself for an empty cell).
-    pub centroid: DVec3,
-    /// Second moment about the centroid, `∫ (x - c)(x - c)^T`.
-    pub second: DMat3,
-    /// Area of the surface `S` inside the cell.
-    pub surface_area: f64,
-    /// Number of Voronoi faces (Delaunay neighbours) whose face meets `V`. Faces are counted
-    /// per Delaunay neighbour of the symbolically perturbed triangulation, so in co-spherical
-    /// configurations some have zero area (measured with `voronoi_clip::lattice`): the cubic
-    /// lattice's cell counts 14 (6 squares, 8 faces shrunk to corners), the FCC cell 14 (12
-    /// rhombi, 2 points), the hexagonal prism 14 (8 faces, 6 points), the BCC cell 14 (all
-    /// real).
-    pub faces: u32,
-    /// The cell meets the surface.
-    pub boundary: bool,
-    /// G of eq. 3.4 (m = 3); `NaN` for an empty cell.
-    pub g: f64,
-}
+/// One clipped cell `Omega_i ∩ V` (the workspace's one 3D cell type, from `tessellation`).
+pub use tessellation::Cell;
 
 /// Counters of one clip.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
@@ -1059,11 +1036,11 @@ pub fn clip_mesh(
                 let mut b = MeshBuilder::default();
                 let xi = pts[i as usize];
                 let ext = |j: u32| {
-                    if j < n_real {
+                    Support::Bisector(if j < n_real {
                         order[j as usize]
                     } else {
                         u32::MAX - 1
-                    }
+                    })
                 };
                 let mut segs: Vec<(u32, VKey, DVec3, VKey, DVec3)> = Vec::new();
                 for pp in &polys[poly_range[i as usize].clone()] {

@@ -8,59 +8,13 @@ use glam::DVec3;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation as _};
 use std::collections::HashMap;
 
-/// The closed, outward-oriented boundary triangulation of one clipped cell.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct CellMesh {
-    /// Vertex positions, one per symbolic vertex (a Voronoi vertex, a mesh vertex, an edge or
-    /// triangle crossing): in degenerate input two of them can coincide geometrically and still
-    /// be distinct vertices, which keeps the boundary exactly closed.
-    pub vertices: Vec<DVec3>,
-    /// Triangles, counter-clockwise seen from outside the cell.
-    pub triangles: Vec<[u32; 3]>,
-    /// Per triangle: the Delaunay neighbour (input site index) whose bisector it lies on, or
-    /// [`ON_SURFACE`] for a triangle on the mesh surface.
-    pub support: Vec<u32>,
-}
+/// The closed, outward-oriented boundary triangulation of one clipped cell (the workspace's
+/// one cell mesh type, from `tessellation`).
+pub use tessellation::{CellMesh, Support};
 
-/// [`CellMesh::support`] of a triangle that lies on the surface `S`.
-pub const ON_SURFACE: u32 = u32::MAX;
-
-impl CellMesh {
-    /// Volume by the divergence theorem (for checks against the cell's moments).
-    pub fn volume(&self) -> f64 {
-        let o = self.vertices.first().copied().unwrap_or_default();
-        self.triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(|v| self.vertices[v as usize] - o);
-                a.dot(b.cross(c)) / 6.0
-            })
-            .sum()
-    }
-
-    /// Is every edge used exactly once in each direction (closed, consistently oriented)?
-    /// Returns the first offending directed edge otherwise.
-    pub fn check_closed(&self) -> Result<(), [u32; 2]> {
-        let mut e: Vec<(u32, u32)> = Vec::with_capacity(self.triangles.len() * 3);
-        for t in &self.triangles {
-            for k in 0..3 {
-                e.push((t[k], t[(k + 1) % 3]));
-            }
-        }
-        e.sort_unstable();
-        for w in e.windows(2) {
-            if w[0] == w[1] {
-                return Err([w[0].0, w[0].1]);
-            }
-        }
-        for &(a, b) in &e {
-            if e.binary_search(&(b, a)).is_err() {
-                return Err([a, b]);
-            }
-        }
-        Ok(())
-    }
-}
+/// [`CellMesh::support`] of a triangle that lies on the surface `S` (the old sentinel's path;
+/// the support is typed now).
+pub const ON_SURFACE: Support = Support::Surface;
 
 /// The symbolic identity of a boundary vertex: coincident points with different identities
 /// (degenerate input) stay distinct vertices, so that the boundary is closed exactly.
@@ -93,7 +47,7 @@ impl MeshBuilder {
     }
 
     /// Adds a triangle.
-    pub(crate) fn triangle(&mut self, k: [VKey; 3], p: [DVec3; 3], support: u32) {
+    pub(crate) fn triangle(&mut self, k: [VKey; 3], p: [DVec3; 3], support: Support) {
         let t = [
             self.vertex(k[0], p[0]),
             self.vertex(k[1], p[1]),
@@ -112,7 +66,7 @@ impl MeshBuilder {
         &mut self,
         segs: &[(VKey, DVec3, VKey, DVec3)],
         n: DVec3,
-        support: u32,
+        support: Support,
     ) {
         let mut next: HashMap<VKey, usize> = HashMap::with_capacity(segs.len());
         for (k, s) in segs.iter().enumerate() {
