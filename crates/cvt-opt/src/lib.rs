@@ -45,6 +45,9 @@ pub enum CvtError {
     /// The tessellator failed (its typed error, naming the element; also the
     /// [`std::error::Error::source`]).
     Clip(std::sync::Arc<dyn std::error::Error + Send + Sync>),
+    /// The Delaunay triangulation of the sites failed (the triangulator's typed error; also
+    /// the [`std::error::Error::source`]).
+    Triangulation(std::sync::Arc<dyn std::error::Error + Send + Sync>),
     /// The site array's length is not a multiple of the dimension, or is empty.
     BadSites {
         /// What is wrong.
@@ -64,6 +67,7 @@ impl std::fmt::Display for CvtError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             CvtError::Clip(m) => write!(f, "clip: {m}"),
+            CvtError::Triangulation(e) => write!(f, "sites: Delaunay triangulation: {e}"),
             CvtError::BadSites { message } => write!(f, "sites: {message}"),
             CvtError::BadParameter { name, problem } => write!(f, "{name}: {problem}"),
         }
@@ -73,7 +77,7 @@ impl std::fmt::Display for CvtError {
 impl std::error::Error for CvtError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
-            CvtError::Clip(e) => Some(&**e),
+            CvtError::Clip(e) | CvtError::Triangulation(e) => Some(&**e),
             _ => None,
         }
     }

@@ -12,6 +12,7 @@
 use crate::curves::PALETTE;
 use crate::histogram::{register_font, FONT};
 use crate::surface::compact;
+use crate::RenderError;
 use plotters::backend::RGBPixel;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -67,36 +68,36 @@ fn error_of(plot: &BarPlot<'_>, s: usize, g: usize) -> Option<f64> {
 }
 
 /// Checks the input and finds the y range.
-fn y_range(plot: &BarPlot<'_>) -> Result<(f64, f64), String> {
+fn y_range(plot: &BarPlot<'_>) -> Result<(f64, f64), RenderError> {
     let n = plot.groups.len();
     if n == 0 || plot.series.is_empty() {
-        return Err(format!(
+        return Err(RenderError::Input(format!(
             "nothing to draw: {n} groups, {} series",
             plot.series.len()
-        ));
+        )));
     }
     for (name, values) in plot.series {
         if values.len() != n {
-            return Err(format!(
+            return Err(RenderError::Input(format!(
                 "series {name:?} has {} values for {n} groups",
                 values.len()
-            ));
+            )));
         }
     }
     if let Some(errors) = plot.errors {
         if errors.len() != plot.series.len() {
-            return Err(format!(
+            return Err(RenderError::Input(format!(
                 "{} error rows for {} series",
                 errors.len(),
                 plot.series.len()
-            ));
+            )));
         }
         if let Some((s, e)) = errors.iter().enumerate().find(|(_, e)| e.len() != n) {
-            return Err(format!(
+            return Err(RenderError::Input(format!(
                 "the errors of series {:?} have {} values for {n} groups",
                 plot.series[s].0,
                 e.len()
-            ));
+            )));
         }
     }
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -108,13 +109,15 @@ fn y_range(plot: &BarPlot<'_>) -> Result<(f64, f64), String> {
         }
     }
     if lo > hi {
-        return Err("no finite value to draw".to_string());
+        return Err(RenderError::Input("no finite value to draw".to_string()));
     }
     if let Some((a, b)) = plot.y_range {
         return if a.is_finite() && b.is_finite() && a < b {
             Ok((a, b))
         } else {
-            Err(format!("bad y range {a} .. {b} (finite, lo < hi)"))
+            Err(RenderError::Input(format!(
+                "bad y range {a} .. {b} (finite, lo < hi)"
+            )))
         };
     }
     let (mut lo, mut hi) = (lo.min(0.0), hi.max(0.0));
@@ -142,16 +145,19 @@ fn bar_x(g: usize, s: usize, n: usize) -> (f64, f64) {
 /// not a panic, when there is no group or no series, a series or an error row has not one
 /// value per group, there are not as many error rows as series, no value is finite, or the
 /// y range is not finite and increasing.
-pub fn render_bars(plot: &BarPlot<'_>) -> Result<Vec<u8>, String> {
+pub fn render_bars(plot: &BarPlot<'_>) -> Result<Vec<u8>, RenderError> {
     render_drawn(plot).map(|(rgb, _)| rgb)
 }
 
 /// [`render_bars`] with the bars drawn.
-fn render_drawn(plot: &BarPlot<'_>) -> Result<(Vec<u8>, Vec<Drawn>), String> {
+fn render_drawn(plot: &BarPlot<'_>) -> Result<(Vec<u8>, Vec<Drawn>), RenderError> {
     let yr = y_range(plot)?;
     register_font()?;
     let mut rgb = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
-    let drawn = draw(plot, &mut rgb, yr).map_err(|e| format!("cannot draw the bars: {e}"))?;
+    let drawn = draw(plot, &mut rgb, yr).map_err(|source| RenderError::Draw {
+        what: "the bars",
+        source,
+    })?;
     Ok((rgb, drawn))
 }
 
@@ -159,7 +165,7 @@ fn draw(
     plot: &BarPlot<'_>,
     rgb: &mut [u8],
     (y0, y1): (f64, f64),
-) -> Result<Vec<Drawn>, Box<dyn std::error::Error>> {
+) -> Result<Vec<Drawn>, Box<dyn std::error::Error + Send + Sync>> {
     let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(rgb, (WIDTH, HEIGHT))?;
     let root = backend.into_drawing_area();
     root.fill(&WHITE)?;
@@ -484,7 +490,7 @@ mod tests {
             ..plot
         })
         .unwrap_err();
-        assert!(e.contains("\"B\""), "{e}");
+        assert!(e.to_string().contains("\"B\""), "{e}");
         assert!(render_bars(&BarPlot {
             series: &[],
             ..plot

@@ -8,6 +8,7 @@
 //! ([`CurvePlot::log_y`]).
 
 use crate::histogram::{register_font, FONT};
+use crate::RenderError;
 use plotters::backend::RGBPixel;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -86,9 +87,10 @@ fn ranges(plot: &CurvePlot<'_>) -> Option<((f64, f64), (f64, f64))> {
 
 /// Draws the chart into an RGB buffer of `WIDTH * HEIGHT * 3` bytes; an error when no series
 /// has a finite point.
-pub fn render(plot: &CurvePlot<'_>) -> Result<Vec<u8>, String> {
+pub fn render(plot: &CurvePlot<'_>) -> Result<Vec<u8>, RenderError> {
     register_font()?;
-    let ((x0, x1), (y0, y1)) = ranges(plot).ok_or("no finite point to draw")?;
+    let ((x0, x1), (y0, y1)) =
+        ranges(plot).ok_or_else(|| RenderError::Input("no finite point to draw".into()))?;
     let mut rgb = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
     let positive = plot
         .series
@@ -115,7 +117,10 @@ pub fn render(plot: &CurvePlot<'_>) -> Result<Vec<u8>, String> {
     } else {
         draw(plot, &mut rgb, (x0, x1), (y0, y1))
     };
-    r.map_err(|e| format!("cannot draw the chart: {e}"))?;
+    r.map_err(|source| RenderError::Draw {
+        what: "the chart",
+        source,
+    })?;
     Ok(rgb)
 }
 
@@ -200,7 +205,7 @@ fn draw(
     rgb: &mut [u8],
     xr: (f64, f64),
     yr: (f64, f64),
-) -> Result<(), Box<dyn std::error::Error>> {
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     draw_chart!(plot, rgb, xr, yr.0..yr.1)
 }
 
@@ -209,7 +214,7 @@ fn draw_log(
     rgb: &mut [u8],
     xr: (f64, f64),
     yr: (f64, f64),
-) -> Result<(), Box<dyn std::error::Error>> {
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     draw_chart!(plot, rgb, xr, (yr.0..yr.1).log_scale())
 }
 

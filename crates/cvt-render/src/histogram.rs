@@ -12,6 +12,7 @@
 //! compiled in (crate `dejavu`): no font is looked up on the system.
 
 use crate::colormap::ColorScale;
+use crate::RenderError;
 use plotters::backend::RGBPixel;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -62,20 +63,26 @@ fn criteria_line(c: &Criteria) -> String {
 }
 
 /// Registers the bundled font (idempotent).
-pub fn register_font() -> Result<(), String> {
+pub fn register_font() -> Result<(), RenderError> {
     plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
-        .map_err(|_| "the bundled DejaVu Sans font cannot be parsed".to_string())
+        .map_err(|_| RenderError::Font)
 }
 
 /// Draws the picture into an RGB buffer of `WIDTH * HEIGHT * 3` bytes, row by row.
-pub fn render(plot: &HistogramPlot<'_>) -> Result<Vec<u8>, String> {
+pub fn render(plot: &HistogramPlot<'_>) -> Result<Vec<u8>, RenderError> {
     register_font()?;
     let mut rgb = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
-    draw(plot, &mut rgb).map_err(|e| format!("cannot draw the histogram: {e}"))?;
+    draw(plot, &mut rgb).map_err(|source| RenderError::Draw {
+        what: "the histogram",
+        source,
+    })?;
     Ok(rgb)
 }
 
-fn draw(plot: &HistogramPlot<'_>, rgb: &mut [u8]) -> Result<(), Box<dyn std::error::Error>> {
+fn draw(
+    plot: &HistogramPlot<'_>,
+    rgb: &mut [u8],
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(rgb, (WIDTH, HEIGHT))?;
     let root = backend.into_drawing_area();
     root.fill(&WHITE)?;

@@ -21,6 +21,41 @@ pub mod histogram;
 pub mod surface;
 pub mod tessellation;
 
+/// Why a picture could not be drawn.
+#[derive(Debug)]
+pub enum RenderError {
+    /// The plot's input is not admissible (the message names the element and the problem).
+    Input(String),
+    /// The bundled DejaVu Sans font cannot be parsed.
+    Font,
+    /// The drawing backend failed.
+    Draw {
+        /// What was being drawn (`"the legend"`, `"the bars"`, ...).
+        what: &'static str,
+        /// The backend's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderError::Input(m) => f.write_str(m),
+            RenderError::Font => f.write_str("the bundled DejaVu Sans font cannot be parsed"),
+            RenderError::Draw { what, source } => write!(f, "cannot draw {what}: {source}"),
+        }
+    }
+}
+
+impl std::error::Error for RenderError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            RenderError::Draw { source, .. } => Some(&**source),
+            _ => None,
+        }
+    }
+}
+
 /// Writes an RGB buffer as a PNG file at `path` (creating parent directories).
 pub fn save_png(
     path: &std::path::Path,

@@ -23,6 +23,7 @@
 use crate::colormap::colormap;
 use crate::histogram::{register_font, FONT};
 use crate::tessellation::{Canvas, SUPERSAMPLE};
+use crate::RenderError;
 use glam::{DVec2, DVec3};
 use plotters::backend::RGBPixel;
 use plotters::prelude::*;
@@ -78,14 +79,14 @@ struct Camera {
 }
 
 impl Camera {
-    fn new(view: &View) -> Result<Camera, String> {
+    fn new(view: &View) -> Result<Camera, RenderError> {
         let ok =
             view.azimuth.is_finite() && view.elevation.is_finite() && view.elevation.abs() <= 90.0;
         if !ok {
-            return Err(format!(
+            return Err(RenderError::Input(format!(
                 "bad view: azimuth {} and elevation {} degrees (the elevation in [-90, 90])",
                 view.azimuth, view.elevation
-            ));
+            )));
         }
         let (a, e) = (view.azimuth.to_radians(), view.elevation.to_radians());
         let w = DVec3::new(a.sin() * e.cos(), -a.cos() * e.cos(), e.sin());
@@ -159,34 +160,39 @@ pub(crate) fn compact(x: f64) -> String {
 }
 
 /// Checks the plot's input: an error message for the first problem found.
-fn check(plot: &SurfacePlot<'_>) -> Result<(), String> {
+fn check(plot: &SurfacePlot<'_>) -> Result<(), RenderError> {
     if plot.triangles.is_empty() || plot.vertices.is_empty() {
-        return Err(format!(
+        return Err(RenderError::Input(format!(
             "nothing to draw: {} vertices, {} triangles",
             plot.vertices.len(),
             plot.triangles.len()
-        ));
+        )));
     }
     if plot.values.len() != plot.triangles.len() {
-        return Err(format!(
+        return Err(RenderError::Input(format!(
             "{} values for {} triangles (one per triangle)",
             plot.values.len(),
             plot.triangles.len()
-        ));
+        )));
     }
     let (lo, hi) = plot.range;
     if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-        return Err(format!("bad colour range {lo} .. {hi} (finite, lo < hi)"));
+        return Err(RenderError::Input(format!(
+            "bad colour range {lo} .. {hi} (finite, lo < hi)"
+        )));
     }
     if let Some(k) = plot.vertices.iter().position(|p| !p.is_finite()) {
-        return Err(format!("vertex {k} is not finite: {}", plot.vertices[k]));
+        return Err(RenderError::Input(format!(
+            "vertex {k} is not finite: {}",
+            plot.vertices[k]
+        )));
     }
     let n = plot.vertices.len();
     for (t, tri) in plot.triangles.iter().enumerate() {
         if let Some(&i) = tri.iter().find(|&&i| i as usize >= n) {
-            return Err(format!(
+            return Err(RenderError::Input(format!(
                 "triangle {t} refers to vertex {i} but there are {n} vertices"
-            ));
+            )));
         }
     }
     Ok(())
@@ -258,7 +264,7 @@ fn draw_surface(plot: &SurfacePlot<'_>, cam: &Camera) -> Vec<u8> {
 /// by row, with the width and the height. An error, not a panic, for an empty surface, a
 /// vertex index out of range, a non-finite vertex, `values` not one per triangle, a bad
 /// colour range or a bad view.
-pub fn render_surface(plot: &SurfacePlot<'_>) -> Result<(Vec<u8>, u32, u32), String> {
+pub fn render_surface(plot: &SurfacePlot<'_>) -> Result<(Vec<u8>, u32, u32), RenderError> {
     check(plot)?;
     let cam = Camera::new(&plot.view)?;
     register_font()?;
@@ -279,12 +285,18 @@ pub fn render_surface(plot: &SurfacePlot<'_>) -> Result<(Vec<u8>, u32, u32), Str
             rgb[k..k + 3].copy_from_slice(&c);
         }
     }
-    draw_text(plot, &mut rgb).map_err(|e| format!("cannot draw the surface's text: {e}"))?;
+    draw_text(plot, &mut rgb).map_err(|source| RenderError::Draw {
+        what: "the surface's text",
+        source,
+    })?;
     Ok((rgb, WIDTH, HEIGHT))
 }
 
 /// The title band, the colour bar's frame, ticks and label.
-fn draw_text(plot: &SurfacePlot<'_>, rgb: &mut [u8]) -> Result<(), Box<dyn std::error::Error>> {
+fn draw_text(
+    plot: &SurfacePlot<'_>,
+    rgb: &mut [u8],
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(rgb, (WIDTH, HEIGHT))?;
     let root = backend.into_drawing_area();
     let text = |size, h, v| TextStyle::from((FONT, size)).pos(Pos::new(h, v));
@@ -563,7 +575,9 @@ mod tests {
         assert!(render_surface(&plot(&[], &t, &ok)).is_err(), "no vertex");
         let mut bad = t.clone();
         bad[2][1] = 6;
-        let e = render_surface(&plot(&v, &bad, &ok)).unwrap_err();
+        let e = render_surface(&plot(&v, &bad, &ok))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("triangle 2") && e.contains("vertex 6"), "{e}");
         let mut nan = v.clone();
         nan[3].y = f64::NAN;

@@ -22,6 +22,7 @@
 
 use crate::colormap::ColorScale;
 use crate::histogram as plot;
+use crate::RenderError;
 use glam::{DVec2, DVec3};
 use plotters::backend::RGBPixel;
 use plotters::prelude::*;
@@ -253,7 +254,7 @@ fn caption(gs: &[f64], dim: Dim, extra: &str) -> String {
 /// Draws the legend strip below the drawing into the picture `rgb` (`WIDTH x HEIGHT` RGB
 /// bytes): the caption, and the colour bar from `lo` to `hi` of the dimension's scale with a
 /// tick at `G_m`.
-fn draw_legend(rgb: &mut [u8], dim: Dim, caption: &str) -> Result<(), String> {
+fn draw_legend(rgb: &mut [u8], dim: Dim, caption: &str) -> Result<(), RenderError> {
     let scale = ColorScale::for_dim(dim);
     let (bx0, bx1) = (150u32, WIDTH - 150);
     let (by0, by1) = (PICTURE + 54, PICTURE + 72);
@@ -271,7 +272,7 @@ fn draw_legend(rgb: &mut [u8], dim: Dim, caption: &str) -> Result<(), String> {
         let t = ((g - scale.lo) / (scale.hi - scale.lo)).clamp(0.0, 1.0);
         bx0 as i32 + (t * f64::from(bx1 - bx0)).round() as i32
     };
-    let draw = |rgb: &mut [u8]| -> Result<(), Box<dyn std::error::Error>> {
+    let draw = |rgb: &mut [u8]| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(rgb, (WIDTH, HEIGHT))?;
         let root = backend.into_drawing_area();
         let at = |h, v| Pos::new(h, v);
@@ -319,7 +320,10 @@ fn draw_legend(rgb: &mut [u8], dim: Dim, caption: &str) -> Result<(), String> {
         root.present()?;
         Ok(())
     };
-    draw(rgb).map_err(|e| format!("cannot draw the legend: {e}"))
+    draw(rgb).map_err(|source| RenderError::Draw {
+        what: "the legend",
+        source,
+    })
 }
 
 /// The colour of G in dimension `dim`, times `shade`.
@@ -334,7 +338,7 @@ fn shaded(scale: &ColorScale, g: f64, shade: f64) -> [u8; 3] {
 pub fn render2(
     cells: &[Cell2],
     outline: &(impl AsRef<[DVec2]> + ?Sized),
-) -> Result<(Vec<u8>, usize), String> {
+) -> Result<(Vec<u8>, usize), RenderError> {
     let dim = Dim::Two;
     let scale = ColorScale::for_dim(dim);
     let v = outline.as_ref();
@@ -441,13 +445,13 @@ fn feature_edges(m: &CellMesh, front: &[bool]) -> Vec<(u32, u32)> {
 
 /// The picture of the 3D cut of `cells` (see the module documentation), as `WIDTH x HEIGHT`
 /// RGB bytes, and the number of cells drawn. `meshes[i]` is the boundary of `cells[i]`.
-pub fn render3(cells: &[Cell], meshes: &[CellMesh]) -> Result<(Vec<u8>, usize), String> {
+pub fn render3(cells: &[Cell], meshes: &[CellMesh]) -> Result<(Vec<u8>, usize), RenderError> {
     if cells.len() != meshes.len() {
-        return Err(format!(
+        return Err(RenderError::Input(format!(
             "{} cells but {} cell meshes",
             cells.len(),
             meshes.len()
-        ));
+        )));
     }
     let dim = Dim::Three;
     let scale = ColorScale::for_dim(dim);
@@ -523,15 +527,15 @@ pub fn render3(cells: &[Cell], meshes: &[CellMesh]) -> Result<(Vec<u8>, usize), 
 
 /// Writes `title` in the upper left corner of a rendered picture (`WIDTH x HEIGHT` RGB bytes
 /// from [`render2`] or [`render3`]), on a white band so that it stays readable over cells.
-pub fn draw_title(rgb: &mut [u8], title: &str) -> Result<(), String> {
+pub fn draw_title(rgb: &mut [u8], title: &str) -> Result<(), RenderError> {
     if rgb.len() != (WIDTH * HEIGHT * 3) as usize {
-        return Err(format!(
+        return Err(RenderError::Input(format!(
             "a picture of {} bytes is not {WIDTH} x {HEIGHT} RGB",
             rgb.len()
-        ));
+        )));
     }
     plot::register_font()?;
-    let draw = |rgb: &mut [u8]| -> Result<(), Box<dyn std::error::Error>> {
+    let draw = |rgb: &mut [u8]| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(rgb, (WIDTH, HEIGHT))?;
         let root = backend.into_drawing_area();
         let style = TextStyle::from((plot::FONT, 24)).pos(Pos::new(HPos::Left, VPos::Top));
@@ -544,11 +548,14 @@ pub fn draw_title(rgb: &mut [u8], title: &str) -> Result<(), String> {
         root.present()?;
         Ok(())
     };
-    draw(rgb).map_err(|e| format!("cannot draw the title: {e}"))
+    draw(rgb).map_err(|source| RenderError::Draw {
+        what: "the title",
+        source,
+    })
 }
 
 /// Encodes a rendered picture.
-fn write(out: impl Write, picture: Result<(Vec<u8>, usize), String>) -> io::Result<usize> {
+fn write(out: impl Write, picture: Result<(Vec<u8>, usize), RenderError>) -> io::Result<usize> {
     let (rgb, n) = picture.map_err(io::Error::other)?;
     plot::write_png(out, &rgb, WIDTH, HEIGHT)?;
     Ok(n)

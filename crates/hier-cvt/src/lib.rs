@@ -138,11 +138,8 @@ pub fn delaunay_edges(sites: &[f64], m: usize) -> Result<Vec<[u32; 2]>, CvtError
         if pts.len() < 4 {
             return Ok(all_pairs(pts.len()));
         }
-        let t = Triangulation::build(pts, &BuildOptions::default()).map_err(|e| {
-            CvtError::BadSites {
-                message: format!("Delaunay triangulation: {e:?}"),
-            }
-        })?;
+        let t = Triangulation::build(pts, &BuildOptions::default())
+            .map_err(|e| CvtError::Triangulation(std::sync::Arc::new(e)))?;
         Ok(t.edges())
     } else {
         use spade::{DelaunayTriangulation, Point2, Triangulation as _};
@@ -151,9 +148,7 @@ pub fn delaunay_edges(sites: &[f64], m: usize) -> Result<Vec<[u32; 2]>, CvtError
         for c in sites.chunks_exact(2) {
             let h = dt
                 .insert(Point2::new(c[0], c[1]))
-                .map_err(|e| CvtError::BadSites {
-                    message: format!("Delaunay triangulation: {e:?}"),
-                })?;
+                .map_err(|e| CvtError::Triangulation(std::sync::Arc::new(e)))?;
             handle.push(h.index() as u32);
         }
         // spade merges duplicates: map its vertices back to the first site with that index

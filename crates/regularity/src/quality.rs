@@ -210,16 +210,44 @@ pub struct QualityStats {
     pub q: [Stats; 4],
 }
 
+/// A simplex of a mesh given to [`tet_mesh_quality`] or [`tri_mesh_quality`] references a
+/// vertex that does not exist.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct IndexError {
+    /// `"tetrahedron"` or `"triangle"`.
+    pub element: &'static str,
+    /// The simplex's index.
+    pub index: usize,
+    /// The vertex index it references.
+    pub vertex: u32,
+    /// The number of vertices.
+    pub vertices: usize,
+}
+
+impl std::fmt::Display for IndexError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} {} references vertex {} of {}",
+            self.element, self.index, self.vertex, self.vertices
+        )
+    }
+}
+
+impl std::error::Error for IndexError {}
+
 /// VQ1–VQ4 statistics of the tetrahedra `tets` (indices into `points`, checked: an index out
 /// of range is an error naming the tetrahedron).
-pub fn tet_mesh_quality(points: &[DVec3], tets: &[[u32; 4]]) -> Result<QualityStats, String> {
+pub fn tet_mesh_quality(points: &[DVec3], tets: &[[u32; 4]]) -> Result<QualityStats, IndexError> {
     let mut q = Vec::with_capacity(tets.len());
     for (k, t) in tets.iter().enumerate() {
         if let Some(&v) = t.iter().find(|&&v| v as usize >= points.len()) {
-            return Err(format!(
-                "tetrahedron {k} references vertex {v} of {}",
-                points.len()
-            ));
+            return Err(IndexError {
+                element: "tetrahedron",
+                index: k,
+                vertex: v,
+                vertices: points.len(),
+            });
         }
         let [a, b, c, d] = t.map(|i| points[i as usize]);
         q.push(tet_quality(a, b, c, d));
@@ -235,14 +263,16 @@ pub fn tet_mesh_quality(points: &[DVec3], tets: &[[u32; 4]]) -> Result<QualitySt
 }
 
 /// SQ1–SQ4 statistics of the triangles `tris` (indices into `points`, checked).
-pub fn tri_mesh_quality(points: &[DVec3], tris: &[[u32; 3]]) -> Result<QualityStats, String> {
+pub fn tri_mesh_quality(points: &[DVec3], tris: &[[u32; 3]]) -> Result<QualityStats, IndexError> {
     let mut q = Vec::with_capacity(tris.len());
     for (k, t) in tris.iter().enumerate() {
         if let Some(&v) = t.iter().find(|&&v| v as usize >= points.len()) {
-            return Err(format!(
-                "triangle {k} references vertex {v} of {}",
-                points.len()
-            ));
+            return Err(IndexError {
+                element: "triangle",
+                index: k,
+                vertex: v,
+                vertices: points.len(),
+            });
         }
         let [a, b, c] = t.map(|i| points[i as usize]);
         q.push(tri_quality(a, b, c));
@@ -347,9 +377,12 @@ mod tests {
         assert_eq!(st.q[3].count, 2);
         assert!((st.q[3].max - 1.0).abs() < 1e-14);
         assert!(st.q[3].min < 1.0 && st.q[3].mean < 1.0);
-        assert!(tet_mesh_quality(&pts, &[[0, 1, 2, 9]])
-            .unwrap_err()
-            .contains("tetrahedron 0"));
+        assert_eq!(
+            tet_mesh_quality(&pts, &[[0, 1, 2, 9]])
+                .unwrap_err()
+                .to_string(),
+            "tetrahedron 0 references vertex 9 of 5"
+        );
         let st = tri_mesh_quality(&pts, &[[0, 0, 1], [0, 1, 2]]).unwrap();
         assert_eq!((st.q[0].count, st.q[0].undefined), (1, 1));
         assert!((st.q[0].mean - 60.0).abs() < 1e-12);

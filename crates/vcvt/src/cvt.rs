@@ -35,6 +35,7 @@ use regularity::criteria::{optimal_energy, relative_error, Criteria};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use tessellation::Tessellator;
 use voronoi_clip::{MeshDomain, PolygonDomain};
 
 /// What one iteration reports (`cvt_opt::Progress`; renamed beside the spinner `Progress`).
@@ -350,7 +351,9 @@ pub fn initial_sites(
         CvtError::BadParameter { .. } | CvtError::BadSites { .. } => {
             Failure::Input(format!("--init {}: {e}", value_name(init)))
         }
-        CvtError::Clip(_) => Failure::Other(format!("--init {}: {e}", value_name(init))),
+        CvtError::Clip(_) | CvtError::Triangulation(_) => {
+            Failure::Other(format!("--init {}: {e}", value_name(init)))
+        }
     })?;
     let m = domain.dim().m() as usize;
     if r.sites.is_empty() || r.sites.len() != r.n_obtained * m {
@@ -487,21 +490,19 @@ pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
         if let Some(shape) = crate::implicit::load(&args.shape, &progress, log)? {
             let opts = shape.options(&args.shape, args.sites, threads);
             progress.phase(format!("measuring the volume of {}", shape.name));
-            let domain = Tessellated::new(
-                implicit_clip::ImplicitDomain::new(
-                    shape.shape.clone(),
-                    opts.clone(),
-                    shape.exact_volume(),
-                )
-                .map_err(|e| Failure::Input(format!("{}: {e}", shape.name)))?,
-            );
+            let domain = implicit_clip::ImplicitDomain::new(
+                shape.shape.clone(),
+                opts.clone(),
+                shape.exact_volume(),
+            )
+            .map_err(|e| Failure::Input(format!("{}: {e}", shape.name)))?;
             return run(
                 args,
-                &domain,
+                domain,
                 &args.png,
                 &progress,
                 log,
-                |sites, outputs| {
+                |_, sites, outputs| {
                     let sites: Vec<DVec3> = sites
                         .chunks_exact(3)
                         .map(|c| DVec3::new(c[0], c[1], c[2]))
@@ -529,21 +530,20 @@ pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
             (None, Some(path)) => {
                 crate::implicit::refuse_implicit_options(&args.shape, "--polygon")?;
                 let polygon = load_polygon_logged(path, &progress, log)?;
-                let domain = Tessellated::new(PolygonDomain::new(polygon));
                 run(
                     args,
-                    &domain,
+                    PolygonDomain::new(polygon),
                     &args.png,
                     &progress,
                     log,
-                    |sites, outputs| {
+                    |domain, sites, outputs| {
                         let sites: Vec<DVec2> = sites
                             .chunks_exact(2)
                             .map(|c| DVec2::new(c[0], c[1]))
                             .collect();
                         clip2_write(
                             path,
-                            domain.lock().polygon(),
+                            domain.polygon(),
                             &sites,
                             SitesFrom::Computed,
                             outputs,
@@ -595,30 +595,36 @@ fn cvt_mesh(
     progress: &Progress,
     log: &Log,
 ) -> Result<CvtSummary, Failure> {
-    let domain = Tessellated::new(MeshDomain::new(mesh, threads));
-    run(args, &domain, png, progress, log, |sites, outputs| {
-        let sites: Vec<DVec3> = sites
-            .chunks_exact(3)
-            .map(|c| DVec3::new(c[0], c[1], c[2]))
-            .collect();
-        let tessellator = domain.lock();
-        let shape = MeshShape {
-            path,
-            mesh: tessellator.mesh(),
-            volume: report.volume,
-        };
-        clip3_write(
-            &shape,
-            &sites,
-            SitesFrom::Computed,
-            outputs,
-            1.0,
-            threads,
-            progress,
-            log,
-        )
-        .map(|_| ())
-    })
+    let domain = MeshDomain::new(mesh, threads);
+    run(
+        args,
+        domain,
+        png,
+        progress,
+        log,
+        |domain, sites, outputs| {
+            let sites: Vec<DVec3> = sites
+                .chunks_exact(3)
+                .map(|c| DVec3::new(c[0], c[1], c[2]))
+                .collect();
+            let shape = MeshShape {
+                path,
+                mesh: domain.mesh(),
+                volume: report.volume,
+            };
+            clip3_write(
+                &shape,
+                &sites,
+                SitesFrom::Computed,
+                outputs,
+                1.0,
+                threads,
+                progress,
+                log,
+            )
+            .map(|_| ())
+        },
+    )
 }
 
 /// Writes flat sites of `m` coordinates each as a points file.
@@ -631,16 +637,23 @@ fn write_sites(path: &Path, file: std::fs::File, sites: &[f64], m: usize) -> Res
     written.map_err(|e| write_failure(path, &e))
 }
 
-/// The CVT in a loaded `domain`; `final_clip` clips the final sites once more and writes the
-/// tessellation outputs.
-fn run(
+/// The CVT in the tessellator picked by [`cvt`] (once, from the shape options: everything
+/// from here on is generic in it, with no second look at the shape); `final_clip` clips the
+/// final sites once more and writes the tessellation outputs.
+///
+/// The tessellator is owned by one [`Tessellated`] for the whole run (every level of a
+/// hierarchy, every Monte Carlo round): its state, the last tessellation today, is where a
+/// warm start from the previous sites will live.
+fn run<T: Tessellator + Send>(
     args: &CvtArgs,
-    domain: &dyn Domain,
+    tessellator: T,
     png: &Option<PathBuf>,
     progress: &Progress,
     log: &Log,
-    final_clip: impl FnOnce(&[f64], ClipOutputs) -> Result<(), Failure>,
+    final_clip: impl FnOnce(&T, &[f64], ClipOutputs) -> Result<(), Failure>,
 ) -> Result<CvtSummary, Failure> {
+    let tessellated = Tessellated::new(tessellator);
+    let domain: &dyn Domain = &tessellated;
     let info = |msg: String| progress.suspend(|| log.info(&msg));
     let dim = domain.dim();
     let m = dim.m() as usize;
@@ -761,7 +774,7 @@ fn run(
         info(format!("wrote {n} sites to {}", path.display()));
     }
     if outputs.any() {
-        final_clip(&outcome.sites, outputs)?;
+        final_clip(&tessellated.lock(), &outcome.sites, outputs)?;
     }
     Ok(summary)
 }

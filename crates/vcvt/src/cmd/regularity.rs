@@ -153,7 +153,7 @@ pub(crate) fn regularity_command(args: &RegularityArgs, log: &Log) -> Result<(),
             all: all.as_ref(),
             interior: interior.as_ref(),
         })
-        .map_err(Failure::Other)?;
+        .map_err(|e| Failure::Other(e.to_string()))?;
         File::create(path)
             .and_then(|f| plot::write_png(f, &rgb, plot::WIDTH, plot::HEIGHT))
             .map_err(|e| write_failure(path, &e))?;
