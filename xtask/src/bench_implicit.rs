@@ -1,7 +1,7 @@
 //! `cargo xtask bench implicit`: clipped Voronoi tessellations of implicit shapes
 //! (`implicit_clip`, thesis 5.2) at the site counts of thesis Table 5.4 — CVT1 (0 it.) one clip,
 //! CVT1 (10 it.) and CVT2 (10 it.) ten Lloyd iterations (`cvt_opt::lloyd` over
-//! `cvt_opt::ImplicitDomain`) — beside the thesis's C++/CGAL seconds (target: 50x faster), the
+//! `implicit_clip::ImplicitDomain`) — beside the thesis's C++/CGAL seconds (target: 50x faster), the
 //! gargoyle CVT with 100k sites and its picture, and the sharp-feature pictures of Figure 5.3.
 //!
 //! The thesis's rows are Poisson reconstructions of scans (DANCER LOW 2365 sites, DANCER
