@@ -226,7 +226,8 @@ fn sign_survives_a_hole_and_flipped_triangles() {
 
 #[test]
 fn shared_meshes() {
-    use voronoi_clip::mesh::{load, Inside};
+    use geometry::mesh::Inside;
+    use mesh_io::load;
     for name in ["bunny-3k.obj", "spot.obj", "3holes.obj"] {
         let Some(path) = shared(&format!("models/{name}")) else {
             continue;
