@@ -34,9 +34,9 @@ pub use clip::{
     boundary_surface, clip_implicit, Cell, ClipError, ClipOptions, ClipStats, Cvt2Rays,
     ImplicitClip, Method, RootFinder, Support, VertexKey,
 };
+pub use domain::{DomainError, ImplicitDomain, REFERENCE_SITES};
 pub use geometry::hull::{self, convex_hull, Hull, HullError};
 pub use geometry::implicit::{Implicit, Indicator};
-pub use domain::{DomainError, ImplicitDomain, REFERENCE_SITES};
 pub use shapes::{
     AnalyticShape, BoxShape, Capsule, Difference, GyroidInSphere, Intersection, Sphere, Torus,
     Union,
