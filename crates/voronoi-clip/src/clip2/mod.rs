@@ -28,8 +28,8 @@
 //!    cell that `∂P` does not meet is either entirely inside `P` (its loop is its unclipped
 //!    Voronoi polygon) or outside: the inside status of every Voronoi vertex is propagated
 //!    from infinity (outside) across the Voronoi edges by the parity of their crossings.
-//! 5. Moments by Green's theorem: `regularity::Moments2::add_tri` over the oriented loop
-//!    segments with the site as apex (near the cell, see `regularity`'s "Accuracy").
+//! 5. Moments by Green's theorem: `geometry::Moments2::add_tri` over the oriented loop
+//!    segments with the site as apex (near the cell, see `geometry::moments`' "Accuracy").
 //!
 //! Unbounded cells need no bounding box or ghost sites: a Voronoi ray is never followed to
 //! infinity, because the walk along a cell boundary inside `P` always meets a crossing before
@@ -67,8 +67,8 @@ use geom_predicates::polygon_clip as exact;
 mod tess;
 
 use geom_predicates::{check_point2, orient2d, InputError, Sign};
+use geometry::CompensatedSum;
 use glam::DVec2;
-use regularity::CompensatedSum;
 use std::fmt;
 use std::path::{Path, PathBuf};
 

@@ -5,7 +5,7 @@
 //! The boundary of `Omega_i ∩ V` consists of the pieces of the surface `S` inside the convex
 //! cell `Omega_i`, and of the pieces of the cell's faces (on bisector planes) inside `V`. Its
 //! moments are sums of signed tetrahedra with apex at the site (divergence theorem,
-//! [`regularity::Moments3`]), so neither part has to be triangulated:
+//! [`geometry::Moments3`]), so neither part has to be triangulated:
 //! 1. **Surface pass** (parallel over mesh triangles): each triangle starts at the cell of the
 //!    site nearest to its first corner (greedy walk on the Delaunay graph) and floods over the
 //!    cells it meets, crossing to neighbour `j` only where its clipped polygon has an edge on the
@@ -38,12 +38,12 @@ pub use geom_predicates::surface_clip as pred;
 
 use delaunay3::{Adjacency, BuildError, BuildOptions, Triangulation};
 use geom_predicates::Sign;
+use geometry::Moments3;
 use glam::{DMat3, DVec3};
 pub use output::{CellMesh, Support, ON_SURFACE};
 use output::{MeshBuilder, VKey};
 use pred::{Ap, Exact, Kind, Plane};
 use rayon::prelude::*;
-use regularity::Moments3;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Options of [`clip_mesh`].
