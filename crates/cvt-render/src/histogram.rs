@@ -14,6 +14,7 @@
 use crate::colormap::ColorScale;
 use crate::RenderError;
 use plotters::backend::RGBPixel;
+use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -87,33 +88,10 @@ fn draw(
     let root = backend.into_drawing_area();
     root.fill(&WHITE)?;
     let h = plot.hist;
-    let m = plot.dim.m();
     let gm = plot.dim.g_optimal();
     let sub = subscript(plot.dim);
 
-    // Title: counts, then the criteria of all cells and of the interior ones.
-    let centre = Pos::new(HPos::Center, VPos::Top);
-    let title = TextStyle::from((FONT, 22)).pos(centre);
-    let small = TextStyle::from((FONT, 15)).pos(centre);
-    let nonempty = plot.cells - plot.empty_cells;
-    root.draw_text(
-        &format!(
-            "G of {nonempty} cells ({m}D; {} empty, {} on the boundary)",
-            plot.empty_cells, plot.boundary_cells
-        ),
-        &title,
-        (WIDTH as i32 / 2, 8),
-    )?;
-    let line2 = match plot.all {
-        Some(c) => format!("all: {}", criteria_line(c)),
-        None => "no non-empty cell".to_string(),
-    };
-    root.draw_text(&line2, &small, (WIDTH as i32 / 2, 38))?;
-    let line3 = match plot.interior {
-        Some(c) => format!("interior ({}): {}", c.cells, criteria_line(c)),
-        None => "no interior cell".to_string(),
-    };
-    root.draw_text(&line3, &small, (WIDTH as i32 / 2, 60))?;
+    draw_titles(&root, plot)?;
 
     let top = h
         .counts
@@ -224,8 +202,58 @@ fn draw(
         ))?;
     }
 
-    // Values outside the fixed range, in the bottom corners (beside the axis title "G").
     let (px, py) = chart.plotting_area().get_pixel_range();
+    draw_outside_counts(&root, h, px, py)?;
+    root.present()?;
+    Ok(())
+}
+
+/// Result of a drawing step.
+type Drawn = Result<(), Box<dyn std::error::Error + Send + Sync>>;
+
+/// The title lines: counts, then the criteria of all cells and of the interior ones.
+fn draw_titles<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, plot: &HistogramPlot<'_>) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
+    let centre = Pos::new(HPos::Center, VPos::Top);
+    let title = TextStyle::from((FONT, 22)).pos(centre);
+    let small = TextStyle::from((FONT, 15)).pos(centre);
+    let m = plot.dim.m();
+    let nonempty = plot.cells - plot.empty_cells;
+    root.draw_text(
+        &format!(
+            "G of {nonempty} cells ({m}D; {} empty, {} on the boundary)",
+            plot.empty_cells, plot.boundary_cells
+        ),
+        &title,
+        (WIDTH as i32 / 2, 8),
+    )?;
+    let line2 = match plot.all {
+        Some(c) => format!("all: {}", criteria_line(c)),
+        None => "no non-empty cell".to_string(),
+    };
+    root.draw_text(&line2, &small, (WIDTH as i32 / 2, 38))?;
+    let line3 = match plot.interior {
+        Some(c) => format!("interior ({}): {}", c.cells, criteria_line(c)),
+        None => "no interior cell".to_string(),
+    };
+    root.draw_text(&line3, &small, (WIDTH as i32 / 2, 60))?;
+
+    Ok(())
+}
+
+/// The counts of values outside the fixed range, in the bottom corners (beside the axis
+/// title "G"); `px`, `py` the plotting area's pixel ranges.
+fn draw_outside_counts<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    h: &Histogram,
+    px: std::ops::Range<i32>,
+    py: std::ops::Range<i32>,
+) -> Drawn
+where
+    DB::ErrorType: 'static,
+{
     let corner = |hpos| TextStyle::from((FONT, 16)).pos(Pos::new(hpos, VPos::Top));
     if h.below > 0 {
         root.draw_text(
@@ -241,7 +269,6 @@ fn draw(
             (px.end, py.end + 26),
         )?;
     }
-    root.present()?;
     Ok(())
 }
 
