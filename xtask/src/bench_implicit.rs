@@ -16,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
 
-use cvt_opt::{lloyd, Domain, GradStop, Stop, Tessellated};
+use cvt_opt::{lloyd, Domain, Stop, Tessellated};
 use glam::DVec3;
 use implicit_clip::ImplicitDomain;
 use implicit_clip::{clip_implicit, AnalyticShape, ClipOptions, Implicit, Method};
@@ -102,16 +102,7 @@ fn ten(
     };
     let d = Tessellated::new(ImplicitDomain::new(shape.clone(), opts, Some(volume))?);
     let t0 = Instant::now();
-    let out = lloyd(
-        &d,
-        &flat(x),
-        Stop {
-            max_iters: 10,
-            grad: GradStop::Off,
-            rel_error: None,
-        },
-        |_| true,
-    )?;
+    let out = lloyd(&d, &flat(x), Stop::iterations(10), |_| true)?;
     let secs = t0.elapsed().as_secs_f64();
     let gs: Vec<f64> = out.eval.cells.iter().map(|c| c.g).collect();
     Ok((

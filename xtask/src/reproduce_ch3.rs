@@ -97,17 +97,7 @@ fn table_3_2(
         let x = initial_sites(d.as_ref(), e.sites, Init::Random, e.seed)?.sites;
         let (sites, how) = match e.method.as_str() {
             "lloyd" => (
-                lloyd(
-                    d.as_ref(),
-                    &x,
-                    Stop {
-                        max_iters: e.iterations,
-                        grad: GradStop::Off,
-                        rel_error: None,
-                    },
-                    |_| true,
-                )?
-                .sites,
+                lloyd(d.as_ref(), &x, Stop::iterations(e.iterations), |_| true)?.sites,
                 format!("random, {} Lloyd iterations", e.iterations),
             ),
             "lbfgs" => (

@@ -3,9 +3,9 @@
 //! same random sites, to the same stop rule `||g|| / ||X|| < 1e-10`:
 //! `lbfgs_compare square|star|MESH.obj N [seed]`. Prints iterations, energy evaluations (clips),
 //! seconds, final energy and Gmean of each (decision 0006).
-use cvt_opt::{evaluate, lbfgs, Domain, Stop, Tessellated};
-use voronoi_clip::clip2::Polygon;
-use voronoi_clip::{MeshDomain, PolygonDomain};
+use cvt_opt::{evaluate, lbfgs, Domain, Stop};
+
+mod shape;
 
 fn g_mean(d: &dyn Domain, x: &[f64]) -> f64 {
     evaluate(d, x).unwrap().g_mean(d.dim())
@@ -15,20 +15,7 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     let n: usize = a.get(2).map_or(1000, |s| s.parse().unwrap());
     let seed: u64 = a.get(3).map_or(0, |s| s.parse().unwrap());
-    let d: Box<dyn Domain> = match a[1].as_str() {
-        "square" => Box::new(Tessellated::new(PolygonDomain::new(
-            Polygon::try_square(1.0).unwrap(),
-        ))),
-        "star" => Box::new(Tessellated::new(PolygonDomain::new(
-            Polygon::try_star(5, 1.0, 0.382).unwrap(),
-        ))),
-        path => Box::new(Tessellated::new(MeshDomain::new(
-            voronoi_clip::mesh::load_validated(std::path::Path::new(path))
-                .unwrap()
-                .0,
-            0,
-        ))),
-    };
+    let d = shape::domain(&a[1]);
     let x0 = d.sample(n, seed);
 
     let t0 = std::time::Instant::now();

@@ -12,7 +12,7 @@
 //! so a trial step that moves a site out is kept only when it lowers the energy by the Armijo
 //! amount, like any other step.
 
-use crate::{norm, CvtError, Domain, Outcome, Stop, StopReason, Tracker};
+use crate::{check_sites, norm, CvtError, Domain, Outcome, Stop, StopReason, Stopped, Tracker};
 
 /// Pairs `(s, y)` kept.
 pub const MEMORY: usize = 7;
@@ -36,15 +36,7 @@ pub fn lbfgs(
     stop: Stop,
     mut callback: impl FnMut(&crate::Progress) -> bool,
 ) -> Result<Outcome, CvtError> {
-    let m = domain.dim().m() as usize;
-    if sites.is_empty() || sites.len() % m != 0 {
-        return Err(CvtError::BadSites {
-            message: format!(
-                "{} coordinates is not a positive multiple of the dimension {m}",
-                sites.len()
-            ),
-        });
-    }
+    let m = check_sites(domain, sites)?;
     let n = sites.len() / m;
     let mut t = Tracker::new(domain, n, stop);
     let gamma0 = 1.0 / (2.0 * domain.volume() / n as f64);
@@ -54,14 +46,8 @@ pub fn lbfgs(
         std::collections::VecDeque::with_capacity(MEMORY);
     let mut iter = 0;
     loop {
-        let (p, reason) = t.report(iter, &x, &e, &mut callback);
-        if let Some(reason) = reason {
-            return Ok(Outcome {
-                sites: x,
-                eval: e,
-                progress: p,
-                reason,
-            });
+        if let Some(stopped) = t.report(iter, &x, &e, &mut callback) {
+            return Ok(stopped.outcome(x, e));
         }
         // two-loop recursion: d = -H g
         let g = &e.grad;
@@ -116,13 +102,11 @@ pub fn lbfgs(
             };
         }
         let Some((xn, en)) = accepted else {
-            let p = t.progress(iter, &x, &e);
-            return Ok(Outcome {
-                sites: x,
-                eval: e,
-                progress: p,
+            let stopped = Stopped {
+                progress: t.progress(iter, &x, &e),
                 reason: StopReason::NoDecrease,
-            });
+            };
+            return Ok(stopped.outcome(x, e));
         };
         let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
         let y: Vec<f64> = en.grad.iter().zip(&e.grad).map(|(a, b)| a - b).collect();

@@ -266,6 +266,16 @@ impl Stop {
         grad: GradStop::Thesis(THESIS_TOL),
         rel_error: None,
     };
+
+    /// Exactly `max_iters` iterations: no gradient or energy rule (a fixed number of Lloyd
+    /// steps, as the thesis's tables time them).
+    pub const fn iterations(max_iters: usize) -> Stop {
+        Stop {
+            max_iters,
+            grad: GradStop::Off,
+            rel_error: None,
+        }
+    }
 }
 
 impl Default for Stop {
@@ -329,6 +339,24 @@ pub struct Outcome {
     pub reason: StopReason,
 }
 
+/// Why and where an iteration loop stopped: the last progress report and the rule it met.
+pub(crate) struct Stopped {
+    pub(crate) progress: Progress,
+    pub(crate) reason: StopReason,
+}
+
+impl Stopped {
+    /// The outcome at the final sites `x` and their evaluation `e`.
+    pub(crate) fn outcome(self, x: Vec<f64>, e: Eval) -> Outcome {
+        Outcome {
+            sites: x,
+            eval: e,
+            progress: self.progress,
+            reason: self.reason,
+        }
+    }
+}
+
 /// Shared bookkeeping of the iteration loops.
 pub(crate) struct Tracker<'a> {
     pub(crate) domain: &'a dyn Domain,
@@ -369,22 +397,22 @@ impl<'a> Tracker<'a> {
         }
     }
 
-    /// The progress after `iter` iterations, shown to `callback`, and the stop rule it meets
-    /// (the callback's `false` included), if any.
+    /// The progress after `iter` iterations, shown to `callback`; `Some` with the stop rule it
+    /// meets (the callback's `false` included), if any.
     pub(crate) fn report(
         &self,
         iter: usize,
         x: &[f64],
         e: &Eval,
         callback: &mut impl FnMut(&Progress) -> bool,
-    ) -> (Progress, Option<StopReason>) {
-        let p = self.progress(iter, x, e);
-        let reason = if !callback(&p) {
+    ) -> Option<Stopped> {
+        let progress = self.progress(iter, x, e);
+        let reason = if !callback(&progress) {
             Some(StopReason::Callback)
         } else {
-            self.done(&p)
+            self.done(&progress)
         };
-        (p, reason)
+        reason.map(|reason| Stopped { progress, reason })
     }
 
     /// The stop rule met by `p`, if any.
@@ -419,14 +447,8 @@ pub fn lloyd(
     let mut e = t.eval(&x)?;
     let mut iter = 0;
     loop {
-        let (p, reason) = t.report(iter, &x, &e, &mut callback);
-        if let Some(reason) = reason {
-            return Ok(Outcome {
-                sites: x,
-                eval: e,
-                progress: p,
-                reason,
-            });
+        if let Some(stopped) = t.report(iter, &x, &e, &mut callback) {
+            return Ok(stopped.outcome(x, e));
         }
         for (i, c) in e.cells.iter().enumerate() {
             if c.mass > 0.0 {

@@ -64,19 +64,10 @@ fn lloyd_never_raises_the_energy() {
     for d in [&square() as &dyn Domain, &star(), &cube(), &l_shape()] {
         let x = d.sample(300, 5);
         let mut energies = Vec::new();
-        let out = lloyd(
-            d,
-            &x,
-            Stop {
-                max_iters: 25,
-                grad: GradStop::Off,
-                rel_error: None,
-            },
-            |p| {
-                energies.push(p.energy);
-                true
-            },
-        )
+        let out = lloyd(d, &x, Stop::iterations(25), |p| {
+            energies.push(p.energy);
+            true
+        })
         .unwrap();
         assert_eq!(out.reason, StopReason::MaxIters);
         assert_eq!(energies.len(), 26);
@@ -106,17 +97,7 @@ fn lbfgs_converges_on_the_square() {
         assert!(off < 1e-6, "site {i}: {off:e}");
     }
     // and better than 25 Lloyd steps from the same start
-    let l = lloyd(
-        &d,
-        &x,
-        Stop {
-            max_iters: 25,
-            grad: GradStop::Off,
-            rel_error: None,
-        },
-        |_| true,
-    )
-    .unwrap();
+    let l = lloyd(&d, &x, Stop::iterations(25), |_| true).unwrap();
     assert!(out.eval.energy < l.eval.energy);
     // close to the optimal energy of eq. 3.5: a few per cent above it
     assert!(
@@ -210,17 +191,7 @@ fn density_moments_and_gradient() {
         "∫ rho over the unit cube = 1.55: {mass}"
     );
     // Lloyd with a density: cells get smaller where rho is larger (x near 1)
-    let out = lloyd(
-        &cu_l,
-        &cu_l.sample(200, 2),
-        Stop {
-            max_iters: 30,
-            grad: GradStop::Off,
-            rel_error: None,
-        },
-        |_| true,
-    )
-    .unwrap();
+    let out = lloyd(&cu_l, &cu_l.sample(200, 2), Stop::iterations(30), |_| true).unwrap();
     let (mut lo, mut hi) = (0, 0);
     for i in 0..200 {
         if out.sites[3 * i] < 0.5 {

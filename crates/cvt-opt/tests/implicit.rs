@@ -1,7 +1,7 @@
 //! The optimiser on an implicit shape (`implicit_clip::ImplicitDomain` through
 //! [`Tessellated`]).
 
-use cvt_opt::{evaluate, lbfgs, Domain, GradStop, Stop, Tessellated};
+use cvt_opt::{evaluate, lbfgs, Domain, Stop, Tessellated};
 use glam::DVec3;
 use implicit_clip::{AnalyticShape, ClipOptions, ImplicitDomain, Sphere};
 use regularity::Dim;
@@ -22,17 +22,7 @@ fn lbfgs_on_a_sphere() {
     assert!(x.chunks(3).all(|p| d.contains(p)));
     let e0 = evaluate(&d, &x).expect("eval");
     let g0 = e0.g_mean(Dim::Three);
-    let out = lbfgs(
-        &d,
-        &x,
-        Stop {
-            max_iters: 8,
-            grad: GradStop::Off,
-            rel_error: None,
-        },
-        |_| true,
-    )
-    .expect("lbfgs");
+    let out = lbfgs(&d, &x, Stop::iterations(8), |_| true).expect("lbfgs");
     let g1 = out.progress.g_mean;
     println!(
         "energy {:.6e} -> {:.6e}, Gmean {g0:.5} -> {g1:.5}",

@@ -4,6 +4,7 @@
 //! which maps it onto this convention. The clipper of such shapes is the `implicit-clip` crate.
 
 use glam::DVec3;
+use std::sync::Arc;
 
 /// An implicit shape: `value(x) < 0` inside, `> 0` outside, `= 0` on the surface.
 ///
@@ -41,26 +42,21 @@ impl<F: Fn(DVec3) -> bool + Send + Sync> Implicit for Indicator<F> {
     }
 }
 
-impl<T: Implicit + ?Sized> Implicit for Box<T> {
-    fn value(&self, p: DVec3) -> f64 {
-        (**self).value(p)
-    }
-    fn gradient(&self, p: DVec3) -> Option<DVec3> {
-        (**self).gradient(p)
-    }
-    fn bbox(&self) -> (DVec3, DVec3) {
-        (**self).bbox()
-    }
+/// Implements [`Implicit`] for a smart pointer by forwarding to the shape it points to.
+macro_rules! forward_implicit {
+    ($($ptr:ident),*) => {$(
+        impl<T: Implicit + ?Sized> Implicit for $ptr<T> {
+            fn value(&self, p: DVec3) -> f64 {
+                (**self).value(p)
+            }
+            fn gradient(&self, p: DVec3) -> Option<DVec3> {
+                (**self).gradient(p)
+            }
+            fn bbox(&self) -> (DVec3, DVec3) {
+                (**self).bbox()
+            }
+        }
+    )*};
 }
 
-impl<T: Implicit + ?Sized> Implicit for std::sync::Arc<T> {
-    fn value(&self, p: DVec3) -> f64 {
-        (**self).value(p)
-    }
-    fn gradient(&self, p: DVec3) -> Option<DVec3> {
-        (**self).gradient(p)
-    }
-    fn bbox(&self) -> (DVec3, DVec3) {
-        (**self).bbox()
-    }
-}
+forward_implicit!(Box, Arc);

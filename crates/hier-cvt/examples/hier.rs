@@ -1,9 +1,9 @@
 //! `hier square|star|MESH.obj N [random|lattice] [s] [seed]`: a hierarchical CVT; prints each
 //! level (thesis Table 4.1 columns, iterations, clips, Gmean) and the total time.
-use cvt_opt::{Domain, Tessellated};
 use hier_cvt::{hierarchical, HierOptions, Start};
-use voronoi_clip::clip2::Polygon;
-use voronoi_clip::{MeshDomain, PolygonDomain};
+
+#[path = "../../cvt-opt/examples/shape/mod.rs"]
+mod shape;
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -14,20 +14,7 @@ fn main() {
     };
     let s: u32 = a.get(4).map_or(u32::MAX, |s| s.parse().unwrap());
     let seed: u64 = a.get(5).map_or(0, |s| s.parse().unwrap());
-    let d: Box<dyn Domain> = match a[1].as_str() {
-        "square" => Box::new(Tessellated::new(PolygonDomain::new(
-            Polygon::try_square(1.0).unwrap(),
-        ))),
-        "star" => Box::new(Tessellated::new(PolygonDomain::new(
-            Polygon::try_star(5, 1.0, 0.382).unwrap(),
-        ))),
-        path => Box::new(Tessellated::new(MeshDomain::new(
-            voronoi_clip::mesh::load_validated(std::path::Path::new(path))
-                .unwrap()
-                .0,
-            0,
-        ))),
-    };
+    let d = shape::domain(&a[1]);
     let t0 = std::time::Instant::now();
     let h = hierarchical(
         d.as_ref(),

@@ -4,7 +4,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use cvt_opt::{lloyd, GradStop, Stop, Tessellated};
+use cvt_opt::{lloyd, Stop, Tessellated};
 use glam::DVec3;
 use implicit_clip::{clip_implicit, ClipOptions, Implicit, ImplicitClip, ImplicitDomain, Method};
 use regularity::surface::Surface;
@@ -262,16 +262,7 @@ pub(super) fn cvt_rows(
     ] {
         let dom = Tessellated::new(ImplicitDomain::new(f.clone(), opts(method), d.volume)?);
         let t0 = Instant::now();
-        let out = lloyd(
-            &dom,
-            &flat,
-            Stop {
-                max_iters: 10,
-                grad: GradStop::Off,
-                rel_error: None,
-            },
-            |_| true,
-        )?;
+        let out = lloyd(&dom, &flat, Stop::iterations(10), |_| true)?;
         let sites: Vec<DVec3> = out
             .sites
             .chunks_exact(3)
