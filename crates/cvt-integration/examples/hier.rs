@@ -2,7 +2,7 @@
 //! level (thesis Table 4.1 columns, iterations, clips, Gmean) and the total time.
 use hier_cvt::{hierarchical, HierOptions, Start};
 
-#[path = "../../cvt-opt/examples/shape/mod.rs"]
+#[path = "shape/mod.rs"]
 mod shape;
 
 fn main() {
