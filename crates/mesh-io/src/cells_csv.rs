@@ -1,5 +1,5 @@
 //! Reading the per-cell CSV that `vcvt clip --out` writes (`index,volume,cx,cy,cz,boundary,g`,
-//! see `vcvt`'s module `output`), for `vcvt regularity`.
+//! written by [`crate::write::write_csv`]), for `vcvt regularity`.
 //!
 //! # What is accepted
 //! - The first non-blank line is the header: comma-separated column names (blanks around a

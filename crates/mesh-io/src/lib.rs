@@ -8,8 +8,12 @@
 //!   ([`ply::read_vertex_properties`], [`ply::for_each_vertex`]: e.g. oriented point clouds).
 //! - Points files: [`xyz`] (`x y z` or `x y` a line, as `vcvt` reads sites).
 //! - The per-cell CSV of `vcvt clip --out`: [`cells_csv`] (its reader and [`CSV_HEADER`]).
+//! - Every writer: [`write`] (the per-cell CSV, VTU polyhedra and polygons, OBJ groups of
+//!   clipped cells, points files), over `tessellation`'s cell types; [`write::WriteError`]
+//!   names the file.
 //!
-//! The mesh type and its errors are `geometry`'s ([`TriMesh`], [`MeshError`]).
+//! The mesh type and its errors are `geometry`'s ([`TriMesh`], [`MeshError`]); the cell types
+//! are `tessellation`'s.
 
 pub mod cells_csv;
 mod gltf_load;
@@ -17,6 +21,7 @@ mod obj;
 mod off;
 pub mod ply;
 mod text;
+pub mod write;
 pub mod xyz;
 
 pub use cells_csv::CSV_HEADER;

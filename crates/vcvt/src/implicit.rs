@@ -15,7 +15,6 @@
 //! one cell size apart, thesis 5.2.2.3).
 
 use crate::mesh_input::load_mesh_with;
-use crate::output::CellRow;
 use crate::{ClipOutputs, ClipSummary, Failure, Log, Progress, SitesFrom};
 use clap::{Args, ValueEnum};
 use glam::DVec3;
@@ -24,6 +23,7 @@ use implicit_clip::{
     clip_implicit, AnalyticShape, ClipError, ClipOptions, Implicit, ImplicitClip, Method,
     RootFinder,
 };
+use mesh_io::write::CellRow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;

@@ -45,7 +45,7 @@
 //! `--out` writes the per-cell CSV (`index,volume,cx,cy,cz,boundary,g`, one row per site in
 //! input order, round-trip floats, `nan` for the G of an empty cell), `--vtu` the cells as VTK
 //! polyhedra (polygons in 2D) for ParaView, `--obj` the cells as OBJ groups shrunk towards
-//! their centroids by `--shrink f` (default 0.9, in `(0, 1]`); see module `output`. A spinner
+//! their centroids by `--shrink f` (default 0.9, in `(0, 1]`); see `mesh_io::write`. A spinner
 //! on stderr shows the phases when stderr is a terminal (not with `--quiet`).
 //!
 //! `regularity` reads a per-cell CSV (as `clip --out` writes it; see module `cells` for what is
@@ -121,7 +121,6 @@ mod cvt;
 mod implicit;
 mod memory;
 mod mesh_input;
-mod output;
 mod progress;
 mod report;
 

@@ -3,13 +3,13 @@
 use super::clip_outputs::{write_cells3, write_output, ClipOutputs, ClipSummary};
 use super::sites::{check_sites, SitesFrom};
 use super::{load_mesh, load_polygon_logged, one_shape, parse_shrink, with_threads};
-use crate::output::{self, CellRow};
 use crate::progress::Progress;
 use crate::report::{print_json, Failure, Log};
 use crate::{implicit, io, memory, mesh_input};
 use clap::{ArgGroup, Args};
 use cvt_render::tessellation as render;
 use glam::{DVec2, DVec3};
+use mesh_io::write::{self as output, CellRow};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use voronoi_clip::clip2::{Clip2Error, Polygon};

@@ -1,10 +1,10 @@
 //! The outputs of a clip (`vcvt clip`, `vcvt cvt`'s final tessellation): the JSON summary and
 //! the files (CSV, VTU, OBJ, PNG).
 
-use crate::output::{self, CellRow};
 use crate::progress::Progress;
 use crate::report::{write_failure, Failure, Log};
 use cvt_render::tessellation as render;
+use mesh_io::write::{self as output, CellRow};
 use serde::Serialize;
 use std::fs::File;
 use std::path::PathBuf;

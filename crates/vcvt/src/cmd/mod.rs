@@ -11,7 +11,6 @@ pub(crate) mod sites;
 use crate::mesh_input;
 use crate::progress::Progress;
 use crate::report::{Failure, Log};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use voronoi_clip::clip2::{Clip2Error, Polygon};
 use voronoi_clip::mesh::{MeshReport, TriMesh};
@@ -65,34 +64,15 @@ pub(crate) fn load_polygon(path: &Path) -> Result<Polygon, Failure> {
     })
 }
 
-/// Writes points as lines of `D` coordinates (shortest round-trip formatting).
-pub(crate) fn write_points<const D: usize>(
-    out: impl Write,
-    points: impl Iterator<Item = [f64; D]>,
-) -> std::io::Result<()> {
-    let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
-    for p in points {
-        for (k, x) in p.iter().enumerate() {
-            if k > 0 {
-                write!(w, " ")?;
-            }
-            write!(w, "{x:?}")?;
-        }
-        writeln!(w)?;
-    }
-    w.flush()
-}
+/// Writes points as lines of `D` coordinates (shortest round-trip formatting): mesh-io's.
+pub(crate) use mesh_io::write::write_points;
 
 /// Opens `--out` before the work, so that a bad path fails at once.
 pub(crate) fn create_out(out: &Option<PathBuf>) -> Result<Option<std::fs::File>, Failure> {
     match out {
-        Some(path) => Ok(Some(std::fs::File::create(path).map_err(|e| {
-            Failure::Other(format!(
-                "cannot write {}: {}",
-                path.display(),
-                mesh_io::io_reason(&e)
-            ))
-        })?)),
+        Some(path) => Ok(Some(
+            std::fs::File::create(path).map_err(|e| crate::report::write_failure(path, &e))?,
+        )),
         None => Ok(None),
     }
 }
