@@ -150,6 +150,12 @@ fn chain_loops(segs: &[(VKey, DVec3, VKey, DVec3)]) -> Vec<Loop> {
     loops
 }
 
+/// The constrained Delaunay triangulation of a region, in the plane.
+type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
+
+/// Each vertex of a [`Cdt`] (by index) as the loop point it was inserted for.
+type Back = HashMap<usize, (VKey, DVec3)>;
+
 /// The region bounded by `loops` (in the plane with normal `n`) by a constrained Delaunay
 /// triangulation; `None` where the floating-point triangulation cannot be trusted (coincident
 /// points, crossing or split constraints, or a result that is not combinatorially the region).
@@ -163,21 +169,14 @@ fn cdt_region(loops: &[Loop], n: DVec3) -> Option<Vec<Tri>> {
 /// (coordinates about the first point, on an orthonormal basis `(u, v)` with `(u, v, n)`
 /// right-handed), with each vertex's identity; `None` when two points coincide or a
 /// constraint crosses or splits another (numerically degenerate).
-fn constrained(
-    loops: &[Loop],
-    n: DVec3,
-) -> Option<(
-    ConstrainedDelaunayTriangulation<Point2<f64>>,
-    HashMap<usize, (VKey, DVec3)>,
-)> {
+fn constrained(loops: &[Loop], n: DVec3) -> Option<(Cdt, Back)> {
     let nn = n.normalize();
     let u = nn.any_orthonormal_vector();
     let v = nn.cross(u);
     let o = loops[0][0].1;
     let to2 = |p: DVec3| Point2::new((p - o).dot(u), (p - o).dot(v));
-    let mut cdt: ConstrainedDelaunayTriangulation<Point2<f64>> =
-        ConstrainedDelaunayTriangulation::new();
-    let mut back: HashMap<usize, (VKey, DVec3)> = HashMap::new();
+    let mut cdt: Cdt = ConstrainedDelaunayTriangulation::new();
+    let mut back: Back = HashMap::new();
     for lp in loops {
         let mut hs = Vec::with_capacity(lp.len());
         for &(k, p) in lp {
@@ -200,10 +199,7 @@ fn constrained(
 /// The faces inside the constraint loops: inside = odd number of constraint edges crossed from
 /// the outer face (a flood over the faces; robust where a centroid test would misjudge slivers
 /// along the loops).
-fn inside_faces(
-    cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>,
-    back: &HashMap<usize, (VKey, DVec3)>,
-) -> Vec<Tri> {
+fn inside_faces(cdt: &Cdt, back: &Back) -> Vec<Tri> {
     let mut inside: HashMap<usize, bool> = HashMap::new();
     let mut queue = std::collections::VecDeque::new();
     for e in cdt.directed_edges() {
