@@ -6,7 +6,8 @@
 //! - [`Cell`] (3D) and [`Cell2`] (2D): one clipped cell `Omega_i ∩ V` with its moments;
 //! - [`CellMesh`]: a cell's closed boundary triangulation, each triangle with a typed
 //!   [`Support`] (the surface, or the bisector with a Delaunay neighbour);
-//! - [`Adjacency`]: the cell adjacency (which cells share a face inside the domain), CSR;
+//! - [`Adjacency`]: the cell adjacency (the sites' Delaunay neighbour graph, which holds every
+//!   pair of cells sharing a face inside the domain), CSR;
 //! - [`Lattice3`], [`Lattice2`]: the lattice bases of thesis 3.3 (the initialisations place
 //!   sites on them; `voronoi-clip` computes their cells);
 //! - [`Tessellator`]: the stateful interface `update(sites) -> &Tessellation` that each clipper

@@ -65,7 +65,8 @@ pub struct Tessellation {
     /// Each cell's boundary triangulation when the tessellator keeps them (3D only), else
     /// empty.
     pub meshes: Vec<CellMesh>,
-    /// The cell adjacency when the tessellator computes it, else `None`.
+    /// The cell adjacency (the sites' Delaunay neighbour graph, see [`Adjacency`]) when the
+    /// tessellator computes it (`voronoi-clip`'s mesh and polygon domains do), else `None`.
     pub adjacency: Option<Adjacency>,
 }
 

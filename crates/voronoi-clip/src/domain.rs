@@ -8,7 +8,7 @@
 //! the peak memory is that of one clip). A warm start (reusing the previous Delaunay
 //! triangulation and clip when the sites move a little) belongs in this state.
 
-use crate::clip2::{clip_voronoi_2d, Clip2Error, Polygon};
+use crate::clip2::{clip_voronoi_2d_with_adjacency, Clip2Error, Polygon};
 use crate::mesh::{Inside, TriMesh};
 use crate::{clip, ClipError, ClipOptions};
 use glam::{DVec2, DVec3};
@@ -188,13 +188,13 @@ impl Tessellator for MeshDomain {
             moments,
             cells: Cells::Three(c.cells),
             meshes: c.meshes,
-            adjacency: None,
+            adjacency: Some(c.adjacency),
         };
         Ok(&self.state)
     }
 }
 
-/// The inside of a simple polygon (2D), clipped by [`clip_voronoi_2d`].
+/// The inside of a simple polygon (2D), clipped by [`crate::clip2::clip_voronoi_2d`].
 pub struct PolygonDomain {
     poly: Polygon,
     area: f64,
@@ -292,7 +292,7 @@ impl Tessellator for PolygonDomain {
             .chunks_exact(2)
             .map(|c| DVec2::new(c[0], c[1]))
             .collect();
-        let cells = clip_voronoi_2d(&self.poly, &pts)?;
+        let (cells, adjacency) = clip_voronoi_2d_with_adjacency(&self.poly, &pts)?;
         let moments = match &self.density {
             Some(rho) => cells
                 .iter()
@@ -305,7 +305,7 @@ impl Tessellator for PolygonDomain {
             moments,
             cells: Cells::Two(cells),
             meshes: Vec::new(),
-            adjacency: None,
+            adjacency: Some(adjacency),
         };
         Ok(&self.state)
     }

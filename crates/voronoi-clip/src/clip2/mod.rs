@@ -545,6 +545,7 @@ fn check_simple(v: &[DVec2]) -> Result<(), Clip2Error> {
     }
 }
 
+use tessellation::Adjacency;
 /// One clipped Voronoi cell `Ω_i = C_i ∩ P` (eq. 2.10) with its moments (the workspace's one
 /// 2D cell type, from `tessellation`).
 pub use tessellation::Cell2;
@@ -557,6 +558,16 @@ pub use tessellation::Cell2;
 /// Errors: an invalid polygon (as [`Polygon::new`]), a site with an inadmissible coordinate
 /// ([`Clip2Error::BadSite`] naming its index).
 pub fn clip_voronoi_2d(poly: &Polygon, sites: &[DVec2]) -> Result<Vec<Cell2>, Clip2Error> {
+    clip_voronoi_2d_with_adjacency(poly, sites).map(|(cells, _)| cells)
+}
+
+/// [`clip_voronoi_2d`] and the Delaunay neighbour graph of the sites, in input order (a
+/// repeated site after the first has no neighbours): every pair of cells sharing an edge is
+/// in it.
+pub fn clip_voronoi_2d_with_adjacency(
+    poly: &Polygon,
+    sites: &[DVec2],
+) -> Result<(Vec<Cell2>, Adjacency), Clip2Error> {
     let poly = Polygon::new(poly.vertices.clone())?;
     for (index, &s) in sites.iter().enumerate() {
         check_point2(s).map_err(|(axis, problem)| Clip2Error::BadSite {

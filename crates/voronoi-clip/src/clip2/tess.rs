@@ -8,6 +8,7 @@ use geometry::Moments2;
 use glam::{DMat2, DVec2};
 use rayon::prelude::*;
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+use tessellation::Adjacency;
 
 const NONE: u32 = u32::MAX;
 
@@ -262,9 +263,9 @@ struct Tess<'a> {
 }
 
 /// See [`super::clip_voronoi_2d`]; `poly` is validated and counter-clockwise, sites admissible.
-pub(super) fn clip(poly: &[DVec2], sites: &[DVec2]) -> Result<Vec<Cell2>, Clip2Error> {
+pub(super) fn clip(poly: &[DVec2], sites: &[DVec2]) -> Result<(Vec<Cell2>, Adjacency), Clip2Error> {
     if sites.is_empty() {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), Adjacency::from_fn(0, |_, _| ())));
     }
     // distinct sites, the first copy of each kept (-0.0 and 0.0 are one coordinate)
     let mut order: Vec<(f64, f64, u32)> = sites
@@ -306,6 +307,17 @@ pub(super) fn clip(poly: &[DVec2], sites: &[DVec2]) -> Result<Vec<Cell2>, Clip2E
     for (v, &s) in site_of.iter().enumerate() {
         vert_of[s as usize] = v as u32;
     }
+    let adjacency = Adjacency::from_fn(sites.len(), |s, out| {
+        let v = vert_of[s as usize];
+        if v != NONE {
+            let to = &t.mesh.to;
+            out.extend(
+                t.mesh
+                    .out_edges(v)
+                    .map(|d| site_of[to[d as usize] as usize]),
+            );
+        }
+    });
     let mut out = Vec::with_capacity(sites.len());
     for (s, &v) in vert_of.iter().enumerate() {
         let c = if v == NONE {
@@ -318,7 +330,7 @@ pub(super) fn clip(poly: &[DVec2], sites: &[DVec2]) -> Result<Vec<Cell2>, Clip2E
             None => empty_cell(s as u32, sites[s]),
         });
     }
-    Ok(out)
+    Ok((out, adjacency))
 }
 
 /// The empty cell of site `s` at `x` (a later duplicate, or a cell outside the polygon).

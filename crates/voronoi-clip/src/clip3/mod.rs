@@ -85,6 +85,9 @@ pub struct Clipped {
     /// With [`ClipOptions::meshes`]: each cell's boundary triangulation, in input order (empty
     /// meshes for empty cells); else empty.
     pub meshes: Vec<CellMesh>,
+    /// The Delaunay neighbour graph of the sites, in input order (the ghost sites left out; a
+    /// duplicate site has no neighbours): every pair of cells sharing a face is in it.
+    pub adjacency: tessellation::Adjacency,
     /// Counters.
     pub stats: ClipStats,
     /// Wall time of the phases.
@@ -336,6 +339,7 @@ pub fn clip_mesh(
     };
     let cells = passes.cells();
     let (cells, meshes) = to_input_order(&d.order, &cells, meshes);
+    let adjacency = d.input_adjacency();
     let t_end = t_start.elapsed().as_secs_f64();
     let times = ClipTimes {
         delaunay: t_delaunay,
@@ -354,6 +358,7 @@ pub fn clip_mesh(
     Ok(Clipped {
         cells,
         meshes,
+        adjacency,
         stats,
         times,
     })
@@ -492,6 +497,23 @@ impl Diagram {
 
     fn is_dup(&self, i: u32) -> bool {
         self.canon[i as usize] != i
+    }
+
+    /// The Delaunay graph of the sites in input order, the ghosts left out (a duplicate site
+    /// has no neighbours).
+    fn input_adjacency(&self) -> tessellation::Adjacency {
+        let mut slot = vec![0u32; self.order.len()];
+        for (k, &i) in self.order.iter().enumerate() {
+            slot[i as usize] = k as u32;
+        }
+        tessellation::Adjacency::from_fn(self.order.len(), |i, out| {
+            let real = self
+                .adj
+                .of(slot[i as usize])
+                .iter()
+                .filter(|&&w| w < self.n_real);
+            out.extend(real.map(|&w| self.order[w as usize]));
+        })
     }
 
     /// An error that names a site by its internal id, naming it by its input index instead.
