@@ -9,7 +9,7 @@ use crate::{clip_implicit, ClipError, ClipOptions, Implicit};
 use glam::DVec3;
 use std::fmt;
 use std::sync::Arc;
-use tessellation::{CellMoments, Cells, Tessellation, Tessellator};
+use tessellation::{flat3, sites3, Cells, Tessellation, Tessellator};
 
 /// Sites of the fine clip that estimates the reference volume when no exact one is given.
 pub const REFERENCE_SITES: usize = 20_000;
@@ -131,29 +131,18 @@ impl Tessellator for ImplicitDomain {
     /// Rejection sampling in the bounding box (at most `1000 n` candidates: fewer points for a
     /// shape filling less than 0.1 % of its box).
     fn sample(&self, n: usize, seed: u64) -> Vec<f64> {
-        crate::sample_inside(self.shape.as_ref(), n, seed, n.saturating_mul(1000))
-            .iter()
-            .flat_map(|p| p.to_array())
-            .collect()
+        flat3(&crate::sample_inside(
+            self.shape.as_ref(),
+            n,
+            seed,
+            n.saturating_mul(1000),
+        ))
     }
     fn update(&mut self, sites: &[f64]) -> Result<&Tessellation, ClipError> {
         self.state = Tessellation::default();
-        let pts: Vec<DVec3> = sites
-            .chunks_exact(3)
-            .map(|c| DVec3::new(c[0], c[1], c[2]))
-            .collect();
+        let pts = sites3(sites);
         let c = clip_implicit(self.shape.as_ref(), &pts, &self.options)?;
-        let moments = c
-            .cells
-            .iter()
-            .map(|c| CellMoments {
-                mass: c.volume,
-                centroid: c.centroid,
-                polar: c.second.x_axis.x + c.second.y_axis.y + c.second.z_axis.z,
-                g: c.g,
-                boundary: c.boundary,
-            })
-            .collect();
+        let moments = c.cells.iter().map(crate::Cell::moments).collect();
         self.state = Tessellation {
             moments,
             cells: Cells::Three(c.cells),

@@ -1,5 +1,6 @@
 //! Clipped cells with their moments.
 
+use crate::CellMoments;
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
 /// One clipped cell `Omega_i ∩ V` of a 3D tessellation (a mesh or an implicit shape).
@@ -28,6 +29,20 @@ pub struct Cell {
     pub g: f64,
 }
 
+impl Cell {
+    /// The cell's unweighted moments as the optimiser reads them (the polar moment is the
+    /// trace of [`Cell::second`]): what a 3D tessellator without a density reports.
+    pub fn moments(&self) -> CellMoments {
+        CellMoments {
+            mass: self.volume,
+            centroid: self.centroid,
+            polar: self.second.x_axis.x + self.second.y_axis.y + self.second.z_axis.z,
+            g: self.g,
+            boundary: self.boundary,
+        }
+    }
+}
+
 /// One clipped Voronoi cell `Ω_i = C_i ∩ P` of a polygon (eq. 2.10) with its moments.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Cell2 {
@@ -52,4 +67,18 @@ pub struct Cell2 {
     /// three points (zero area) dropped. With degenerate input two loops, or two stretches of
     /// one loop, may touch (the limit of the perturbed configuration).
     pub loops: Vec<Vec<DVec2>>,
+}
+
+impl Cell2 {
+    /// The cell's unweighted moments as the optimiser reads them (centroid with `z = 0`, the
+    /// polar moment the trace of [`Cell2::second`]).
+    pub fn moments(&self) -> CellMoments {
+        CellMoments {
+            mass: self.area,
+            centroid: self.centroid.extend(0.0),
+            polar: self.second.x_axis.x + self.second.y_axis.y,
+            g: self.g,
+            boundary: self.boundary,
+        }
+    }
 }

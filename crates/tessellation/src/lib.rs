@@ -25,4 +25,4 @@ pub use adjacency::Adjacency;
 pub use cell::{Cell, Cell2};
 pub use lattice::{Lattice2, Lattice3};
 pub use mesh::{CellMesh, Support};
-pub use tessellator::{CellMoments, Cells, Density, Tessellation, Tessellator};
+pub use tessellator::{flat3, sites3, CellMoments, Cells, Density, Tessellation, Tessellator};

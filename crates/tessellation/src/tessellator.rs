@@ -96,3 +96,17 @@ pub trait Tessellator {
     /// The clipped tessellation of `sites` (flat); kept until the next update.
     fn update(&mut self, sites: &[f64]) -> Result<&Tessellation, Self::Error>;
 }
+
+/// The flat sites of [`Tessellator::update`] (3 coordinates a site) as points; a trailing
+/// incomplete site is ignored.
+pub fn sites3(sites: &[f64]) -> Vec<DVec3> {
+    sites
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect()
+}
+
+/// Points as the flat coordinates of [`Tessellator::sample`] (3 a point).
+pub fn flat3(points: &[DVec3]) -> Vec<f64> {
+    points.iter().flat_map(|p| p.to_array()).collect()
+}

@@ -12,7 +12,7 @@ use crate::clip2::{clip_voronoi_2d_with_adjacency, Clip2Error, Polygon};
 use crate::mesh::{Inside, TriMesh};
 use crate::{clip, ClipError, ClipOptions};
 use glam::{DVec2, DVec3};
-use tessellation::{CellMoments, Cells, Density, Tessellation, Tessellator};
+use tessellation::{flat3, sites3, CellMoments, Cells, Density, Tessellation, Tessellator};
 
 /// Keast's 5-point rule on the tetrahedron, exact for degree 3: barycentric points and
 /// weights (summing to 1).
@@ -114,17 +114,6 @@ impl MeshDomain {
     }
 }
 
-/// The unweighted moments of a 3D cell.
-fn moments3(c: &crate::Cell) -> CellMoments {
-    CellMoments {
-        mass: c.volume,
-        centroid: c.centroid,
-        polar: c.second.x_axis.x + c.second.y_axis.y + c.second.z_axis.z,
-        g: c.g,
-        boundary: c.boundary,
-    }
-}
-
 /// The moments of a 3D cell weighted by `rho`, from its boundary mesh coned from the site `o`.
 fn weighted3(cell: &crate::Cell, mesh: &crate::CellMesh, o: DVec3, rho: &Density) -> CellMoments {
     let mut w = Weighted::default();
@@ -155,17 +144,11 @@ impl Tessellator for MeshDomain {
         self.inside.contains(DVec3::new(p[0], p[1], p[2]))
     }
     fn sample(&self, n: usize, seed: u64) -> Vec<f64> {
-        crate::mesh::sample_inside(&self.mesh, n, seed)
-            .iter()
-            .flat_map(|p| p.to_array())
-            .collect()
+        flat3(&crate::mesh::sample_inside(&self.mesh, n, seed))
     }
     fn update(&mut self, sites: &[f64]) -> Result<&Tessellation, ClipError> {
         self.state = Tessellation::default();
-        let pts: Vec<DVec3> = sites
-            .chunks_exact(3)
-            .map(|c| DVec3::new(c[0], c[1], c[2]))
-            .collect();
+        let pts = sites3(sites);
         let c = clip(
             &self.mesh,
             &pts,
@@ -182,7 +165,7 @@ impl Tessellator for MeshDomain {
                 .zip(&pts)
                 .map(|((cell, mesh), &o)| weighted3(cell, mesh, o, rho))
                 .collect(),
-            None => c.cells.iter().map(moments3).collect(),
+            None => c.cells.iter().map(crate::Cell::moments).collect(),
         };
         self.state = Tessellation {
             moments,
@@ -233,17 +216,6 @@ impl PolygonDomain {
     /// The polygon.
     pub fn polygon(&self) -> &Polygon {
         &self.poly
-    }
-}
-
-/// The unweighted moments of a 2D cell.
-fn moments2(c: &crate::clip2::Cell2) -> CellMoments {
-    CellMoments {
-        mass: c.area,
-        centroid: c.centroid.extend(0.0),
-        polar: c.second.x_axis.x + c.second.y_axis.y,
-        g: c.g,
-        boundary: c.boundary,
     }
 }
 
@@ -299,7 +271,7 @@ impl Tessellator for PolygonDomain {
                 .zip(&pts)
                 .map(|(cell, &o)| weighted2(cell, o, rho))
                 .collect(),
-            None => cells.iter().map(moments2).collect(),
+            None => cells.iter().map(crate::clip2::Cell2::moments).collect(),
         };
         self.state = Tessellation {
             moments,
