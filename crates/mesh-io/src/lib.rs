@@ -7,6 +7,7 @@
 //!   lines); [`ply`] also reads the scalar vertex properties of any PLY file
 //!   ([`ply::read_vertex_properties`], [`ply::for_each_vertex`]: e.g. oriented point clouds).
 //! - Points files: [`xyz`] (`x y z` or `x y` a line, as `vcvt` reads sites).
+//! - Oriented point clouds (points with normals): [`points`] (PLY, `.xyz`).
 //! - The per-cell CSV of `vcvt clip --out`: [`cells_csv`] (its reader and [`CSV_HEADER`]).
 //! - Every writer: [`write`] (the per-cell CSV, VTU polyhedra and polygons, OBJ groups of
 //!   clipped cells, points files), over `tessellation`'s cell types; [`write::WriteError`]
@@ -20,6 +21,7 @@ mod gltf_load;
 mod obj;
 mod off;
 pub mod ply;
+pub mod points;
 mod text;
 pub mod write;
 pub mod xyz;
