@@ -8,6 +8,8 @@
 //!   ([`ply::read_vertex_properties`], [`ply::for_each_vertex`]: e.g. oriented point clouds).
 //! - Points files: [`xyz`] (`x y z` or `x y` a line, as `vcvt` reads sites).
 //! - Oriented point clouds (points with normals): [`points`] (PLY, `.xyz`).
+//! - Polygon files (`vcvt --polygon`): [`read_polygon`] (the vertices and their lines; the
+//!   polygon type and its validation are `voronoi_clip::clip2`'s).
 //! - The per-cell CSV of `vcvt clip --out`: [`cells_csv`] (its reader and [`CSV_HEADER`]).
 //! - Every writer: [`write`] (the per-cell CSV, VTU polyhedra and polygons, OBJ groups of
 //!   clipped cells, points files), over `tessellation`'s cell types; [`write::WriteError`]
@@ -22,11 +24,13 @@ mod obj;
 mod off;
 pub mod ply;
 pub mod points;
+mod polygon;
 mod text;
 pub mod write;
 pub mod xyz;
 
 pub use cells_csv::CSV_HEADER;
+pub use polygon::{parse_polygon, read_polygon, PolygonFile};
 
 use geometry::mesh::{validate_with, Checks, MeshReport};
 use geometry::{MeshError, TriMesh};

@@ -7,6 +7,7 @@ use proptest::prelude::*;
 use regularity::{polygon_moments, Moments2, G2_HEXAGON};
 use std::time::Instant;
 use voronoi_clip::clip2::{clip_voronoi_2d, Cell2, Clip2Error, Polygon};
+use voronoi_clip::mesh::MeshError;
 
 // ---------------------------------------------------------------- helpers
 
@@ -399,7 +400,7 @@ fn load_names_file_and_line() {
     let bad = dir.join("bad.txt");
     std::fs::write(&bad, "0 0\n1 0\n1 x\n").unwrap();
     match Polygon::load(&bad) {
-        Err(Clip2Error::Parse { path, line, .. }) => {
+        Err(Clip2Error::Read(MeshError::Parse { path, line, .. })) => {
             assert_eq!(path, bad);
             assert_eq!(line, 3);
         }
@@ -408,7 +409,7 @@ fn load_names_file_and_line() {
     std::fs::write(&bad, "0 0\n1 0 2\n").unwrap();
     assert!(matches!(
         Polygon::load(&bad),
-        Err(Clip2Error::Parse { line: 2, .. })
+        Err(Clip2Error::Read(MeshError::Parse { line: 2, .. }))
     ));
     std::fs::write(&bad, "# bow tie\n0 0\n1 1\n1 0\n0 1\n").unwrap();
     match Polygon::load(&bad) {
@@ -422,10 +423,14 @@ fn load_names_file_and_line() {
         Polygon::load(&bad),
         Err(Clip2Error::InFile { line: 2, .. })
     ));
-    assert!(matches!(
-        Polygon::load(&dir.join("missing.txt")),
-        Err(Clip2Error::Io { .. })
-    ));
+    match Polygon::load(&dir.join("missing.txt")) {
+        Err(e @ Clip2Error::Read(MeshError::Io { .. })) => {
+            let text = e.to_string();
+            assert!(text.starts_with("cannot read ") && text.contains("missing.txt: "));
+            assert!(std::error::Error::source(&e).is_some());
+        }
+        other => panic!("{other:?}"),
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -12,7 +12,7 @@ use crate::mesh_input;
 use crate::progress::Progress;
 use crate::report::{Failure, Log};
 use std::path::{Path, PathBuf};
-use voronoi_clip::clip2::{Clip2Error, Polygon};
+use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::{MeshReport, TriMesh};
 
 /// A count: a non-negative integer, also in exponent form when that is a whole number
@@ -50,18 +50,7 @@ pub(crate) fn parse_shrink(s: &str) -> Result<f64, String> {
 
 /// Loads a polygon file; errors name the file (and the line).
 pub(crate) fn load_polygon(path: &Path) -> Result<Polygon, Failure> {
-    Polygon::load(path).map_err(|e| {
-        Failure::Input(match e {
-            Clip2Error::Io { path, message } => {
-                let reason = match message.rfind(" (os error ") {
-                    Some(k) if message.ends_with(')') => &message[..k],
-                    _ => &message,
-                };
-                format!("cannot read {}: {reason}", path.display())
-            }
-            e => e.to_string(),
-        })
-    })
+    Polygon::load(path).map_err(|e| Failure::Input(e.to_string()))
 }
 
 /// Writes points as lines of `D` coordinates (shortest round-trip formatting): mesh-io's.

@@ -68,6 +68,7 @@ mod tess;
 
 use geom_predicates::{check_point2, orient2d, InputError, Sign};
 use geometry::CompensatedSum;
+use geometry::MeshError;
 use glam::DVec2;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -123,22 +124,10 @@ pub enum Clip2Error {
         /// Why.
         problem: String,
     },
-    /// A polygon file could not be read.
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The operating system's message.
-        message: String,
-    },
-    /// A line of a polygon file is not `x y`.
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// 1-based line number.
-        line: usize,
-        /// What is wrong.
-        message: String,
-    },
+    /// A polygon file could not be read ([`MeshError::Io`], displayed `cannot read PATH:
+    /// REASON`) or a line of it is not `x y` ([`MeshError::Parse`], `PATH:LINE: problem`):
+    /// the error of [`mesh_io::read_polygon`].
+    Read(MeshError),
     /// A polygon read from a file is invalid; `line` is the (1-based) line of the first vertex
     /// the inner error names (0 when it names none).
     InFile {
@@ -188,12 +177,7 @@ impl fmt::Display for Clip2Error {
             Clip2Error::BadParameter { name, problem } => {
                 write!(f, "parameter `{name}`: {problem}")
             }
-            Clip2Error::Io { path, message } => write!(f, "{}: {message}", path.display()),
-            Clip2Error::Parse {
-                path,
-                line,
-                message,
-            } => write!(f, "{}:{line}: {message}", path.display()),
+            Clip2Error::Read(e) => write!(f, "{e}"),
             Clip2Error::InFile { path, line, error } => {
                 write!(f, "{}:{line}: {error}", path.display())
             }
@@ -204,7 +188,15 @@ impl fmt::Display for Clip2Error {
     }
 }
 
-impl std::error::Error for Clip2Error {}
+impl std::error::Error for Clip2Error {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            Clip2Error::Read(e) => Some(e),
+            Clip2Error::InFile { error, .. } => Some(error.as_ref()),
+            _ => None,
+        }
+    }
+}
 
 /// A simple closed polygon: vertices in order, the closing edge implicit (no repeated first
 /// vertex). [`Polygon::new`] validates and stores it counter-clockwise.
@@ -347,20 +339,13 @@ impl Polygon {
         s.value()
     }
 
-    /// Reads a polygon file (`docs/vcvt-cli.md`): one `x y` vertex per line (whitespace
-    /// separated), `#` starts a comment, blank lines are skipped; either orientation. Errors
-    /// name the file and the line.
+    /// Reads a polygon file (`docs/vcvt-cli.md`; [`mesh_io::read_polygon`]): one `x y` vertex
+    /// per line (whitespace separated), `#` starts a comment, blank lines are skipped; either
+    /// orientation. Errors name the file and the line ([`Clip2Error::Read`], else
+    /// [`Clip2Error::InFile`] with the error of [`Polygon::new`]).
     pub fn load(path: &Path) -> Result<Polygon, Clip2Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Clip2Error::Io {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        let (vertices, lines) =
-            parse_polygon(&text).map_err(|(line, message)| Clip2Error::Parse {
-                path: path.to_path_buf(),
-                line,
-                message,
-            })?;
+        let mesh_io::PolygonFile { vertices, lines } =
+            mesh_io::read_polygon(path).map_err(Clip2Error::Read)?;
         Polygon::new(vertices).map_err(|e| {
             let first = match &e {
                 Clip2Error::BadVertex { index, .. } | Clip2Error::RepeatedVertex { index, .. } => {
@@ -433,37 +418,6 @@ impl AsRef<[DVec2]> for Polygon {
     fn as_ref(&self) -> &[DVec2] {
         &self.vertices
     }
-}
-
-/// Parses the polygon file format; returns the vertices and the 1-based line of each.
-fn parse_polygon(text: &str) -> Result<(Vec<DVec2>, Vec<usize>), (usize, String)> {
-    let mut vertices = Vec::new();
-    let mut lines = Vec::new();
-    for (k, raw) in text.lines().enumerate() {
-        let line = raw.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let fields: Vec<&str> = line.split_whitespace().collect();
-        if fields.len() != 2 {
-            return Err((
-                k + 1,
-                format!(
-                    "expected two numbers `x y`, found {} field(s): `{line}`",
-                    fields.len()
-                ),
-            ));
-        }
-        let mut c = [0.0; 2];
-        for (i, f) in fields.iter().enumerate() {
-            c[i] = f
-                .parse::<f64>()
-                .map_err(|_| (k + 1, format!("`{f}` is not a number")))?;
-        }
-        vertices.push(DVec2::new(c[0], c[1]));
-        lines.push(k + 1);
-    }
-    Ok((vertices, lines))
 }
 
 /// Is `p` (collinear with `a`, `b`) within the closed bounding box of `a`, `b`? Exact.
