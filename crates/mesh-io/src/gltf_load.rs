@@ -7,46 +7,67 @@ use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 use std::path::Path;
 
-/// Parses a glTF document (see [`crate::load`]).
+/// Parses a glTF document (see [`crate::load`]): the document and its buffers, the meshes
+/// placed by the node hierarchy, then every triangle primitive of each, welded.
 pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
-    let invalid = |element: &str, message: String| MeshError::Invalid {
+    let (document, buffers) = open(path, bytes)?;
+    let placed = placed_meshes(path, &document)?;
+    let mut out = Soup::default();
+    for (mi, m) in placed {
+        let Some(mesh) = document.meshes().nth(mi) else {
+            continue;
+        };
+        for prim in mesh.primitives() {
+            out.add_primitive(path, &prim, mi, m, &buffers)?;
+        }
+    }
+    let Soup {
+        vertices,
+        triangles,
+    } = out;
+    if vertices.len() > u32::MAX as usize {
+        return Err(MeshError::Unsupported {
+            path: path.to_path_buf(),
+            what: format!("{} vertices (at most 2^32 - 1)", vertices.len()),
+        });
+    }
+    Ok(weld(TriMesh {
+        vertices,
+        triangles,
+    }))
+}
+
+/// The error about `element` of the document `path`.
+fn invalid(path: &Path, element: &str, message: String) -> MeshError {
+    MeshError::Invalid {
         path: path.to_path_buf(),
         element: element.to_string(),
         message,
-    };
-    let gltf_error = |e| match e {
+    }
+}
+
+/// The `gltf` crate's error as ours: a JSON error names its line.
+fn gltf_error(path: &Path, e: gltf::Error) -> MeshError {
+    match e {
         gltf::Error::Deserialize(j) => MeshError::Parse {
             path: path.to_path_buf(),
             line: j.line().max(1),
             message: format!("invalid glTF JSON: {j}"),
         },
-        gltf::Error::Binary(b) => invalid("GLB container", b.to_string()),
-        e => invalid("document", e.to_string()),
-    };
+        gltf::Error::Binary(b) => invalid(path, "GLB container", b.to_string()),
+        e => invalid(path, "document", e.to_string()),
+    }
+}
+
+/// The validated document and its buffers' data (external files next to `path`).
+fn open(path: &Path, bytes: &[u8]) -> Result<(gltf::Document, Vec<gltf::buffer::Data>), MeshError> {
     let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice_without_validation(bytes).map_err(gltf_error)?;
+        gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| gltf_error(path, e))?;
     // gltf-json 1.4's validation indexes the accessors by POSITION unchecked (it panics on an
     // index out of range): check the attributes' indices before validating.
     let json = document.into_json();
-    for (m, mesh) in json.meshes.iter().enumerate() {
-        for (p, prim) in mesh.primitives.iter().enumerate() {
-            if let Some(a) = prim
-                .attributes
-                .values()
-                .find(|a| a.value() >= json.accessors.len())
-            {
-                return Err(invalid(
-                    &format!("mesh {m}, primitive {p}"),
-                    format!(
-                        "attribute accessor {} of {}",
-                        a.value(),
-                        json.accessors.len()
-                    ),
-                ));
-            }
-        }
-    }
-    let document = gltf::Document::from_json(json).map_err(gltf_error)?;
+    check_attribute_indices(path, &json)?;
+    let document = gltf::Document::from_json(json).map_err(|e| gltf_error(path, e))?;
     let buffers = gltf::import_buffers(&document, path.parent(), blob).map_err(|e| {
         let uris: Vec<String> = document
             .buffers()
@@ -59,14 +80,49 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
             })
             .collect();
         invalid(
+            path,
             "buffers",
             format!("cannot load the buffer data: {e} ({})", uris.join(", ")),
         )
     })?;
+    Ok((document, buffers))
+}
 
-    // The meshes to place, with their world transforms.
-    let mut placed: Vec<(usize, DMat4)> = Vec::new();
+/// Every attribute of every primitive names an accessor that exists.
+fn check_attribute_indices(path: &Path, json: &gltf::json::Root) -> Result<(), MeshError> {
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            if let Some(a) = prim
+                .attributes
+                .values()
+                .find(|a| a.value() >= json.accessors.len())
+            {
+                return Err(invalid(
+                    path,
+                    &format!("mesh {m}, primitive {p}"),
+                    format!(
+                        "attribute accessor {} of {}",
+                        a.value(),
+                        json.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The meshes to place, with their world transforms: those of the default scene (else the
+/// first scene, else every root node) depth first; every mesh untransformed when there are no
+/// nodes.
+fn placed_meshes(path: &Path, document: &gltf::Document) -> Result<Vec<(usize, DMat4)>, MeshError> {
     let node_count = document.nodes().len();
+    if node_count == 0 {
+        return Ok(document
+            .meshes()
+            .map(|m| (m.index(), DMat4::IDENTITY))
+            .collect());
+    }
     let roots: Vec<gltf::Node<'_>> = match document
         .default_scene()
         .or_else(|| document.scenes().next())
@@ -82,175 +138,185 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
             document.nodes().filter(|n| !is_child[n.index()]).collect()
         }
     };
-    if node_count == 0 {
-        placed.extend(document.meshes().map(|m| (m.index(), DMat4::IDENTITY)));
-    } else {
-        let mut stack: Vec<(gltf::Node<'_>, DMat4)> = roots
-            .into_iter()
-            .rev()
-            .map(|n| (n, DMat4::IDENTITY))
-            .collect();
-        let mut visits = 0usize;
-        while let Some((node, parent)) = stack.pop() {
-            visits += 1;
-            if visits > node_count {
-                return Err(invalid(
-                    &format!("node {}", node.index()),
-                    "the node hierarchy has a cycle or a shared child".to_string(),
-                ));
-            }
-            let m = parent * node_matrix(&node);
-            if let Some(mesh) = node.mesh() {
-                placed.push((mesh.index(), m));
-            }
-            let children: Vec<_> = node.children().collect();
-            stack.extend(children.into_iter().rev().map(|c| (c, m)));
+    let mut placed: Vec<(usize, DMat4)> = Vec::new();
+    let mut stack: Vec<(gltf::Node<'_>, DMat4)> = roots
+        .into_iter()
+        .rev()
+        .map(|n| (n, DMat4::IDENTITY))
+        .collect();
+    let mut visits = 0usize;
+    while let Some((node, parent)) = stack.pop() {
+        visits += 1;
+        if visits > node_count {
+            return Err(invalid(
+                path,
+                &format!("node {}", node.index()),
+                "the node hierarchy has a cycle or a shared child".to_string(),
+            ));
         }
+        let m = parent * node_matrix(&node);
+        if let Some(mesh) = node.mesh() {
+            placed.push((mesh.index(), m));
+        }
+        let children: Vec<_> = node.children().collect();
+        stack.extend(children.into_iter().rev().map(|c| (c, m)));
+    }
+    Ok(placed)
+}
+
+/// The triangles read so far, over the vertices of every primitive (not yet welded).
+#[derive(Default)]
+struct Soup {
+    vertices: Vec<DVec3>,
+    triangles: Vec<[u32; 3]>,
+}
+
+impl Soup {
+    /// Adds the triangles of primitive `prim` of mesh `mi` placed by `m` (points and lines
+    /// bound no volume: skipped).
+    fn add_primitive(
+        &mut self,
+        path: &Path,
+        prim: &gltf::Primitive<'_>,
+        mi: usize,
+        m: DMat4,
+        buffers: &[gltf::buffer::Data],
+    ) -> Result<(), MeshError> {
+        let element = format!("mesh {mi} primitive {}", prim.index());
+        let bad = |message: String| invalid(path, &element, message);
+        let mode = prim.mode();
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
+            return Ok(());
+        }
+        let positions = read_positions(prim, buffers).map_err(bad)?;
+        let indices = read_indices(prim, buffers, positions.len()).map_err(bad)?;
+        let base = self.vertices.len();
+        for (k, p) in positions.iter().enumerate() {
+            let p = m.transform_point3(DVec3::new(
+                f64::from(p[0]),
+                f64::from(p[1]),
+                f64::from(p[2]),
+            ));
+            let p = text::point(p.x, p.y, p.z)
+                .map_err(|msg| invalid(path, &format!("{element} vertex {k}"), msg))?;
+            self.vertices.push(p);
+        }
+        let n = positions.len();
+        if let Some(&i) = indices.iter().find(|&&i| i as usize >= n) {
+            return Err(bad(format!(
+                "index {i} is out of range: the primitive has {n} vertices"
+            )));
+        }
+        self.add_triangles(mode, &indices, base, m.determinant() < 0.0)
+            .map_err(bad)
     }
 
-    let mut vertices: Vec<DVec3> = Vec::new();
-    let mut triangles: Vec<[u32; 3]> = Vec::new();
-    for (mi, m) in placed {
-        let Some(mesh) = document.meshes().nth(mi) else {
-            continue;
+    /// The triangles of `indices` (into the vertices from `base`) in `mode`, their corners
+    /// reversed under a `mirror`ing transform.
+    fn add_triangles(
+        &mut self,
+        mode: Mode,
+        indices: &[u32],
+        base: usize,
+        mirror: bool,
+    ) -> Result<(), String> {
+        let triangles = &mut self.triangles;
+        let mut tri = |a: u32, b: u32, c: u32| {
+            let t = [a, b, c].map(|i| (base + i as usize) as u32);
+            triangles.push(if mirror { [t[0], t[2], t[1]] } else { t });
         };
-        let mirror = m.determinant() < 0.0;
-        for prim in mesh.primitives() {
-            let element = format!("mesh {mi} primitive {}", prim.index());
-            let mode = prim.mode();
-            if !matches!(
-                mode,
-                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-            ) {
-                continue; // points and lines bound no volume
-            }
-            let Some(pos) = prim.get(&gltf::Semantic::Positions) else {
-                return Err(invalid(&element, "no POSITION attribute".to_string()));
-            };
-            check_accessor(&pos, DataType::F32, Dimensions::Vec3)
-                .map_err(|msg| invalid(&element, format!("POSITION accessor: {msg}")))?;
-            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
-            let positions: Vec<[f32; 3]> = reader
-                .read_positions()
-                .ok_or_else(|| {
-                    invalid(
-                        &element,
-                        "the POSITION data lies outside its buffer".to_string(),
-                    )
-                })?
-                .collect();
-            if positions.len() != pos.count() {
-                return Err(invalid(
-                    &element,
-                    format!(
-                        "POSITION has {} of its {} values in the buffer",
-                        positions.len(),
-                        pos.count()
-                    ),
-                ));
-            }
-            let indices: Vec<u32> = match prim.indices() {
-                Some(acc) => {
-                    if !matches!(
-                        acc.data_type(),
-                        DataType::U8 | DataType::U16 | DataType::U32
-                    ) {
-                        return Err(invalid(
-                            &element,
-                            "indices must be unsigned byte, short or int".to_string(),
-                        ));
-                    }
-                    check_accessor(&acc, acc.data_type(), Dimensions::Scalar)
-                        .map_err(|msg| invalid(&element, format!("indices accessor: {msg}")))?;
-                    let idx: Vec<u32> = reader
-                        .read_indices()
-                        .ok_or_else(|| {
-                            invalid(
-                                &element,
-                                "the index data lies outside its buffer".to_string(),
-                            )
-                        })?
-                        .into_u32()
-                        .collect();
-                    if idx.len() != acc.count() {
-                        return Err(invalid(
-                            &element,
-                            format!(
-                                "indices: {} of {} values in the buffer",
-                                idx.len(),
-                                acc.count()
-                            ),
-                        ));
-                    }
-                    idx
+        match mode {
+            Mode::Triangles => {
+                if indices.len() % 3 != 0 {
+                    return Err(format!(
+                        "{} indices: not a multiple of 3 for triangles",
+                        indices.len()
+                    ));
                 }
-                None => (0..positions.len() as u32).collect(),
-            };
-            let base = vertices.len();
-            for (k, p) in positions.iter().enumerate() {
-                let p = m.transform_point3(DVec3::new(
-                    f64::from(p[0]),
-                    f64::from(p[1]),
-                    f64::from(p[2]),
-                ));
-                let p = text::point(p.x, p.y, p.z)
-                    .map_err(|msg| invalid(&format!("{element} vertex {k}"), msg))?;
-                vertices.push(p);
+                for c in indices.chunks_exact(3) {
+                    tri(c[0], c[1], c[2]);
+                }
             }
-            let n = positions.len();
-            if let Some(&bad) = indices.iter().find(|&&i| i as usize >= n) {
-                return Err(invalid(
-                    &element,
-                    format!("index {bad} is out of range: the primitive has {n} vertices"),
-                ));
-            }
-            let mut tri = |a: u32, b: u32, c: u32| {
-                let t = [a, b, c].map(|i| (base + i as usize) as u32);
-                triangles.push(if mirror { [t[0], t[2], t[1]] } else { t });
-            };
-            match mode {
-                Mode::Triangles => {
-                    if indices.len() % 3 != 0 {
-                        return Err(invalid(
-                            &element,
-                            format!(
-                                "{} indices: not a multiple of 3 for triangles",
-                                indices.len()
-                            ),
-                        ));
-                    }
-                    for c in indices.chunks_exact(3) {
-                        tri(c[0], c[1], c[2]);
+            Mode::TriangleStrip => {
+                for k in 0..indices.len().saturating_sub(2) {
+                    let (a, b, c) = (indices[k], indices[k + 1], indices[k + 2]);
+                    if k % 2 == 0 {
+                        tri(a, b, c);
+                    } else {
+                        tri(b, a, c);
                     }
                 }
-                Mode::TriangleStrip => {
-                    for k in 0..indices.len().saturating_sub(2) {
-                        let (a, b, c) = (indices[k], indices[k + 1], indices[k + 2]);
-                        if k % 2 == 0 {
-                            tri(a, b, c);
-                        } else {
-                            tri(b, a, c);
-                        }
-                    }
-                }
-                _ => {
-                    for k in 1..indices.len().saturating_sub(1) {
-                        tri(indices[0], indices[k], indices[k + 1]);
-                    }
+            }
+            _ => {
+                for k in 1..indices.len().saturating_sub(1) {
+                    tri(indices[0], indices[k], indices[k + 1]);
                 }
             }
         }
+        Ok(())
     }
-    if vertices.len() > u32::MAX as usize {
-        return Err(MeshError::Unsupported {
-            path: path.to_path_buf(),
-            what: format!("{} vertices (at most 2^32 - 1)", vertices.len()),
-        });
+}
+
+/// The positions of a primitive, all in its buffer.
+fn read_positions(
+    prim: &gltf::Primitive<'_>,
+    buffers: &[gltf::buffer::Data],
+) -> Result<Vec<[f32; 3]>, String> {
+    let Some(pos) = prim.get(&gltf::Semantic::Positions) else {
+        return Err("no POSITION attribute".to_string());
+    };
+    check_accessor(&pos, DataType::F32, Dimensions::Vec3)
+        .map_err(|msg| format!("POSITION accessor: {msg}"))?;
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
+    let positions: Vec<[f32; 3]> = reader
+        .read_positions()
+        .ok_or_else(|| "the POSITION data lies outside its buffer".to_string())?
+        .collect();
+    if positions.len() != pos.count() {
+        return Err(format!(
+            "POSITION has {} of its {} values in the buffer",
+            positions.len(),
+            pos.count()
+        ));
     }
-    Ok(weld(TriMesh {
-        vertices,
-        triangles,
-    }))
+    Ok(positions)
+}
+
+/// The vertex indices of a primitive (`0..vertices` without an index accessor), all in its
+/// buffer; not checked against `vertices`.
+fn read_indices(
+    prim: &gltf::Primitive<'_>,
+    buffers: &[gltf::buffer::Data],
+    vertices: usize,
+) -> Result<Vec<u32>, String> {
+    let Some(acc) = prim.indices() else {
+        return Ok((0..vertices as u32).collect());
+    };
+    if !matches!(
+        acc.data_type(),
+        DataType::U8 | DataType::U16 | DataType::U32
+    ) {
+        return Err("indices must be unsigned byte, short or int".to_string());
+    }
+    check_accessor(&acc, acc.data_type(), Dimensions::Scalar)
+        .map_err(|msg| format!("indices accessor: {msg}"))?;
+    let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d[..]));
+    let idx: Vec<u32> = reader
+        .read_indices()
+        .ok_or_else(|| "the index data lies outside its buffer".to_string())?
+        .into_u32()
+        .collect();
+    if idx.len() != acc.count() {
+        return Err(format!(
+            "indices: {} of {} values in the buffer",
+            idx.len(),
+            acc.count()
+        ));
+    }
+    Ok(idx)
 }
 
 /// The node's local transform in `f64` (translation * rotation * scale).

@@ -64,8 +64,19 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
         return Err(MeshError::Empty { path: None });
     }
     let mut report = MeshReport::default();
+    note_degenerate_triangles(&mesh, &mut report);
+    let mut uf = check_edges(&mesh)?;
+    if checks.self_intersections {
+        check_self_intersections(&mesh)?;
+    }
+    let cones = orient(&mut mesh, &mut report)?;
+    count_components(&mut uf, &cones, &mut report);
+    drop_unreferenced_vertices(&mut mesh, &mut report);
+    Ok((mesh, report))
+}
 
-    // 2. zero-area triangles
+/// Step 2: lists the zero-area triangles, with a warning.
+fn note_degenerate_triangles(mesh: &TriMesh, report: &mut MeshReport) {
     let v = &mesh.vertices;
     report.degenerate_triangles = mesh
         .triangles
@@ -95,23 +106,12 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
             }
         ));
     }
+}
 
-    // 3. edges: key (min, max) and payload (triangle, direction); sorted, equal keys adjacent.
-    let mut edges: Vec<(u64, u64)> = mesh
-        .triangles
-        .par_iter()
-        .enumerate()
-        .flat_map_iter(|(t, tri)| {
-            (0..3).filter_map(move |k| {
-                let (u, w) = (tri[k], tri[(k + 1) % 3]);
-                (u != w).then(|| {
-                    let key = (u64::from(u.min(w)) << 32) | u64::from(u.max(w));
-                    (key, ((t as u64) << 1) | u64::from(u > w))
-                })
-            })
-        })
-        .collect();
-    edges.par_sort_unstable();
+/// Step 3: every edge used by exactly two triangles in opposite directions; returns the
+/// triangles' edge-connected components.
+fn check_edges(mesh: &TriMesh) -> Result<UnionFind, MeshError> {
+    let edges = sorted_edges(mesh);
     let split = |key: u64| [(key >> 32) as u32, key as u32];
     let directed = |key: u64, payload: u64| {
         let [a, b] = split(key);
@@ -147,6 +147,37 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
         i = j;
     }
     drop(edges);
+    edge_errors(open, nonmanifold, inconsistent)?;
+    Ok(uf)
+}
+
+/// The edges of the triangles: key (min, max) and payload (triangle, direction); sorted,
+/// equal keys adjacent. Edges of a repeated vertex are left out.
+fn sorted_edges(mesh: &TriMesh) -> Vec<(u64, u64)> {
+    let mut edges: Vec<(u64, u64)> = mesh
+        .triangles
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(t, tri)| {
+            (0..3).filter_map(move |k| {
+                let (u, w) = (tri[k], tri[(k + 1) % 3]);
+                (u != w).then(|| {
+                    let key = (u64::from(u.min(w)) << 32) | u64::from(u.max(w));
+                    (key, ((t as u64) << 1) | u64::from(u > w))
+                })
+            })
+        })
+        .collect();
+    edges.par_sort_unstable();
+    edges
+}
+
+/// The error of the first kind of bad edge found: open, else non-manifold, else inconsistent.
+fn edge_errors(
+    open: Offenders,
+    nonmanifold: Offenders,
+    inconsistent: Offenders,
+) -> Result<(), MeshError> {
     if open.count > 0 {
         return Err(MeshError::OpenBoundary {
             path: None,
@@ -171,13 +202,14 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
             origin: Origin::of(inconsistent.triangles),
         });
     }
+    Ok(())
+}
 
-    // 4. self-intersections
-    if checks.self_intersections {
-        check_self_intersections(&mesh)?;
-    }
-
-    // 5. + 6. volume, orientation, components
+/// Step 5: the signed volume; a zero one is an error, a negative one flips every triangle.
+/// Returns the signed volume of each triangle's cone from the bounding box's centre (before
+/// any flip).
+fn orient(mesh: &mut TriMesh, report: &mut MeshReport) -> Result<Vec<f64>, MeshError> {
+    let v = &mesh.vertices;
     let (lo, hi) = mesh.bbox();
     let centre = (lo + hi) * 0.5;
     let cones: Vec<f64> = mesh
@@ -194,7 +226,6 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
     if !(volume.abs() > 1e-12 * abs_sum && volume.abs() > 1e-14 * diag * diag * diag) {
         return Err(MeshError::ZeroVolume { path: None, volume });
     }
-    let sign = if volume < 0.0 { -1.0 } else { 1.0 };
     if volume < 0.0 {
         for t in &mut mesh.triangles {
             t.swap(1, 2);
@@ -205,10 +236,17 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
             .push("inward orientation: flipped".to_string());
     }
     report.volume = volume.abs();
-    let mut component_of = vec![u32::MAX; mesh.triangles.len()];
+    Ok(cones)
+}
+
+/// Step 6: counts the edge-connected components (`uf` over the triangles), warning about one
+/// of negative volume (after the flip of [`orient`]) among several.
+fn count_components(uf: &mut UnionFind, cones: &[f64], report: &mut MeshReport) {
+    let sign = if report.flipped { -1.0 } else { 1.0 };
+    let mut component_of = vec![u32::MAX; cones.len()];
     let mut comp_volume: Vec<f64> = Vec::new();
     let mut comp_size: Vec<usize> = Vec::new();
-    for t in 0..mesh.triangles.len() {
+    for (t, &cone) in cones.iter().enumerate() {
         let r = uf.find(t as u32) as usize;
         if component_of[r] == u32::MAX {
             component_of[r] = comp_volume.len() as u32;
@@ -216,7 +254,7 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
             comp_size.push(0);
         }
         let c = component_of[r] as usize;
-        comp_volume[c] += sign * cones[t];
+        comp_volume[c] += sign * cone;
         comp_size[c] += 1;
     }
     report.components = comp_volume.len();
@@ -229,8 +267,11 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
             }
         }
     }
+}
 
-    // 7. unreferenced vertices
+/// Step 7: drops the vertices no triangle uses and renumbers the rest in order, with a
+/// warning.
+fn drop_unreferenced_vertices(mesh: &mut TriMesh, report: &mut MeshReport) {
     let mut new_index = vec![u32::MAX; mesh.vertices.len()];
     for t in &mesh.triangles {
         for &i in t {
@@ -261,7 +302,6 @@ pub fn validate_with(mesh: TriMesh, checks: Checks) -> Result<(TriMesh, MeshRepo
             if unused == 1 { "" } else { "es" }
         ));
     }
-    Ok((mesh, report))
 }
 
 /// The offending edges of one kind: how many, and the first few with a triangle of each.
