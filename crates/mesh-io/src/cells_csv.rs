@@ -339,19 +339,7 @@ mod tests {
         parse_cells_csv(s.as_bytes(), "c.csv")
     }
 
-    /// The line and problem of a parse that must fail on a line.
-    fn line_error(s: &str) -> (usize, CsvProblem, String) {
-        match parse(s) {
-            Err(e @ CsvError::Line { .. }) => {
-                let msg = e.to_string();
-                let CsvError::Line { line, problem, .. } = e else {
-                    unreachable!()
-                };
-                (line, problem, msg)
-            }
-            other => panic!("expected a line error for {s:?}, got {other:?}"),
-        }
-    }
+    crate::line_error_fn!(CsvError, CsvProblem);
 
     #[test]
     fn contract_file() {

@@ -18,6 +18,29 @@
 //! The mesh type and its errors are `geometry`'s ([`TriMesh`], [`MeshError`]); the cell types
 //! are `tessellation`'s.
 
+/// In a test module with a `parse(&str)`: `fn line_error(s) -> (line, problem, message)`, the
+/// `$error::Line { line, problem, .. }` that parsing `s` must give, and its message.
+#[cfg(test)]
+macro_rules! line_error_fn {
+    ($error:ident, $problem:ty) => {
+        /// The line, problem and message of a parse that must fail on a line.
+        fn line_error(s: &str) -> (usize, $problem, String) {
+            match parse(s) {
+                Err(e @ $error::Line { .. }) => {
+                    let msg = e.to_string();
+                    let $error::Line { line, problem, .. } = e else {
+                        unreachable!()
+                    };
+                    (line, problem, msg)
+                }
+                other => panic!("expected a line error for {s:?}, got {other:?}"),
+            }
+        }
+    };
+}
+#[cfg(test)]
+pub(crate) use line_error_fn;
+
 pub mod cells_csv;
 mod gltf_load;
 mod obj;

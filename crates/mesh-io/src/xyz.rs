@@ -367,18 +367,7 @@ mod tests {
         parse_points3(s, "t.xyz")
     }
 
-    fn line_error(s: &str) -> (usize, LineProblem, String) {
-        match parse(s) {
-            Err(e @ InputError::Line { .. }) => {
-                let msg = e.to_string();
-                let InputError::Line { line, problem, .. } = e else {
-                    unreachable!()
-                };
-                (line, problem, msg)
-            }
-            other => panic!("expected a line error, got {other:?}"),
-        }
-    }
+    crate::line_error_fn!(InputError, LineProblem);
 
     #[test]
     fn simple() {

@@ -176,46 +176,42 @@ pub enum MeshError {
     },
 }
 
+/// Matches a [`MeshError`] by where it keeps its file: the variants that always name one
+/// bind its `PathBuf` to `$file` and give `$named`, the others (errors found in a mesh, which
+/// may never have been loaded) bind their `Option<PathBuf>` to `$maybe` and give `$unnamed`.
+macro_rules! by_path {
+    ($e:expr, $file:pat => $named:expr, $maybe:pat => $unnamed:expr) => {
+        match $e {
+            MeshError::Io { path: $file, .. }
+            | MeshError::Parse { path: $file, .. }
+            | MeshError::Invalid { path: $file, .. }
+            | MeshError::Unsupported { path: $file, .. } => $named,
+            MeshError::IndexOutOfRange { path: $maybe, .. }
+            | MeshError::InvalidCoordinate { path: $maybe, .. }
+            | MeshError::Empty { path: $maybe }
+            | MeshError::OpenBoundary { path: $maybe, .. }
+            | MeshError::NonManifold { path: $maybe, .. }
+            | MeshError::InconsistentOrientation { path: $maybe, .. }
+            | MeshError::ZeroVolume { path: $maybe, .. }
+            | MeshError::SelfIntersection { path: $maybe, .. } => $unnamed,
+        }
+    };
+}
+
 impl MeshError {
     /// The file the error is about, if any.
     pub fn path(&self) -> Option<&Path> {
-        match self {
-            MeshError::Io { path, .. }
-            | MeshError::Parse { path, .. }
-            | MeshError::Invalid { path, .. }
-            | MeshError::Unsupported { path, .. } => Some(path),
-            MeshError::IndexOutOfRange { path, .. }
-            | MeshError::InvalidCoordinate { path, .. }
-            | MeshError::Empty { path }
-            | MeshError::OpenBoundary { path, .. }
-            | MeshError::NonManifold { path, .. }
-            | MeshError::InconsistentOrientation { path, .. }
-            | MeshError::ZeroVolume { path, .. }
-            | MeshError::SelfIntersection { path, .. } => path.as_deref(),
-        }
+        by_path!(self, path => Some(path), path => path.as_deref())
     }
 
     /// The same error naming `file`, if it names no file yet.
     #[must_use]
     pub fn in_file(mut self, file: &Path) -> MeshError {
-        match &mut self {
-            MeshError::Io { .. }
-            | MeshError::Parse { .. }
-            | MeshError::Invalid { .. }
-            | MeshError::Unsupported { .. } => {}
-            MeshError::IndexOutOfRange { path, .. }
-            | MeshError::InvalidCoordinate { path, .. }
-            | MeshError::Empty { path }
-            | MeshError::OpenBoundary { path, .. }
-            | MeshError::NonManifold { path, .. }
-            | MeshError::InconsistentOrientation { path, .. }
-            | MeshError::ZeroVolume { path, .. }
-            | MeshError::SelfIntersection { path, .. } => {
-                if path.is_none() {
-                    *path = Some(file.to_path_buf());
-                }
+        by_path!(&mut self, _ => {}, path => {
+            if path.is_none() {
+                *path = Some(file.to_path_buf());
             }
-        }
+        });
         self
     }
 }
