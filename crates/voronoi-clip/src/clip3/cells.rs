@@ -85,17 +85,7 @@ impl Passes<'_> {
                 m.add_tet(o, a, cc[nt as usize] - xi);
             }
         }
-        let c = m.centroid();
-        Cell {
-            site: i,
-            volume: m.volume,
-            centroid: xi + c,
-            second: m.central_second(),
-            surface_area: area,
-            faces: d.adj.of(i).len() as u32,
-            boundary: false,
-            g: m.g(),
-        }
+        cell_of(i, xi, &m, area, d.adj.of(i).len() as u32, false)
     }
 
     /// A cell that meets the surface: its surface moments `m` plus the cones over the parts
@@ -141,17 +131,7 @@ impl Passes<'_> {
         }
         star.met.sort_unstable();
         star.met.dedup();
-        let c = m.centroid();
-        Cell {
-            site: i,
-            volume: m.volume,
-            centroid: xi + c,
-            second: m.central_second(),
-            surface_area: area,
-            faces: star.met.len() as u32,
-            boundary: true,
-            g: m.g(),
-        }
+        cell_of(i, xi, &m, area, star.met.len() as u32, true)
     }
 
     /// Cell `i`'s closed boundary triangulation: the fans of its surface pieces, and its faces'
@@ -280,5 +260,20 @@ fn surface_fans(b: &mut MeshBuilder, polys: &[PiecePoly], segs: &mut Vec<Seg>) {
                 segs.push((pp.out[k], pp.keys[q], pp.pts[q], pp.keys[k], pp.pts[k]));
             }
         }
+    }
+}
+
+/// Cell `i` (site `xi`) from its moments `m` about the site, surface area, face count and
+/// boundary flag: the centroid moved back to absolute coordinates, G from the moments.
+fn cell_of(i: u32, xi: DVec3, m: &Moments3, area: f64, faces: u32, boundary: bool) -> Cell {
+    Cell {
+        site: i,
+        volume: m.volume,
+        centroid: xi + m.centroid(),
+        second: m.central_second(),
+        surface_area: area,
+        faces,
+        boundary,
+        g: m.g(),
     }
 }
