@@ -1,0 +1,16 @@
+//! CVT-based shape animation (thesis 6.2.3-6.2.5): from a moving shape to a tracked,
+//! temporally consistent set of rigid CVT cells.
+//!
+//! - [`skin`]: sequences whose truth is known: a skinned, animated glTF (or a mesh with
+//!   procedural bones) evaluated at any time, its surface and the true path of any material
+//!   point.
+//! - [`decompose`]: each frame's own CVT, from a random start (thesis 6.2.4).
+//! - [`patches`]: the template's cells grouped into patches by k-medoids on the cell adjacency
+//!   graph (thesis 6.2.5.2, Figure 6.6).
+//! - [`track`]: a rigid transform per patch per frame (eq. 6.2) by soft ICP (eqs. 6.3-6.4) under
+//!   the pose prior of eqs. 6.5-6.9, solved by Gauss-Newton on sparse normal equations.
+//! - [`rigid`]: the rigid transform shared by all of them.
+
+pub mod rigid;
+
+pub use rigid::Rigid;
