@@ -35,13 +35,23 @@
 //!
 //! # Points
 //! One point a line, its `D` coordinates separated by one space.
+//!
+//! # Animation (`vcvt animate track`)
+//! [`write_template_csv`]: the per-cell CSV with a last column `patch`
+//! ([`TEMPLATE_HEADER`]); [`write_poses_csv`]: `frame,patch,qw,qx,qy,qz,tx,ty,tz`, the rigid
+//! transform `x -> q x + t` of each patch from the template to frame `frame`
+//! ([`POSES_HEADER`]); [`write_obj_mesh`]: a triangle mesh (or soup) as one OBJ object.
 
+mod animation;
 mod cells_csv;
 mod obj;
 mod points;
 mod vtu;
 
 pub use crate::CSV_HEADER;
+pub use animation::{
+    write_obj_mesh, write_poses_csv, write_template_csv, PoseRow, POSES_HEADER, TEMPLATE_HEADER,
+};
 pub use cells_csv::write_csv;
 pub use obj::{write_obj2, write_obj3};
 pub use points::write_points;
