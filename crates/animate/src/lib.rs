@@ -11,6 +11,8 @@
 //!   the pose prior of eqs. 6.5-6.9, solved by Gauss-Newton on sparse normal equations.
 //! - [`rigid`]: the rigid transform shared by all of them.
 
+pub mod decompose;
+pub mod patches;
 pub mod rigid;
 
 pub use rigid::Rigid;

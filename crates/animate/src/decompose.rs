@@ -1,0 +1,379 @@
+//! Each frame's own CVT (thesis 6.2.4, 6.2.7): `n` sites from a uniform random start,
+//! a fixed number of L-BFGS iterations (`cvt-opt`, eq. 2.12) on the frame's volume, then one
+//! final clip of the optimised sites giving the cells, their adjacency and, when asked, their
+//! boundary triangulations (the template's surface pieces are the triangles of
+//! [`tessellation::Support::Surface`]).
+//!
+//! Two routes, the same [`FrameCvt`]:
+//!
+//! - [`decompose`]: a closed triangle mesh (the skinned surface of a frame), clipped exactly by
+//!   `voronoi_clip::MeshDomain`; the adjacency is the clipper's (the sites' Delaunay neighbour
+//!   graph, see [`tessellation::Adjacency`]).
+//! - [`decompose_points`]: an oriented point cloud (captured data), through its implicit
+//!   surface (`implicit_clip::points::ImlsSurface`) and `implicit_clip::ImplicitDomain`. The
+//!   implicit clipper reports no adjacency ([`tessellation::Tessellation::adjacency`] is
+//!   `None`), so the final clip keeps the cells' meshes and the adjacency is built from their
+//!   bisector triangles ([`tessellation::Adjacency::from_meshes`]), made symmetric: `i` and `j`
+//!   are neighbours when either cell has a boundary triangle on their bisector. These are the
+//!   pairs sharing a face inside the volume (fewer than the Delaunay graph's pairs).
+//!
+//! The thesis runs 10 iterations a frame and 50 for the template, with 5000 cells
+//! ([`FRAME_ITERATIONS`], [`TEMPLATE_ITERATIONS`], [`CELLS`]): a fixed budget, not a
+//! convergence test, so every frame costs the same.
+
+use cvt_opt::{initial_sites, lbfgs, CvtError, Init, Stop, Tessellated};
+use glam::DVec3;
+use implicit_clip::points::{ImlsSurface, OrientedPoints, PointsError};
+use implicit_clip::{Implicit, ImplicitDomain};
+use std::sync::Arc;
+use std::time::Instant;
+use tessellation::{sites3, Adjacency, Cell, CellMesh};
+use voronoi_clip::{ClipOptions, ClipTimes, MeshDomain};
+
+/// Cells per frame in the thesis (6.2.7).
+pub const CELLS: usize = 5000;
+/// L-BFGS iterations per frame in the thesis (6.2.7).
+pub const FRAME_ITERATIONS: usize = 10;
+/// L-BFGS iterations of the template in the thesis (6.2.7).
+pub const TEMPLATE_ITERATIONS: usize = 50;
+
+/// What [`decompose`] and [`decompose_points`] compute.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DecomposeOptions {
+    /// Sites (cells), at least 4 (a Delaunay triangulation needs them).
+    pub cells: usize,
+    /// L-BFGS iterations (0: the random start's cells).
+    pub iterations: usize,
+    /// Seed of the random start.
+    pub seed: u64,
+    /// Threads (0: rayon's current pool; otherwise a pool of that many for the whole call).
+    /// The result does not depend on it.
+    pub threads: usize,
+    /// Keep each cell's boundary triangulation ([`FrameCvt::meshes`]).
+    pub meshes: bool,
+}
+
+impl Default for DecomposeOptions {
+    /// A frame of the thesis: [`CELLS`] cells, [`FRAME_ITERATIONS`] iterations, seed 0, all
+    /// threads, no meshes.
+    fn default() -> Self {
+        DecomposeOptions {
+            cells: CELLS,
+            iterations: FRAME_ITERATIONS,
+            seed: 0,
+            threads: 0,
+            meshes: false,
+        }
+    }
+}
+
+/// Wall seconds of the phases of one decomposition.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DecomposeTimes {
+    /// Building the domain (the mesh's inside test, or the implicit surface and its volume).
+    pub domain: f64,
+    /// The random start.
+    pub init: f64,
+    /// The L-BFGS iterations (all their clips).
+    pub optimise: f64,
+    /// The final clip (cells, adjacency, meshes).
+    pub final_clip: f64,
+    /// The final clip's phases (mesh route only; zero for the points route).
+    pub final_clip_phases: ClipTimes,
+}
+
+/// One frame's CVT.
+#[derive(Clone, Debug)]
+pub struct FrameCvt {
+    /// The optimised sites.
+    pub sites: Vec<DVec3>,
+    /// Their clipped cells, in site order.
+    pub cells: Vec<Cell>,
+    /// Each cell's boundary triangulation with [`DecomposeOptions::meshes`], else empty.
+    pub meshes: Vec<CellMesh>,
+    /// The cell adjacency (see the [module docs](self) for which pairs each route gives).
+    pub adjacency: Adjacency,
+    /// The CVT energy of the sites (eq. 2.12).
+    pub energy: f64,
+    /// L-BFGS iterations run (fewer than asked when the line search found no decrease).
+    pub iterations: usize,
+    /// Energy evaluations (clips) of the optimisation, the random start's included.
+    pub evaluations: usize,
+    /// Wall seconds of the whole call.
+    pub seconds: f64,
+    /// Wall seconds by phase.
+    pub times: DecomposeTimes,
+}
+
+impl FrameCvt {
+    /// The sum of the cell volumes.
+    pub fn volume(&self) -> f64 {
+        let mut s = geometry::CompensatedSum::default();
+        for c in &self.cells {
+            s.add(c.volume);
+        }
+        s.value()
+    }
+}
+
+/// Why a decomposition failed.
+#[derive(Clone, Debug)]
+pub enum DecomposeError {
+    /// An option is out of range.
+    BadOption {
+        /// The option.
+        name: &'static str,
+        /// What is wrong with it.
+        problem: String,
+    },
+    /// The point cloud is not admissible (also the source).
+    Points(PointsError),
+    /// The implicit domain could not be built (also the source).
+    Domain(implicit_clip::DomainError),
+    /// The random start or the optimiser failed (also the source).
+    Optimiser(CvtError),
+    /// The final clip of the mesh failed (also the source).
+    Clip(voronoi_clip::ClipError),
+    /// The final clip of the implicit surface failed (also the source).
+    ImplicitClip(implicit_clip::ClipError),
+    /// The thread pool could not be built.
+    Threads(String),
+}
+
+impl std::fmt::Display for DecomposeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DecomposeError::BadOption { name, problem } => write!(f, "{name}: {problem}"),
+            DecomposeError::Points(e) => write!(f, "point cloud: {e}"),
+            DecomposeError::Domain(e) => write!(f, "implicit domain: {e}"),
+            DecomposeError::Optimiser(e) => write!(f, "CVT optimisation: {e}"),
+            DecomposeError::Clip(e) => write!(f, "final clip: {e}"),
+            DecomposeError::ImplicitClip(e) => write!(f, "final implicit clip: {e}"),
+            DecomposeError::Threads(e) => write!(f, "thread pool: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for DecomposeError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        match self {
+            DecomposeError::Points(e) => Some(e),
+            DecomposeError::Domain(e) => Some(e),
+            DecomposeError::Optimiser(e) => Some(e),
+            DecomposeError::Clip(e) => Some(e),
+            DecomposeError::ImplicitClip(e) => Some(e),
+            DecomposeError::BadOption { .. } | DecomposeError::Threads(_) => None,
+        }
+    }
+}
+
+/// Runs `f` on a pool of `threads` threads (rayon's current pool for 0).
+fn on_pool<T: Send>(
+    threads: usize,
+    f: impl FnOnce() -> Result<T, DecomposeError> + Send,
+) -> Result<T, DecomposeError> {
+    if threads == 0 {
+        return f();
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| DecomposeError::Threads(e.to_string()))?
+        .install(f)
+}
+
+fn check_options(opts: &DecomposeOptions) -> Result<(), DecomposeError> {
+    if opts.cells < 4 {
+        return Err(DecomposeError::BadOption {
+            name: "cells",
+            problem: format!("{} cells: at least 4 are needed", opts.cells),
+        });
+    }
+    Ok(())
+}
+
+/// What the optimisation phase hands to the final clip.
+struct Optimised {
+    sites: Vec<DVec3>,
+    energy: f64,
+    iterations: usize,
+    evaluations: usize,
+    init: f64,
+    optimise: f64,
+}
+
+/// The random start and the L-BFGS iterations on `domain` (any tessellator).
+fn optimise<T>(domain: T, opts: &DecomposeOptions) -> Result<Optimised, DecomposeError>
+where
+    T: tessellation::Tessellator + Send,
+{
+    let domain = Tessellated::new(domain);
+    let t0 = Instant::now();
+    let start = initial_sites(&domain, opts.cells, Init::Random, opts.seed)
+        .map_err(DecomposeError::Optimiser)?;
+    let init = t0.elapsed().as_secs_f64();
+    let out = lbfgs(
+        &domain,
+        &start.sites,
+        Stop::iterations(opts.iterations),
+        |_| true,
+    )
+    .map_err(DecomposeError::Optimiser)?;
+    Ok(Optimised {
+        sites: sites3(&out.sites),
+        energy: out.progress.energy,
+        iterations: out.progress.iter,
+        evaluations: out.progress.evals,
+        init,
+        optimise: t0.elapsed().as_secs_f64() - init,
+    })
+}
+
+/// The CVT of the volume bounded by the closed, outward-oriented triangle mesh `mesh` (validate
+/// it first, e.g. with `geometry::mesh::validate`): [`DecomposeOptions::cells`] sites from a
+/// uniform random start in the volume (seeded), [`DecomposeOptions::iterations`] L-BFGS
+/// iterations of the energy of eq. 2.12, then the clip of the optimised sites.
+///
+/// Errors: fewer than 4 cells ([`DecomposeError::BadOption`]); a mesh the clipper refuses (not
+/// closed, non-finite: [`DecomposeError::Optimiser`] from the first clip).
+pub fn decompose(
+    mesh: &geometry::TriMesh,
+    opts: &DecomposeOptions,
+) -> Result<FrameCvt, DecomposeError> {
+    check_options(opts)?;
+    on_pool(opts.threads, || {
+        let t0 = Instant::now();
+        let domain = MeshDomain::new(mesh.clone(), opts.threads);
+        let t_domain = t0.elapsed().as_secs_f64();
+        let o = optimise(domain, opts)?;
+        let t1 = Instant::now();
+        let clip_opts = ClipOptions {
+            threads: opts.threads,
+            meshes: opts.meshes,
+        };
+        let c = voronoi_clip::clip(mesh, &o.sites, &clip_opts).map_err(DecomposeError::Clip)?;
+        let final_clip = t1.elapsed().as_secs_f64();
+        Ok(FrameCvt {
+            sites: o.sites,
+            cells: c.cells,
+            meshes: c.meshes,
+            adjacency: c.adjacency,
+            energy: o.energy,
+            iterations: o.iterations,
+            evaluations: o.evaluations,
+            seconds: t0.elapsed().as_secs_f64(),
+            times: DecomposeTimes {
+                domain: t_domain,
+                init: o.init,
+                optimise: o.optimise,
+                final_clip,
+                final_clip_phases: c.times,
+            },
+        })
+    })
+}
+
+/// The implicit clip options of the points route: CVT1, bisection to `1e-6` of the bounding
+/// box's diagonal (the `vcvt --points` default).
+fn implicit_options(shape: &dyn Implicit, threads: usize) -> implicit_clip::ClipOptions {
+    let (lo, hi) = shape.bbox();
+    implicit_clip::ClipOptions {
+        tolerance: 1e-6 * (hi - lo).length(),
+        threads,
+        ..implicit_clip::ClipOptions::default()
+    }
+}
+
+/// The reference volume of the implicit domain: the clipped volume of the random start (the
+/// same sites the optimisation starts from; one clip of `n` sites instead of the domain's
+/// default 20000-site reference clip). It scales the optimiser's first step and `E_m` only.
+fn start_volume(
+    shape: &Arc<dyn Implicit>,
+    options: &implicit_clip::ClipOptions,
+    opts: &DecomposeOptions,
+) -> Result<f64, DecomposeError> {
+    let probe = ImplicitDomain::new(shape.clone(), options.clone(), Some(1.0))
+        .map_err(DecomposeError::Domain)?;
+    let start = initial_sites(
+        &Tessellated::new(probe),
+        opts.cells,
+        Init::Random,
+        opts.seed,
+    )
+    .map_err(DecomposeError::Optimiser)?;
+    let c = implicit_clip::clip_implicit(shape.as_ref(), &sites3(&start.sites), options)
+        .map_err(DecomposeError::ImplicitClip)?;
+    Ok(c.volume())
+}
+
+/// The symmetric adjacency of cells whose boundary meshes have a triangle on their bisector.
+fn symmetric_from_meshes(meshes: &[CellMesh]) -> Adjacency {
+    let one_sided = Adjacency::from_meshes(meshes);
+    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); meshes.len()];
+    for i in 0..one_sided.len() as u32 {
+        for &j in one_sided.of(i) {
+            if (j as usize) < lists.len() && j != i {
+                lists[i as usize].push(j);
+                lists[j as usize].push(i);
+            }
+        }
+    }
+    Adjacency::from_lists(lists)
+}
+
+/// The CVT of the volume inside the oriented point cloud (`points`, outward `normals`, one
+/// each): its implicit surface (IMLS, `implicit_clip::points`), then as [`decompose`] with
+/// `implicit_clip::ImplicitDomain` (CVT1 clipping). The adjacency is built from the cells'
+/// bisector triangles (see the [module docs](self)); the meshes are returned only with
+/// [`DecomposeOptions::meshes`].
+///
+/// Errors: fewer than 4 cells; an empty cloud, different numbers of points and normals, a
+/// non-finite or zero normal ([`DecomposeError::Points`]); a clip failure.
+pub fn decompose_points(
+    points: &[DVec3],
+    normals: &[DVec3],
+    opts: &DecomposeOptions,
+) -> Result<FrameCvt, DecomposeError> {
+    check_options(opts)?;
+    on_pool(opts.threads, || {
+        let t0 = Instant::now();
+        let cloud = OrientedPoints {
+            points: points.to_vec(),
+            normals: normals.to_vec(),
+        };
+        let shape: Arc<dyn Implicit> =
+            Arc::new(ImlsSurface::new(&cloud).map_err(DecomposeError::Points)?);
+        let options = implicit_options(shape.as_ref(), opts.threads);
+        let volume = start_volume(&shape, &options, opts)?;
+        let domain = ImplicitDomain::new(shape.clone(), options.clone(), Some(volume))
+            .map_err(DecomposeError::Domain)?;
+        let t_domain = t0.elapsed().as_secs_f64();
+        let o = optimise(domain, opts)?;
+        let t1 = Instant::now();
+        let final_opts = implicit_clip::ClipOptions {
+            meshes: true,
+            ..options
+        };
+        let c = implicit_clip::clip_implicit(shape.as_ref(), &o.sites, &final_opts)
+            .map_err(DecomposeError::ImplicitClip)?;
+        let adjacency = symmetric_from_meshes(&c.meshes);
+        let final_clip = t1.elapsed().as_secs_f64();
+        Ok(FrameCvt {
+            sites: o.sites,
+            cells: c.cells,
+            meshes: if opts.meshes { c.meshes } else { Vec::new() },
+            adjacency,
+            energy: o.energy,
+            iterations: o.iterations,
+            evaluations: o.evaluations,
+            seconds: t0.elapsed().as_secs_f64(),
+            times: DecomposeTimes {
+                domain: t_domain,
+                init: o.init,
+                optimise: o.optimise,
+                final_clip,
+                final_clip_phases: ClipTimes::default(),
+            },
+        })
+    })
+}
