@@ -14,5 +14,6 @@
 pub mod decompose;
 pub mod patches;
 pub mod rigid;
+pub mod skin;
 
 pub use rigid::Rigid;

@@ -38,7 +38,7 @@ pub(crate) fn parse(path: &Path, bytes: &[u8]) -> Result<TriMesh, MeshError> {
 }
 
 /// The error about `element` of the document `path`.
-fn invalid(path: &Path, element: &str, message: String) -> MeshError {
+pub(crate) fn invalid(path: &Path, element: &str, message: String) -> MeshError {
     MeshError::Invalid {
         path: path.to_path_buf(),
         element: element.to_string(),
@@ -60,7 +60,10 @@ fn gltf_error(path: &Path, e: gltf::Error) -> MeshError {
 }
 
 /// The validated document and its buffers' data (external files next to `path`).
-fn open(path: &Path, bytes: &[u8]) -> Result<(gltf::Document, Vec<gltf::buffer::Data>), MeshError> {
+pub(crate) fn open(
+    path: &Path,
+    bytes: &[u8],
+) -> Result<(gltf::Document, Vec<gltf::buffer::Data>), MeshError> {
     let gltf::Gltf { document, blob } =
         gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| gltf_error(path, e))?;
     // gltf-json 1.4's validation indexes the accessors by POSITION unchecked (it panics on an
@@ -166,9 +169,9 @@ fn placed_meshes(path: &Path, document: &gltf::Document) -> Result<Vec<(usize, D
 
 /// The triangles read so far, over the vertices of every primitive (not yet welded).
 #[derive(Default)]
-struct Soup {
-    vertices: Vec<DVec3>,
-    triangles: Vec<[u32; 3]>,
+pub(crate) struct Soup {
+    pub(crate) vertices: Vec<DVec3>,
+    pub(crate) triangles: Vec<[u32; 3]>,
 }
 
 impl Soup {
@@ -216,7 +219,7 @@ impl Soup {
 
     /// The triangles of `indices` (into the vertices from `base`) in `mode`, their corners
     /// reversed under a `mirror`ing transform.
-    fn add_triangles(
+    pub(crate) fn add_triangles(
         &mut self,
         mode: Mode,
         indices: &[u32],
@@ -261,7 +264,7 @@ impl Soup {
 }
 
 /// The positions of a primitive, all in its buffer.
-fn read_positions(
+pub(crate) fn read_positions(
     prim: &gltf::Primitive<'_>,
     buffers: &[gltf::buffer::Data],
 ) -> Result<Vec<[f32; 3]>, String> {
@@ -287,7 +290,7 @@ fn read_positions(
 
 /// The vertex indices of a primitive (`0..vertices` without an index accessor), all in its
 /// buffer; not checked against `vertices`.
-fn read_indices(
+pub(crate) fn read_indices(
     prim: &gltf::Primitive<'_>,
     buffers: &[gltf::buffer::Data],
     vertices: usize,
@@ -320,7 +323,7 @@ fn read_indices(
 }
 
 /// The node's local transform in `f64` (translation * rotation * scale).
-fn node_matrix(node: &gltf::Node<'_>) -> DMat4 {
+pub(crate) fn node_matrix(node: &gltf::Node<'_>) -> DMat4 {
     match node.transform() {
         gltf::scene::Transform::Matrix { matrix } => {
             DMat4::from_cols_array_2d(&matrix.map(|c| c.map(f64::from)))
@@ -352,7 +355,11 @@ fn node_matrix(node: &gltf::Node<'_>) -> DMat4 {
 
 /// Checks what the `gltf` reader would otherwise trust: type, dimensions, a non-empty count,
 /// a stride of at least one element, a non-empty sparse part.
-fn check_accessor(acc: &gltf::Accessor<'_>, ty: DataType, dim: Dimensions) -> Result<(), String> {
+pub(crate) fn check_accessor(
+    acc: &gltf::Accessor<'_>,
+    ty: DataType,
+    dim: Dimensions,
+) -> Result<(), String> {
     if acc.data_type() != ty || acc.dimensions() != dim {
         return Err(format!(
             "expected {ty:?} {dim:?}, found {:?} {:?}",

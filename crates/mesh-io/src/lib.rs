@@ -6,6 +6,8 @@
 //!   [`load_validated`] (load, then `geometry`'s validation, with errors pointing at the file's
 //!   lines); [`ply`] also reads the scalar vertex properties of any PLY file
 //!   ([`ply::read_vertex_properties`], [`ply::for_each_vertex`]: e.g. oriented point clouds).
+//! - Skinning and animation data of a glTF: [`gltf_skin`] (nodes, skins, skinned
+//!   primitives, animations; plain data, evaluated by `animate::skin`).
 //! - Points files: [`xyz`] (`x y z` or `x y` a line, as `vcvt` reads sites).
 //! - Oriented point clouds (points with normals): [`points`] (PLY, `.xyz`).
 //! - Polygon files (`vcvt --polygon`): [`read_polygon`] (the vertices and their lines; the
@@ -43,6 +45,7 @@ pub(crate) use line_error_fn;
 
 pub mod cells_csv;
 mod gltf_load;
+pub mod gltf_skin;
 mod obj;
 mod off;
 pub mod ply;
