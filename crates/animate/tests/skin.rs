@@ -481,3 +481,44 @@ fn fox_loads_closed_and_its_frames() {
         assert!(vlo > 0.8 * r.volume() && vhi < 1.2 * r.volume());
     }
 }
+
+/// A file of `../shared/models`, or a printed skip.
+fn shared_model(name: &str) -> Option<PathBuf> {
+    let p = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/models"
+    ))
+    .join(name);
+    if p.exists() {
+        Some(p)
+    } else {
+        test_skip::skip_or_fail("shared", &format!("{} is absent", p.display()));
+        None
+    }
+}
+
+#[test]
+fn shared_model_with_procedural_bones() {
+    for name in ["spot.obj", "homer.obj"] {
+        let Some(path) = shared_model(name) else {
+            return;
+        };
+        let (mesh, _) = mesh_io::load_validated(&path).unwrap();
+        let s = Skinned::bending(mesh, 30f64.to_radians(), 1.0).unwrap();
+        let v0 = s.rest().volume();
+        let mut bad = Vec::new();
+        let mut vol = (f64::INFINITY, 0.0f64);
+        for k in 0..=10 {
+            let m = s.surface(k as f64 / 10.0);
+            vol = (vol.0.min(m.volume() / v0), vol.1.max(m.volume() / v0));
+            let pairs = geometry::mesh::self_intersections(&m, usize::MAX).len();
+            if pairs > 0 {
+                bad.push((k, pairs));
+            } else {
+                validate(m).unwrap();
+            }
+        }
+        println!("{name} bent 30 degrees: volume / rest {:.4} .. {:.4}; self-intersecting (tenth, pairs): {bad:?}", vol.0, vol.1);
+        assert!(bad.is_empty() && vol.0 > 0.9, "{name}");
+    }
+}

@@ -728,3 +728,107 @@ fn read_accessor<T: gltf::accessor::Item + Copy>(
     }
     Ok(values)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The workspace's skinned bar (two joints, a LINEAR and a STEP animation).
+    const BAR: &str = include_str!("../../../fixtures/skinned-bar.gltf");
+
+    /// The error message of parsing the bar with `from` replaced by `to` (once).
+    fn error_of(from: &str, to: &str) -> String {
+        assert!(BAR.contains(from), "{from}");
+        let text = BAR.replacen(from, to, 1);
+        parse(Path::new("bar.gltf"), text.as_bytes())
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn the_bar_reads() {
+        let d = parse(Path::new("bar.gltf"), BAR.as_bytes()).unwrap();
+        assert_eq!(d.nodes.len(), 3);
+        assert_eq!(d.nodes[1].parent, Some(0));
+        assert_eq!(d.nodes[1].rest.matrix().w_axis.x, 2.0);
+        assert_eq!(d.skins[0].joints, vec![0, 1]);
+        assert_eq!(d.skins[0].inverse_bind[1].w_axis.x, -2.0);
+        let p = &d.primitives[0];
+        assert_eq!((p.node, p.skin, p.positions.len()), (2, 0, 36));
+        assert_eq!(p.triangles.len(), 68);
+        assert_eq!(p.joints[0], [0, 1, 0, 0]);
+        assert_eq!(p.weights[0], [1.0, 0.0, 0.0, 0.0]);
+        let names: Vec<_> = d.animations.iter().map(|a| a.name.as_deref()).collect();
+        assert_eq!(names, [Some("Bend"), Some("Hold")]);
+        let c = &d.animations[0].channels[0];
+        assert_eq!((c.node, c.interpolation), (1, Interpolation::Linear));
+        assert_eq!(c.times, vec![0.0, 1.0]);
+        assert!(matches!(&c.keys, Keys::Rotation(q) if q.len() == 2));
+        assert_eq!(
+            d.animations[1].channels[0].interpolation,
+            Interpolation::Step
+        );
+    }
+
+    #[test]
+    fn a_channel_target_out_of_range_is_named() {
+        let e = error_of(
+            "\"node\": 1,\n      \"path\"",
+            "\"node\": 7,\n      \"path\"",
+        );
+        assert!(
+            e.contains("bar.gltf")
+                && e.contains("animation 0 channel 0")
+                && e.contains("target node 7 of 3"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn cubic_spline_needs_three_values_a_key() {
+        let e = error_of("\"LINEAR\"", "\"CUBICSPLINE\"");
+        assert!(
+            e.contains("animation 0 channel 0 output (accessor 6)")
+                && e.contains("2 values for 2 key times (3 a key for CubicSpline)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_joint_out_of_its_skin_is_named() {
+        let e = error_of(
+            "\"joints\": [\n    0,\n    1\n   ],\n   \"inverseBindMatrices\": 4,",
+            "\"joints\": [\n    0\n   ],",
+        );
+        assert!(
+            e.contains("mesh 0 primitive 0 JOINTS_0 vertex 0")
+                && e.contains("joint 1 is out of range: the skin has 1 joints"),
+            "{e}"
+        );
+        // one inverse bind matrix a joint
+        let e = error_of(
+            "\"joints\": [\n    0,\n    1\n   ],",
+            "\"joints\": [\n    0\n   ],",
+        );
+        assert!(
+            e.contains("skin 0 inverseBindMatrices (accessor 4)")
+                && e.contains("2 matrices for 1 joints"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_node_with_two_parents_is_named() {
+        let e = error_of(
+            "\"name\": \"bar\",",
+            "\"name\": \"bar\", \"children\": [1],",
+        );
+        assert!(e.contains("node 1") && e.contains("two parents"), "{e}");
+    }
+
+    #[test]
+    fn an_unknown_target_path_is_an_error() {
+        let e = error_of("\"path\": \"rotation\"", "\"path\": \"spin\"");
+        assert!(e.contains("bar.gltf"), "{e}");
+    }
+}

@@ -4,8 +4,9 @@
 //!
 //! - [`Skinned::from_gltf`]: the skinned primitives of a glTF (read by
 //!   [`mesh_io::gltf_skin`]), one of its animations.
-//! - [`Skinned::procedural_bar`], [`Skinned::rigged`]: sequences of our own (a bending bar; any
-//!   closed mesh with bones given as segments, weights by distance to them).
+//! - [`Skinned::procedural_bar`], [`Skinned::rigged`], [`Skinned::bending`]: sequences of our
+//!   own (a bending bar; any closed mesh with bones given as segments, weights by distance to
+//!   them; any closed mesh bending in its middle).
 //! - [`Skinned::surface`]: the surface at time `t` by linear blend skinning,
 //!   `v(t) = (sum_k w_k J_k(t)) v` with the joint matrices `J_k = global(joint_k) *
 //!   inverse_bind_k` (glTF 2.0 3.7.3.3; the skinned mesh's own node transform is ignored).
@@ -30,6 +31,11 @@
 //! - **Ends.** Before the first key and after the last a sampler holds its end value (glTF
 //!   2.0); times outside `[0, duration]` are not wrapped (a caller wanting a loop takes `t`
 //!   modulo [`Skinned::duration`]).
+//!
+//! - **Posed frames may intersect themselves.** Skinning does not keep a surface embedded: the
+//!   Fox's `Run` and `Walk` frames all self-intersect (up to 2.8% of its bounding-box diagonal
+//!   deep), so [`Skinned::surface`] is not validated; the decision record gives the numbers and
+//!   the way round (the winding-number route).
 //!
 //! Samplers (glTF 2.0 Appendix C) are in [`sample`].
 

@@ -192,6 +192,57 @@ impl Skinned {
     }
 }
 
+impl Skinned {
+    /// Any closed mesh bending in its middle: two bones along the longest axis of its bounding
+    /// box, through the box's centre line (the first from the box's face to the centre, the
+    /// second from the centre on), the second turning about the centre by
+    /// `max_angle * sin²(pi t / duration)` about an axis across (`z`, or `x` when `z` is the
+    /// longest), weights as [`Skinned::rigged`]; the animation is named `bend`. An elongated
+    /// mesh suits it (`spot.obj` and `homer.obj` of the shared models stay embedded bent by 30
+    /// degrees).
+    ///
+    /// Errors: as [`Skinned::rigged`].
+    pub fn bending(mesh: TriMesh, max_angle: f64, duration: f64) -> Result<Skinned, SkinError> {
+        let (lo, hi) = mesh.bbox();
+        let size = hi - lo;
+        let axis = if size.x >= size.y && size.x >= size.z {
+            DVec3::X
+        } else if size.y >= size.z {
+            DVec3::Y
+        } else {
+            DVec3::Z
+        };
+        let turn = if axis == DVec3::Z { DVec3::X } else { DVec3::Z };
+        let c = (lo + hi) / 2.0;
+        let half = axis * (size.dot(axis) / 2.0);
+        let bones = vec![
+            Bone {
+                parent: None,
+                head: c - half,
+                tail: c,
+            },
+            Bone {
+                parent: Some(0),
+                head: c,
+                tail: c + half,
+            },
+        ];
+        let spec = BarSpec {
+            max_angle,
+            duration,
+            ..BarSpec::default()
+        };
+        let pose: Pose = Arc::new(move |t: f64| {
+            let a = bar_joint_angle(&spec, t);
+            vec![
+                Rigid::IDENTITY,
+                Rigid::new(DQuat::from_axis_angle(turn, a), DVec3::ZERO),
+            ]
+        });
+        Skinned::rigged(mesh, bones, "bend", duration, pose)
+    }
+}
+
 /// The bones of [`Skinned::rigged`] can be used.
 fn check_bones(bones: &[Bone], duration: f64) -> Result<(), SkinError> {
     let bad = |what: String| Err(SkinError::Rig { what });
