@@ -50,7 +50,7 @@ pub fn skin_point(joints: &[DMat4], influence: &Influence, x: DVec3) -> DVec3 {
     DVec3::new(flush(p.x), flush(p.y), flush(p.z))
 }
 
-/// What merging coincident vertices found (see [`merge`]).
+/// What merging coincident vertices found ([`crate::skin::Skinned::merge_report`]).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MergeReport {
     /// Vertices of the input (every primitive), referenced or not.
