@@ -15,5 +15,6 @@ pub mod decompose;
 pub mod patches;
 pub mod rigid;
 pub mod skin;
+pub mod track;
 
 pub use rigid::Rigid;
