@@ -4,8 +4,8 @@
 //! moved globally. Prints one line per frame and the median, with the point error (template
 //! samples under the tracked pose against their true positions, in cell sizes `h`).
 //!
-//! `cargo run --release -p animate --example track_speed -- [N] [K] [FRAMES]` (default
-//! 5000 200 12).
+//! `cargo run --release -p animate --example track_speed -- [N] [K] [FRAMES] [PRIOR_WEIGHT]
+//! [MAX_ITERATIONS] [BIDIRECTIONAL 0|1]` (default 5000 200 12 and `TrackOptions`' defaults).
 
 use animate::track::synthetic::{bend, ellipsoid_samples, nearest_centre_template};
 use animate::track::{Observation, TrackOptions, Tracker};
@@ -14,23 +14,30 @@ use glam::{DQuat, DVec3};
 use std::time::Instant;
 
 fn main() {
-    let args: Vec<usize> = std::env::args()
+    let args: Vec<f64> = std::env::args()
         .skip(1)
         .filter_map(|a| a.parse().ok())
         .collect();
-    let n = args.first().copied().unwrap_or(5000);
-    let k = args.get(1).copied().unwrap_or(200);
-    let frames = args.get(2).copied().unwrap_or(12);
+    let n = args.first().map_or(5000, |&v| v as usize);
+    let k = args.get(1).map_or(200, |&v| v as usize);
+    let frames = args.get(2).map_or(12, |&v| v as usize);
     let axes = DVec3::new(3.0, 1.5, 1.0);
     let h = (4.0 / 3.0 * std::f64::consts::PI * axes.x * axes.y * axes.z / n as f64).cbrt();
     let template = nearest_centre_template(ellipsoid_samples(axes, n, n, 1), k, h, 2);
+    let defaults = TrackOptions::for_cell_size(h);
+    let options = TrackOptions {
+        prior_weight: args.get(3).copied().unwrap_or(defaults.prior_weight),
+        max_iterations: args.get(4).map_or(defaults.max_iterations, |&v| v as usize),
+        bidirectional: args.get(5).map_or(defaults.bidirectional, |&v| v != 0.0),
+        ..defaults
+    };
     let t0 = Instant::now();
-    let mut tracker =
-        Tracker::new(template.clone(), TrackOptions::for_cell_size(h)).expect("synthetic template");
+    let mut tracker = Tracker::new(template.clone(), options).expect("synthetic template");
     println!(
         "N = {n} inner + {n} surface samples, K = {k} patches, {} neighbour pairs, h = {h:.4}; \
-         Tracker::new {:.3} s",
+         prior weight {}; Tracker::new {:.3} s",
         template.neighbours.len(),
+        options.prior_weight,
         t0.elapsed().as_secs_f64()
     );
     let mut times = Vec::new();

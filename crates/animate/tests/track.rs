@@ -110,8 +110,9 @@ fn joint_angle(pose: &[Rigid]) -> f64 {
 }
 
 /// The prior pulls the joint towards the window's mean pose and the template's (straight) pose,
-/// a bias proportional to `prior_weight` (measured: 7e-3 rad on the first frame at the default
-/// 1e-2, exact observations): at 1e-4 the bias is below the 1e-3 rad asked.
+/// a bias proportional to `prior_weight` (measured with exact observations: 7e-3 rad on the first
+/// frame at 1e-2, 8e-5 rad a frame's 0.08 rad at 1e-4): at 1e-4 it stays below the 1e-3 rad
+/// asked over the six frames (0.48 rad). The default weight (1) is for noisy observations.
 #[test]
 fn articulated_bar_recovers_its_joint_angle() {
     let template = bar(600);

@@ -115,16 +115,18 @@ pub struct TrackOptions {
     /// Least width of the Gaussian association weight (a length). Default `h / 2`.
     pub sigma: f64,
     /// Weight `λ` of the prior (eq. 6.9) against the data term (eq. 6.4), both normalised (see
-    /// the module docs). Default 0.01 (decision record 0015).
+    /// the module docs). Default 1 (decision record 0015: the least point error of 0.01, 0.1, 1 on
+    /// the synthetic bent ellipsoid of `examples/track_speed.rs`).
     pub prior_weight: f64,
-    /// Weight of the prior at the first outer iteration of each frame, halved at every
+    /// Weight of the prior at the first outer iteration of the first frame (later frames start
+    /// from the previous pose, at [`TrackOptions::prior_weight`]), halved at every
     /// step that moves little (see [`TrackOptions::anneal_step`]) down to
     /// [`TrackOptions::prior_weight`]: the template first moves nearly
     /// rigidly, then deforms (an annealing of the stiffness as in non-rigid ICP; not in the
     /// thesis). Default 10.
     pub stiffness: f64,
     /// The stiffness is halved after a step that moves no patch's point more than this (a
-    /// length). Default `0.05 h`.
+    /// length). Default `0.1 h`.
     pub anneal_step: f64,
     /// Weight of `D(T̄, Id)` (eq. 6.8) relative to one frame's `D(T^t, T̄)` (eq. 6.7); eq. 6.9:
     /// 1.
@@ -132,10 +134,10 @@ pub struct TrackOptions {
     /// Associate each template sample to its nearest compatible observation too (besides each
     /// observation to its nearest template sample). Default on.
     pub bidirectional: bool,
-    /// Most outer (association + Levenberg-Marquardt step) iterations a frame. Default 40.
+    /// Most outer (association + Levenberg-Marquardt step) iterations a frame. Default 30.
     pub max_iterations: usize,
     /// Convergence: the largest move of a patch's points in one step (a length). Default
-    /// `1e-7 h`.
+    /// `0.01 h` (tests of exact recovery set it far lower).
     pub tolerance: f64,
 }
 
@@ -147,13 +149,13 @@ impl TrackOptions {
             epsilon: h,
             window: 10,
             sigma: 0.5 * h,
-            prior_weight: 0.01,
+            prior_weight: 1.0,
             stiffness: 10.0,
-            anneal_step: 0.05 * h,
+            anneal_step: 0.1 * h,
             identity_weight: 1.0,
             bidirectional: true,
-            max_iterations: 40,
-            tolerance: 1e-7 * h,
+            max_iterations: 30,
+            tolerance: 0.01 * h,
         }
     }
 }

@@ -397,8 +397,8 @@ fn step_size(delta: &[f64], radii: &[f64]) -> f64 {
 }
 
 /// Tracks one frame from the tracker's current pose and mean pose: outer iterations of
-/// re-association and one accepted Levenberg-Marquardt step each, the prior's weight annealed
-/// from [`TrackOptions::stiffness`] down to [`TrackOptions::prior_weight`] (halved whenever a
+/// re-association and one accepted Levenberg-Marquardt step each, the prior's weight (on the
+/// first frame only) annealed from [`TrackOptions::stiffness`] down to [`TrackOptions::prior_weight`] (halved whenever a
 /// step moves no point more than [`TrackOptions::anneal_step`]). Returns the frame's pose and
 /// the new mean pose.
 pub fn track_frame(
@@ -411,7 +411,11 @@ pub fn track_frame(
     let pair_points: f64 = tr.pairs.iter().map(|p| 6.0 * p.w).sum();
     let (mut pose, mut mean) = (tr.pose.clone(), tr.mean.clone());
     let mut mu = 1e-4;
-    let mut stiffness = opts.stiffness.max(opts.prior_weight);
+    let mut stiffness = if tr.frame == 0 {
+        opts.stiffness.max(opts.prior_weight)
+    } else {
+        opts.prior_weight
+    };
     for _ in 0..opts.max_iterations {
         let now = associate::transformed(&tr.template.samples, &tr.template.patch, &pose);
         let assoc = associate::associate(&now, observed, &obs_index, opts);
