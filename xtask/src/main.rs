@@ -4,6 +4,7 @@
 //! `cargo xtask tidy` (the crate layering and the function length, see [`tidy`]).
 
 mod bench;
+mod bench_animate;
 mod bench_clip;
 mod bench_cvt;
 mod bench_implicit;
@@ -73,6 +74,9 @@ enum BenchWhat {
     /// Implicit shapes: CVT1 / CVT2 clips and 10 Lloyd iterations at the site counts of thesis
     /// Table 5.4 (target: 50x faster), the gargoyle CVT, Figure 5.3's sharp features.
     Implicit(bench_implicit::ImplicitArgs),
+    /// Shape animation (issue 18): each Fox frame's CVT (target 0.6 s a frame, thesis 6.27 s),
+    /// the template's, and the tracking (target 1 s a frame, thesis 45 s).
+    Animate(bench_animate::AnimateArgs),
 }
 
 fn exit(r: harness::Result<()>) -> ExitCode {
@@ -100,6 +104,9 @@ fn main() -> ExitCode {
         Cmd::Bench {
             what: BenchWhat::Implicit(args),
         } => exit(bench_implicit::implicit(&args)),
+        Cmd::Bench {
+            what: BenchWhat::Animate(args),
+        } => exit(bench_animate::animate(&args)),
         Cmd::Reproduce {
             chapter,
             quick,

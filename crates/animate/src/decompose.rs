@@ -7,7 +7,9 @@
 //! Two routes, the same [`FrameCvt`]:
 //!
 //! - [`decompose`]: a closed triangle mesh (the skinned surface of a frame), clipped exactly by
-//!   `voronoi_clip::MeshDomain`; the adjacency is the clipper's (the sites' Delaunay neighbour
+//!   `voronoi_clip::clip` (through a tessellator equal to `voronoi_clip::MeshDomain` without a
+//!   density that keeps its last clip: without meshes, the cells of the optimiser's last
+//!   evaluation, at the final sites, are the result, and no clip is repeated); the adjacency is the clipper's (the sites' Delaunay neighbour
 //!   graph, see [`tessellation::Adjacency`]).
 //! - [`decompose_points`]: an oriented point cloud (captured data), through its implicit
 //!   surface (`implicit_clip::points::ImlsSurface`) and `implicit_clip::ImplicitDomain`. The
@@ -27,8 +29,8 @@ use implicit_clip::points::{ImlsSurface, OrientedPoints, PointsError};
 use implicit_clip::{Implicit, ImplicitDomain};
 use std::sync::Arc;
 use std::time::Instant;
-use tessellation::{sites3, Adjacency, Cell, CellMesh};
-use voronoi_clip::{ClipOptions, ClipTimes, MeshDomain};
+use tessellation::{flat3, sites3, Adjacency, Cell, CellMesh, Tessellation, Tessellator};
+use voronoi_clip::{ClipOptions, ClipTimes};
 
 /// Cells per frame in the thesis (6.2.7).
 pub const CELLS: usize = 5000;
@@ -76,10 +78,15 @@ pub struct DecomposeTimes {
     pub init: f64,
     /// The L-BFGS iterations (all their clips).
     pub optimise: f64,
-    /// The final clip (cells, adjacency, meshes).
+    /// The final clip (cells, adjacency, meshes); about zero on the mesh route without meshes,
+    /// which keeps the optimiser's last clip when it was at the final sites.
     pub final_clip: f64,
-    /// The final clip's phases (mesh route only; zero for the points route).
+    /// The phases of the clip the cells come from (mesh route only; zero for the points
+    /// route).
     pub final_clip_phases: ClipTimes,
+    /// The phases of the optimiser's clips, summed (mesh route only; zero for the points
+    /// route). `optimise` minus their total is the optimiser's own time.
+    pub optimiser_clip_phases: ClipTimes,
 }
 
 /// One frame's CVT.
@@ -192,6 +199,80 @@ fn check_options(opts: &DecomposeOptions) -> Result<(), DecomposeError> {
     Ok(())
 }
 
+/// The frame's volume as the optimiser's tessellator: what `voronoi_clip::MeshDomain` does
+/// without a density (the same moments, sample, box and volume, so the same bits), keeping the
+/// sites and the clip of its last update, so that the final clip is not repeated when the last
+/// evaluation of the optimiser was at the final sites (it is, unless the line search gave up).
+struct FrameDomain {
+    mesh: geometry::TriMesh,
+    inside: geometry::mesh::Inside,
+    volume: f64,
+    threads: usize,
+    sites: Vec<f64>,
+    clipped: Option<voronoi_clip::Clipped>,
+    state: Tessellation,
+    /// The phases of all updates, summed.
+    phases: ClipTimes,
+}
+
+impl FrameDomain {
+    fn new(mesh: &geometry::TriMesh, threads: usize) -> FrameDomain {
+        FrameDomain {
+            inside: geometry::mesh::Inside::new(mesh),
+            volume: mesh.volume(),
+            mesh: mesh.clone(),
+            threads,
+            sites: Vec::new(),
+            clipped: None,
+            state: Tessellation::default(),
+            phases: ClipTimes::default(),
+        }
+    }
+
+    /// The last update's clip when it was of `sites`, and the phases of all updates.
+    fn clipped_at(self, sites: &[DVec3]) -> (Option<voronoi_clip::Clipped>, ClipTimes) {
+        let same = sites3(&self.sites) == sites;
+        (same.then_some(self.clipped).flatten(), self.phases)
+    }
+}
+
+impl Tessellator for FrameDomain {
+    type Error = voronoi_clip::ClipError;
+
+    fn dim(&self) -> usize {
+        3
+    }
+    fn measure(&self) -> f64 {
+        self.volume
+    }
+    fn bbox(&self) -> (DVec3, DVec3) {
+        self.inside.bbox()
+    }
+    fn contains(&self, p: &[f64]) -> bool {
+        self.inside.contains(DVec3::new(p[0], p[1], p[2]))
+    }
+    fn sample(&self, n: usize, seed: u64) -> Vec<f64> {
+        flat3(&geometry::mesh::sample_inside(&self.mesh, n, seed))
+    }
+    fn update(&mut self, sites: &[f64]) -> Result<&Tessellation, Self::Error> {
+        self.clipped = None;
+        self.sites.clear();
+        let opts = ClipOptions {
+            threads: self.threads,
+            meshes: false,
+        };
+        let c = voronoi_clip::clip(&self.mesh, &sites3(sites), &opts)?;
+        self.phases.delaunay += c.times.delaunay;
+        self.phases.surface += c.times.surface;
+        self.phases.flags += c.times.flags;
+        self.phases.cells += c.times.cells;
+        self.state.moments = c.cells.iter().map(Cell::moments).collect();
+        self.sites.extend_from_slice(sites);
+        self.clipped = Some(c);
+        Ok(&self.state)
+    }
+}
+
 /// What the optimisation phase hands to the final clip.
 struct Optimised {
     sites: Vec<DVec3>,
@@ -202,10 +283,11 @@ struct Optimised {
     optimise: f64,
 }
 
-/// The random start and the L-BFGS iterations on `domain` (any tessellator).
-fn optimise<T>(domain: T, opts: &DecomposeOptions) -> Result<Optimised, DecomposeError>
+/// The random start and the L-BFGS iterations on `domain` (any tessellator), which is handed
+/// back.
+fn optimise<T>(domain: T, opts: &DecomposeOptions) -> Result<(Optimised, T), DecomposeError>
 where
-    T: tessellation::Tessellator + Send,
+    T: Tessellator + Send,
 {
     let domain = Tessellated::new(domain);
     let t0 = Instant::now();
@@ -219,14 +301,15 @@ where
         |_| true,
     )
     .map_err(DecomposeError::Optimiser)?;
-    Ok(Optimised {
+    let o = Optimised {
         sites: sites3(&out.sites),
         energy: out.progress.energy,
         iterations: out.progress.iter,
         evaluations: out.progress.evals,
         init,
         optimise: t0.elapsed().as_secs_f64() - init,
-    })
+    };
+    Ok((o, domain.into_inner()))
 }
 
 /// The CVT of the volume bounded by the closed, outward-oriented triangle mesh `mesh` (validate
@@ -243,15 +326,22 @@ pub fn decompose(
     check_options(opts)?;
     on_pool(opts.threads, || {
         let t0 = Instant::now();
-        let domain = MeshDomain::new(mesh.clone(), opts.threads);
+        let domain = FrameDomain::new(mesh, opts.threads);
         let t_domain = t0.elapsed().as_secs_f64();
-        let o = optimise(domain, opts)?;
+        let (o, domain) = optimise(domain, opts)?;
         let t1 = Instant::now();
-        let clip_opts = ClipOptions {
-            threads: opts.threads,
-            meshes: opts.meshes,
+        let (last, phases) = domain.clipped_at(&o.sites);
+        let last = if opts.meshes { None } else { last };
+        let c = match last {
+            Some(c) => c,
+            None => {
+                let clip_opts = ClipOptions {
+                    threads: opts.threads,
+                    meshes: opts.meshes,
+                };
+                voronoi_clip::clip(mesh, &o.sites, &clip_opts).map_err(DecomposeError::Clip)?
+            }
         };
-        let c = voronoi_clip::clip(mesh, &o.sites, &clip_opts).map_err(DecomposeError::Clip)?;
         let final_clip = t1.elapsed().as_secs_f64();
         Ok(FrameCvt {
             sites: o.sites,
@@ -268,6 +358,7 @@ pub fn decompose(
                 optimise: o.optimise,
                 final_clip,
                 final_clip_phases: c.times,
+                optimiser_clip_phases: phases,
             },
         })
     })
@@ -348,7 +439,7 @@ pub fn decompose_points(
         let domain = ImplicitDomain::new(shape.clone(), options.clone(), Some(volume))
             .map_err(DecomposeError::Domain)?;
         let t_domain = t0.elapsed().as_secs_f64();
-        let o = optimise(domain, opts)?;
+        let (o, _) = optimise(domain, opts)?;
         let t1 = Instant::now();
         let final_opts = implicit_clip::ClipOptions {
             meshes: true,
@@ -373,6 +464,7 @@ pub fn decompose_points(
                 optimise: o.optimise,
                 final_clip,
                 final_clip_phases: ClipTimes::default(),
+                optimiser_clip_phases: ClipTimes::default(),
             },
         })
     })

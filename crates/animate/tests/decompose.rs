@@ -137,3 +137,21 @@ fn points_route_on_a_sphere() {
     let g = decompose_points(&points, &normals, &opts(600, 3, 5)).expect("again");
     assert_eq!(f.sites, g.sites);
 }
+
+/// Without meshes the cells are the optimiser's last clip: they must be those of a fresh clip
+/// of the final sites, and the same as with meshes (a clip of its own).
+#[test]
+fn the_kept_last_clip_is_the_clip_of_the_final_sites() {
+    let mesh = TriMesh::torus(1.0, 0.4, 24, 12);
+    let f = decompose(&mesh, &opts(250, 4, 2)).expect("decompose");
+    let c = voronoi_clip::clip(&mesh, &f.sites, &voronoi_clip::ClipOptions::default())
+        .expect("clip");
+    assert_eq!(f.cells, c.cells);
+    assert_eq!(f.adjacency, c.adjacency);
+    let mut o = opts(250, 4, 2);
+    o.meshes = true;
+    let g = decompose(&mesh, &o).expect("with meshes");
+    assert_eq!(f.sites, g.sites);
+    assert_eq!(f.cells, g.cells);
+    assert_eq!(g.meshes.len(), 250);
+}

@@ -1,0 +1,297 @@
+//! `cargo xtask bench animate`: shape animation (issue 18, thesis 6.2.7) timed in-process on
+//! the Fox of `../shared/models/animated/Fox.glb`, against the issue's targets on this 2-core
+//! machine and the thesis's seconds:
+//!
+//! - `decompose-frame`: each frame's own CVT (`animate::decompose`, 5000 cells, 10 L-BFGS
+//!   iterations, 2 threads): median seconds a frame, target 0.6 s (thesis 6.27 s);
+//! - `decompose-template`: the template's CVT (50 iterations, with the cells' meshes);
+//! - `track`: tracking the template through the frames, seconds a frame, target 1 s (thesis
+//!   45 s), through [`track_seconds_per_frame`], the hook for `animate::pipeline`.
+//!
+//! The frames: [`fox_frames`], the hook for the skinned loader (`animate::skin`); until it is
+//! in, every frame is the Fox's bind pose (its mesh welded by `mesh-io`), with a different seed
+//! per frame (the decomposition's cost depends on the cell count and the mesh, not on the
+//! pose). Skips with a printed note when `../shared` is absent.
+
+use std::path::{Path, PathBuf};
+
+use animate::decompose::{
+    decompose, DecomposeOptions, CELLS, FRAME_ITERATIONS, TEMPLATE_ITERATIONS,
+};
+use serde::Serialize;
+
+use crate::harness::{self, format_targets, markdown_table, target, QuietWait, Result};
+
+/// Options of `cargo xtask bench animate`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct AnimateArgs {
+    /// 1/5 the cells and 2 frames: checks the harness, not the targets.
+    #[arg(long)]
+    pub quick: bool,
+    /// Frames of the sequence decomposed (the median over frames and runs is reported).
+    #[arg(long, default_value_t = 5)]
+    pub frames: usize,
+    /// Timed runs per frame.
+    #[arg(long, default_value_t = 1)]
+    pub runs: usize,
+    /// Threads (the issue's machine has 2).
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
+    /// Scratch directory for animate.json.
+    #[arg(long, default_value = "bench-out")]
+    pub out: PathBuf,
+    /// Do not wait for an idle machine before each timing.
+    #[arg(long)]
+    pub no_wait: bool,
+}
+
+/// The issue's decomposition target, seconds a frame.
+const DECOMPOSE_TARGET_S: f64 = 0.6;
+/// Thesis 6.2.7: decomposition seconds a frame.
+const DECOMPOSE_THESIS_S: f64 = 6.27;
+/// The issue's tracking target, seconds a frame.
+const TRACK_TARGET_S: f64 = 1.0;
+/// Thesis 6.2.7: tracking seconds a frame.
+const TRACK_THESIS_S: f64 = 45.0;
+/// The Fox's animation of the benchmark.
+const ANIMATION: &str = "Run";
+
+/// One row's measurement.
+#[derive(Debug, Clone, Serialize)]
+struct RowOut {
+    key: &'static str,
+    frames: usize,
+    cells: usize,
+    iterations: usize,
+    /// Median seconds a frame (over frames and runs).
+    seconds_per_frame: Option<f64>,
+    /// Per frame and run.
+    runs_s: Vec<f64>,
+    /// Median seconds of the phases: init, optimise, final clip.
+    phases_s: [f64; 3],
+    /// Median energy evaluations (clips) a frame.
+    evaluations: usize,
+    target_s: Option<f64>,
+    /// The thesis's seconds a frame, where it gives them.
+    thesis_s: Option<f64>,
+    note: String,
+}
+
+/// The frames of the Fox's `Run`, `n` of them (the hook for the skinned loader, see the module
+/// docs): today `n` copies of the bind pose.
+fn fox_frames(path: &Path, n: usize) -> Result<(Vec<geometry::TriMesh>, String)> {
+    let (mesh, _) =
+        mesh_io::load_validated(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let note = format!(
+        "bind pose of {} ({} triangles; the skinned `{ANIMATION}` frames are not wired in yet)",
+        path.file_name().map_or(path.display(), |_| Path::new("Fox.glb").display()),
+        mesh.triangles.len()
+    );
+    Ok((vec![mesh; n], note))
+}
+
+/// The hook for the tracking row: seconds a frame of `animate::pipeline` (decompose + track
+/// over the frames), `None` until the pipeline is in `main`.
+fn track_seconds_per_frame(
+    _frames: &[geometry::TriMesh],
+    _cells: usize,
+    _threads: usize,
+) -> Option<f64> {
+    None
+}
+
+/// The median of `v`, or 0.
+fn med(v: &[f64]) -> f64 {
+    harness::median(v).unwrap_or(0.0)
+}
+
+/// Decomposes every frame `runs` times (seed = frame index): the row.
+fn decompose_row(
+    key: &'static str,
+    frames: &[geometry::TriMesh],
+    opts: &DecomposeOptions,
+    runs: usize,
+    quiet: &QuietWait,
+) -> Result<RowOut> {
+    let mut all = Vec::new();
+    let (mut init, mut optim, mut fin, mut evals) = (Vec::new(), Vec::new(), Vec::new(), vec![]);
+    for (f, mesh) in frames.iter().enumerate() {
+        for _ in 0..runs {
+            quiet.wait(key);
+            let o = DecomposeOptions {
+                seed: f as u64,
+                ..opts.clone()
+            };
+            let out = decompose(mesh, &o).map_err(|e| format!("{key}, frame {f}: {e}"))?;
+            all.push(out.seconds);
+            init.push(out.times.init);
+            optim.push(out.times.optimise);
+            fin.push(out.times.final_clip);
+            evals.push(out.evaluations as f64);
+        }
+    }
+    Ok(RowOut {
+        key,
+        frames: frames.len(),
+        cells: opts.cells,
+        iterations: opts.iterations,
+        seconds_per_frame: harness::median(&all),
+        runs_s: all,
+        phases_s: [med(&init), med(&optim), med(&fin)],
+        evaluations: med(&evals) as usize,
+        target_s: None,
+        thesis_s: None,
+        note: String::new(),
+    })
+}
+
+fn table_row(r: &RowOut) -> Vec<String> {
+    let s = |v: Option<f64>| v.map_or("n/a".to_string(), |v| format!("{v:.3}"));
+    vec![
+        r.key.to_string(),
+        r.frames.to_string(),
+        r.cells.to_string(),
+        r.iterations.to_string(),
+        s(r.seconds_per_frame),
+        format!(
+            "{:.3} / {:.3} / {:.3}",
+            r.phases_s[0], r.phases_s[1], r.phases_s[2]
+        ),
+        r.evaluations.to_string(),
+        r.target_s.map_or("—".into(), |t| format!("<= {t} s")),
+        r.thesis_s.map_or("—".into(), |t| format!("{t} s")),
+        match (r.thesis_s, r.seconds_per_frame) {
+            (Some(t), Some(v)) => format!("{:.1}x", t / v),
+            _ => "n/a".into(),
+        },
+        r.note.clone(),
+    ]
+}
+
+/// Runs the benchmark; prints the table and the targets and writes `OUT/animate.json`.
+pub fn animate(args: &AnimateArgs) -> Result<()> {
+    if args.runs == 0 || args.frames == 0 {
+        return Err("--runs and --frames must be at least 1".into());
+    }
+    let root = harness::workspace_root();
+    let fox = root.join("../shared/models/animated/Fox.glb");
+    if !fox.exists() {
+        println!(
+            "note: skipped bench animate: {} is absent (../shared is not beside the workspace)",
+            fox.display()
+        );
+        return Ok(());
+    }
+    if cfg!(debug_assertions) {
+        return harness::rerun_in_release(&root);
+    }
+    let (cells, n_frames) = if args.quick {
+        (CELLS / 5, args.frames.min(2))
+    } else {
+        (CELLS, args.frames)
+    };
+    let (frames, source) = fox_frames(&fox, n_frames)?;
+    let quiet = QuietWait::new(&root, !args.no_wait);
+    let frame_opts = DecomposeOptions {
+        cells,
+        iterations: FRAME_ITERATIONS,
+        seed: 0,
+        threads: args.threads,
+        meshes: false,
+    };
+    eprintln!("decompose-frame: {n_frames} frames, {cells} cells ...");
+    let mut frame = decompose_row("decompose-frame", &frames, &frame_opts, args.runs, &quiet)?;
+    frame.target_s = Some(DECOMPOSE_TARGET_S);
+    frame.thesis_s = Some(DECOMPOSE_THESIS_S);
+    frame.note = source.clone();
+    let template_opts = DecomposeOptions {
+        iterations: TEMPLATE_ITERATIONS,
+        meshes: true,
+        ..frame_opts.clone()
+    };
+    eprintln!("decompose-template: {cells} cells, {TEMPLATE_ITERATIONS} iterations ...");
+    let mut template = decompose_row(
+        "decompose-template",
+        &frames[..1],
+        &template_opts,
+        args.runs,
+        &quiet,
+    )?;
+    template.note = "once per sequence, with the cells' meshes".into();
+    let track_s = track_seconds_per_frame(&frames, cells, args.threads);
+    let track = RowOut {
+        key: "track",
+        frames: n_frames,
+        cells,
+        iterations: 0,
+        seconds_per_frame: track_s,
+        runs_s: track_s.into_iter().collect(),
+        phases_s: [0.0; 3],
+        evaluations: 0,
+        target_s: Some(TRACK_TARGET_S),
+        thesis_s: Some(TRACK_THESIS_S),
+        note: if track_s.is_none() {
+            "not measured: animate::pipeline is not in main yet (hook track_seconds_per_frame)"
+                .into()
+        } else {
+            String::new()
+        },
+    };
+    let rows = [frame, template, track];
+    let targets: Vec<_> = rows
+        .iter()
+        .filter_map(|r| {
+            let t = r.target_s?;
+            Some(target(
+                format!(
+                    "{}: <= {t} s a frame, {} threads (thesis {} s)",
+                    r.key,
+                    args.threads,
+                    r.thesis_s.unwrap_or(f64::NAN)
+                ),
+                if args.quick {
+                    None
+                } else {
+                    r.seconds_per_frame
+                },
+                t,
+            ))
+        })
+        .collect();
+    let header: Vec<String> = [
+        "row",
+        "frames",
+        "cells",
+        "iters",
+        "s / frame (median)",
+        "init / optimise / final s",
+        "clips",
+        "target",
+        "thesis",
+        "vs thesis",
+        "note",
+    ]
+    .map(String::from)
+    .to_vec();
+    println!(
+        "\nshape animation, Fox `{ANIMATION}`, {} thread(s), {} run(s) a frame:\n",
+        args.threads, args.runs
+    );
+    print!(
+        "{}",
+        markdown_table(&header, &rows.iter().map(table_row).collect::<Vec<_>>())
+    );
+    print!("{}", format_targets(&targets));
+    for b in quiet.take_busy() {
+        println!("note: {b}");
+    }
+    let out = harness::under_root(&root, &args.out);
+    std::fs::create_dir_all(&out)?;
+    let json = serde_json::json!({ "rows": rows, "targets": targets });
+    std::fs::write(
+        out.join("animate.json"),
+        serde_json::to_string_pretty(&json)?,
+    )?;
+    eprintln!("wrote {}", out.join("animate.json").display());
+    Ok(())
+}
