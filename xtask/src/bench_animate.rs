@@ -8,10 +8,8 @@
 //! - `track`: tracking the template through the frames, seconds a frame, target 1 s (thesis
 //!   45 s), through [`track_seconds_per_frame`], the hook for `animate::pipeline`.
 //!
-//! The frames: [`fox_frames`], the hook for the skinned loader (`animate::skin`); until it is
-//! in, every frame is the Fox's bind pose (its mesh welded by `mesh-io`), with a different seed
-//! per frame (the decomposition's cost depends on the cell count and the mesh, not on the
-//! pose). Skips with a printed note when `../shared` is absent.
+//! The frames: [`fox_frames`], `animate::skin`'s linear blend skinning of `Run`, evenly spaced,
+//! seed = frame index. Skips with a printed note when `../shared` is absent.
 
 use std::path::{Path, PathBuf};
 
@@ -77,17 +75,25 @@ struct RowOut {
     note: String,
 }
 
-/// The frames of the Fox's `Run`, `n` of them (the hook for the skinned loader, see the module
-/// docs): today `n` copies of the bind pose.
-fn fox_frames(path: &Path, n: usize) -> Result<(Vec<geometry::TriMesh>, String)> {
-    let (mesh, _) =
-        mesh_io::load_validated(path).map_err(|e| format!("{}: {e}", path.display()))?;
+/// `n` frames of the Fox's `Run`, evenly spaced over the animation (`animate::skin`, linear
+/// blend skinning). They are not validated: posed frames intersect themselves (decision 0014),
+/// and the exact clipper refuses them ("not a closed, consistently oriented mesh"): the rows
+/// then fall back to `n` copies of the bind pose (`rest`), said in the note.
+fn fox_frames(
+    path: &Path,
+    n: usize,
+) -> Result<(Vec<geometry::TriMesh>, geometry::TriMesh, String)> {
+    let skinned = animate::skin::Skinned::from_gltf(path, Some(ANIMATION))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let d = skinned.duration();
+    let frames: Vec<_> = (0..n)
+        .map(|k| skinned.surface(d * k as f64 / n as f64))
+        .collect();
     let note = format!(
-        "bind pose of {} ({} triangles; the skinned `{ANIMATION}` frames are not wired in yet)",
-        path.file_name().map_or(path.display(), |_| Path::new("Fox.glb").display()),
-        mesh.triangles.len()
+        "`{ANIMATION}` frames at t = k {d:.4} s / {n} ({} triangles, not validated)",
+        skinned.rest().triangles.len()
     );
-    Ok((vec![mesh; n], note))
+    Ok((frames, skinned.rest().clone(), note))
 }
 
 /// The hook for the tracking row: seconds a frame of `animate::pipeline` (decompose + track
@@ -190,7 +196,7 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
     } else {
         (CELLS, args.frames)
     };
-    let (frames, source) = fox_frames(&fox, n_frames)?;
+    let (mut frames, rest, mut source) = fox_frames(&fox, n_frames)?;
     let quiet = QuietWait::new(&root, !args.no_wait);
     let frame_opts = DecomposeOptions {
         cells,
@@ -200,7 +206,17 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
         meshes: false,
     };
     eprintln!("decompose-frame: {n_frames} frames, {cells} cells ...");
-    let mut frame = decompose_row("decompose-frame", &frames, &frame_opts, args.runs, &quiet)?;
+    let mut frame = match decompose_row("decompose-frame", &frames, &frame_opts, args.runs, &quiet)
+    {
+        Ok(r) => r,
+        Err(e) => {
+            // posed frames intersect themselves (decision 0014): time the bind pose instead
+            eprintln!("  {e}; the bind pose instead");
+            source = format!("bind pose x {n_frames} (the `{ANIMATION}` frames fail: {e})");
+            frames = vec![rest; n_frames];
+            decompose_row("decompose-frame", &frames, &frame_opts, args.runs, &quiet)?
+        }
+    };
     frame.target_s = Some(DECOMPOSE_TARGET_S);
     frame.thesis_s = Some(DECOMPOSE_THESIS_S);
     frame.note = source.clone();

@@ -144,8 +144,8 @@ fn points_route_on_a_sphere() {
 fn the_kept_last_clip_is_the_clip_of_the_final_sites() {
     let mesh = TriMesh::torus(1.0, 0.4, 24, 12);
     let f = decompose(&mesh, &opts(250, 4, 2)).expect("decompose");
-    let c = voronoi_clip::clip(&mesh, &f.sites, &voronoi_clip::ClipOptions::default())
-        .expect("clip");
+    let c =
+        voronoi_clip::clip(&mesh, &f.sites, &voronoi_clip::ClipOptions::default()).expect("clip");
     assert_eq!(f.cells, c.cells);
     assert_eq!(f.adjacency, c.adjacency);
     let mut o = opts(250, 4, 2);
