@@ -21,6 +21,7 @@ mod reproduce;
 mod reproduce_ch3;
 mod reproduce_ch4;
 mod reproduce_ch5;
+mod reproduce_ch6;
 mod tidy;
 
 use std::process::ExitCode;

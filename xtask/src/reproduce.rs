@@ -19,8 +19,8 @@ use voronoi_clip::lattice::{lattice_cell, lattice_cell_2d, optimal_prism, Lattic
 use crate::harness::{workspace_root, Result};
 
 /// Chapters with experiments, and the ones still to come.
-const CHAPTERS: [&str; 3] = ["ch3", "ch4", "ch5"];
-const PLANNED: [&str; 1] = ["ch6"];
+const CHAPTERS: [&str; 4] = ["ch3", "ch4", "ch5", "ch6"];
+const PLANNED: [&str; 0] = [];
 
 /// `xtask/configs/ch3.ron`.
 #[derive(Debug, Deserialize)]
@@ -52,6 +52,7 @@ pub fn reproduce(chapter: &str, quick: bool, only: &[String]) -> Result<()> {
         "ch3" => ch3(quick),
         "ch4" => super::reproduce_ch4::ch4(quick, only),
         "ch5" => super::reproduce_ch5::ch5(quick, only),
+        "ch6" => super::reproduce_ch6::ch6(quick, only),
         c if PLANNED.contains(&c) => Err(format!(
             "no experiment for {c} exists yet (implemented: {}; planned: {}); nothing was run",
             CHAPTERS.join(", "),

@@ -10,11 +10,16 @@
 //! - [`track`]: a rigid transform per patch per frame (eq. 6.2) by soft ICP (eqs. 6.3-6.4) under
 //!   the pose prior of eqs. 6.5-6.9, solved by Gauss-Newton on sparse normal equations.
 //! - [`rigid`]: the rigid transform shared by all of them.
+//! - [`pipeline`]: all of it as `vcvt animate track` runs it: per-frame CVTs, the template and
+//!   its patches, the tracking, and its errors against the truth.
 
 pub mod decompose;
+mod error;
 pub mod patches;
+pub mod pipeline;
 pub mod rigid;
 pub mod skin;
 pub mod track;
 
+pub use error::AnimateError;
 pub use rigid::Rigid;

@@ -200,6 +200,9 @@ enum Command {
     /// shape cannot be read, an option is invalid or not available yet, or the sites would
     /// not fit in memory. Without a shape: the built-in unit ball, the picture to cvt.png.
     Cvt(cvt::CvtArgs),
+    /// CVT-based shape animation (thesis 6.2): `vcvt animate track`.
+    #[command(subcommand)]
+    Animate(cmd::animate::AnimateCommand),
 }
 
 fn run() -> ExitCode {
@@ -219,6 +222,7 @@ fn run() -> ExitCode {
             Command::Clip(_) => "clip",
             Command::Regularity(_) => "regularity",
             Command::Cvt(_) => "cvt",
+            Command::Animate(_) => "animate",
         },
     };
     let result = match &cli.command {
@@ -227,6 +231,7 @@ fn run() -> ExitCode {
         Command::Clip(args) => cmd::clip::clip(args, &log),
         Command::Regularity(args) => cmd::regularity::regularity_command(args, &log),
         Command::Cvt(args) => cvt::cvt(args, &log),
+        Command::Animate(cmd) => cmd::animate::animate(cmd, &log),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! The commands of `vcvt` (but `cvt`, in module `cvt`), one module each, and what they share:
 //! the argument parsers, loading a shape, writing points, the thread pool.
 
+pub(crate) mod animate;
 pub(crate) mod clip;
 pub(crate) mod clip_outputs;
 pub(crate) mod delaunay;

@@ -1,0 +1,370 @@
+//! The whole of `vcvt animate track` (issue 18) as a library call: each frame of a skinned
+//! sequence decomposed into its own CVT, a template (one frame's CVT, grouped into patches)
+//! tracked through them, and the result measured against the truth the skinning knows.
+//!
+//! - Frame `k` is at time `k / fps`; frames `A..=B`; the template is frame `A`'s CVT with
+//!   `template_iters` L-BFGS iterations (thesis 6.2.7: 50), every frame's own CVT from its own
+//!   random start with `iters` iterations (thesis: 10), `cells` cells each (thesis: 5000).
+//! - Observations: the mesh route uses the frame's true surface (its CVT of the posed mesh, and
+//!   `surface_points` blue-noise points of the posed mesh with their normals); with
+//!   `points_noise = Some(s)` the frame is seen only as a noisy oriented point cloud
+//!   (positions displaced by a Gaussian of standard deviation `s h` along the normal), whose
+//!   implicit surface (IMLS) gives the CVT (the implicit route of chapter 5), and the cloud
+//!   itself is the surface observation.
+//! - Measures (in units of `h = (V / N)^(1/3)`, `V` the template's volume): the surface error,
+//!   the symmetric distance between the template's boundary pieces moved by their patches
+//!   (what `frames/NNNN.obj` holds) and the frame's true posed mesh; the point error, the
+//!   distance between each template cell's tracked centroid and the true position of the same
+//!   material point ([`crate::skin::Skinned::carry`]).
+
+pub mod measure;
+pub mod observe;
+
+use crate::decompose::{decompose, decompose_points, DecomposeOptions, FrameCvt};
+use crate::patches::{k_medoids, Patches};
+use crate::skin::Skinned;
+use crate::track::{Observation, TrackOptions, Tracker};
+use crate::{AnimateError, Rigid};
+use geometry::surface::{Surface, SurfacePoint, TriSurface};
+use geometry::TriMesh;
+use glam::DVec3;
+use observe::{Pieces, PointIndex};
+use std::time::Instant;
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct TrackConfig {
+    /// Frames per second: frame `k` is at time `k / fps`.
+    pub fps: f64,
+    /// The first and last frame (inclusive).
+    pub frames: (usize, usize),
+    /// Cells of every CVT.
+    pub cells: usize,
+    /// Patches of the template.
+    pub patches: usize,
+    /// The temporal window of the mean pose (eq. 6.7), in frames.
+    pub window: usize,
+    /// L-BFGS iterations of a frame's CVT.
+    pub iters: usize,
+    /// L-BFGS iterations of the template's CVT.
+    pub template_iters: usize,
+    /// Observe each frame as a noisy point cloud with this noise (in `h`), not its mesh.
+    pub points_noise: Option<f64>,
+    /// Surface points of each observation and of the template.
+    pub surface_points: usize,
+    /// The seed of every random choice (frame `k`'s CVT start uses `seed + k + 1`).
+    pub seed: u64,
+    /// Threads of the clipper (0: all cores).
+    pub threads: usize,
+}
+
+impl Default for TrackConfig {
+    /// The thesis's sizes (6.2.7): 5000 cells, 200 patches, a window of 10 frames, 10 L-BFGS
+    /// iterations a frame and 50 for the template; 30 frames per second, frames 0 to 29.
+    fn default() -> Self {
+        TrackConfig {
+            fps: 30.0,
+            frames: (0, 29),
+            cells: 5000,
+            patches: 200,
+            window: 10,
+            iters: 10,
+            template_iters: 50,
+            points_noise: None,
+            surface_points: 5000,
+            seed: 0,
+            threads: 0,
+        }
+    }
+}
+
+impl TrackConfig {
+    /// Checks the numbers before any work (bad input, named).
+    pub fn check(&self) -> Result<(), AnimateError> {
+        let bad = |what: String| Err(AnimateError::Config(what));
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return bad(format!("--fps {} is not a positive number", self.fps));
+        }
+        if self.frames.1 < self.frames.0 {
+            return bad(format!(
+                "the frame range {}:{} is empty (the last frame is before the first)",
+                self.frames.0, self.frames.1
+            ));
+        }
+        if self.cells < 4 {
+            return bad(format!("--cells {} is too few (at least 4)", self.cells));
+        }
+        if self.patches == 0 || self.patches > self.cells {
+            return bad(format!(
+                "--patches {}: more patches than cells ({}) or none",
+                self.patches, self.cells
+            ));
+        }
+        if self.window == 0 {
+            return bad("--window 0: the window holds at least one frame".into());
+        }
+        if let Some(s) = self.points_noise {
+            if !(s.is_finite() && s >= 0.0) {
+                return bad(format!("--points-noise {s} is not a non-negative number"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The time of frame `k`.
+    pub fn time(&self, k: usize) -> f64 {
+        k as f64 / self.fps
+    }
+}
+
+/// The template: its CVT (with its cells' meshes), its patches, its boundary pieces.
+pub struct TemplateCvt {
+    /// Frame `A`'s CVT.
+    pub cvt: FrameCvt,
+    /// Its cells' patches.
+    pub patches: Patches,
+    /// The cells' boundary pieces (the template's surface).
+    pub pieces: Pieces,
+    /// The cell size `h = (V / N)^(1/3)`.
+    pub h: f64,
+    /// Seconds of the template's CVT.
+    pub seconds: f64,
+}
+
+/// One tracked frame.
+#[derive(Clone, Debug)]
+pub struct FrameResult {
+    /// The frame number `k`.
+    pub frame: usize,
+    /// The pose, template to frame, of each patch.
+    pub poses: Vec<Rigid>,
+    /// Mean surface error, in `h`.
+    pub surface_error_mean: f64,
+    /// Largest surface error, in `h`.
+    pub surface_error_max: f64,
+    /// Mean point error, in `h`.
+    pub point_error_mean: f64,
+    /// Seconds of the frame's CVT.
+    pub decompose_seconds: f64,
+    /// Seconds of the observation (surface points, depths of the sites).
+    pub observe_seconds: f64,
+    /// Seconds of the tracking.
+    pub track_seconds: f64,
+}
+
+/// The posed surface of frame `k`.
+fn posed(skinned: &Skinned, cfg: &TrackConfig, k: usize) -> TriMesh {
+    skinned.surface(cfg.time(k))
+}
+
+/// A frame's (or the template's) CVT: of the mesh, or (`cloud`) of the implicit surface of
+/// an oriented point cloud.
+fn frame_cvt(
+    mesh: &TriMesh,
+    cloud: Option<&[SurfacePoint]>,
+    opts: &DecomposeOptions,
+) -> Result<FrameCvt, AnimateError> {
+    match cloud {
+        None => Ok(decompose(mesh, opts)?),
+        Some(points) => {
+            let (p, n): (Vec<DVec3>, Vec<DVec3>) =
+                points.iter().map(|s| (s.point, s.normal)).unzip();
+            Ok(decompose_points(&p, &n, opts)?)
+        }
+    }
+}
+
+/// The noisy oriented cloud of a surface: `n` blue-noise points displaced along their normal
+/// by a Gaussian of standard deviation `sigma` (Box-Muller on the seed's SplitMix64).
+pub fn noisy_cloud(
+    surface: &TriSurface,
+    n: usize,
+    sigma: f64,
+    seed: u64,
+) -> Result<Vec<SurfacePoint>, AnimateError> {
+    let mut rng = geometry::rng::SplitMix64::new(seed ^ 0x6e6f_6973_79);
+    let mut points = surface.sample(n, seed)?;
+    for s in &mut points {
+        let u1 = rng.f64().max(f64::MIN_POSITIVE);
+        let u2 = rng.f64();
+        let g = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+        s.point += s.normal * (g * sigma);
+    }
+    Ok(points)
+}
+
+/// The cell size of a CVT: `(V / N)^(1/3)` over its cells.
+fn cell_size(cvt: &FrameCvt, n: usize) -> f64 {
+    let v: f64 = cvt.cells.iter().map(|c| c.volume).sum();
+    (v / n as f64).cbrt()
+}
+
+/// Frame `A`'s CVT, its patches and pieces.
+pub fn build_template(skinned: &Skinned, cfg: &TrackConfig) -> Result<TemplateCvt, AnimateError> {
+    cfg.check()?;
+    let t0 = Instant::now();
+    let mesh = posed(skinned, cfg, cfg.frames.0);
+    let surface = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?;
+    let opts = DecomposeOptions {
+        cells: cfg.cells,
+        iterations: cfg.template_iters,
+        seed: cfg.seed,
+        threads: cfg.threads,
+        meshes: true,
+    };
+    let cloud = match cfg.points_noise {
+        None => None,
+        Some(s) => {
+            let h = (mesh.volume() / cfg.cells as f64).cbrt();
+            Some(noisy_cloud(&surface, cfg.surface_points, s * h, cfg.seed)?)
+        }
+    };
+    let cvt = frame_cvt(&mesh, cloud.as_deref(), &opts)?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let centroids: Vec<DVec3> = cvt.cells.iter().map(|c| c.centroid).collect();
+    let patches = k_medoids(&centroids, &cvt.adjacency, cfg.patches, cfg.seed)?;
+    let pieces = observe::pieces(&cvt);
+    if pieces.triangles.is_empty() {
+        return Err(AnimateError::Config(
+            "the template's CVT has no boundary pieces (its cells' meshes are missing)".into(),
+        ));
+    }
+    let h = cell_size(&cvt, cfg.cells);
+    Ok(TemplateCvt {
+        cvt,
+        patches,
+        pieces,
+        h,
+        seconds,
+    })
+}
+
+/// Frame `k`'s observation and the seconds of its CVT and of the rest.
+fn observe_frame(
+    mesh: &TriMesh,
+    cfg: &TrackConfig,
+    k: usize,
+    h: f64,
+) -> Result<(Observation, f64, f64), AnimateError> {
+    let surface = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?;
+    let seed = cfg.seed.wrapping_add(k as u64 + 1);
+    let opts = DecomposeOptions {
+        cells: cfg.cells,
+        iterations: cfg.iters,
+        seed,
+        threads: cfg.threads,
+        meshes: false,
+    };
+    let t0 = Instant::now();
+    let (cloud, cvt) = match cfg.points_noise {
+        None => (None, decompose(mesh, &opts)?),
+        Some(s) => {
+            let cloud = noisy_cloud(&surface, cfg.surface_points, s * h, seed)?;
+            let cvt = frame_cvt(mesh, Some(&cloud), &opts)?;
+            (Some(cloud), cvt)
+        }
+    };
+    let decompose_seconds = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let obs = match cloud {
+        None => {
+            let points = surface.sample(cfg.surface_points, seed)?;
+            observe::observation(&cvt, |x| Ok(surface.closest(x)?.point.distance(x)), &points)?
+        }
+        Some(cloud) => {
+            let index = PointIndex::new(cloud.iter().map(|s| s.point).collect());
+            let depth = |x: DVec3| Ok(index.nearest(x).map_or(0.0, |(_, d)| d));
+            observe::observation(&cvt, depth, &cloud)?
+        }
+    };
+    Ok((obs, decompose_seconds, t1.elapsed().as_secs_f64()))
+}
+
+/// The tracker of a template.
+pub fn tracker(template: &TemplateCvt, cfg: &TrackConfig) -> Result<Tracker, AnimateError> {
+    let t = observe::template(
+        &template.cvt,
+        &template.patches.of_cell,
+        cfg.patches,
+        template.patches.neighbours.clone(),
+        cfg.surface_points,
+        cfg.seed,
+    )?;
+    let options = TrackOptions {
+        window: cfg.window,
+        ..TrackOptions::for_cell_size(template.h)
+    };
+    Ok(Tracker::new(t, options)?)
+}
+
+/// What frame `k` is measured against: the true posed mesh and the true material positions
+/// of the template's centroids.
+struct Truth<'a> {
+    skinned: &'a Skinned,
+    material: crate::skin::Material,
+    centroids: Vec<DVec3>,
+}
+
+/// Measures frame `k`'s tracked poses against the truth.
+fn measure_frame(
+    template: &TemplateCvt,
+    truth: &Truth<'_>,
+    mesh: &TriMesh,
+    poses: &[Rigid],
+    cfg: &TrackConfig,
+    k: usize,
+) -> Result<(f64, f64, f64), AnimateError> {
+    let of_cell = &template.patches.of_cell;
+    let moved = measure::moved_pieces(&template.pieces, of_cell, poses);
+    let tracked = TriSurface::new(moved, template.pieces.triangles.clone())?;
+    let true_surface = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?;
+    let gap = measure::surface_distance(&tracked, &true_surface, cfg.surface_points, cfg.seed)?;
+    let true_points = truth.material.at(truth.skinned, cfg.time(k));
+    let tracked_points: Vec<DVec3> = truth
+        .centroids
+        .iter()
+        .zip(of_cell)
+        .map(|(&c, &p)| poses[p as usize].apply(c))
+        .collect();
+    let point = measure::mean_distance(&tracked_points, &true_points);
+    let h = template.h;
+    Ok((gap.mean / h, gap.max / h, point / h))
+}
+
+/// Tracks the template through frames `A..=B`, calling `on_frame` after each.
+pub fn track_frames(
+    skinned: &Skinned,
+    template: &TemplateCvt,
+    cfg: &TrackConfig,
+    mut on_frame: impl FnMut(&FrameResult),
+) -> Result<Vec<FrameResult>, AnimateError> {
+    let mut tracker = tracker(template, cfg)?;
+    let centroids: Vec<DVec3> = template.cvt.cells.iter().map(|c| c.centroid).collect();
+    let truth = Truth {
+        skinned,
+        material: skinned.carry(cfg.time(cfg.frames.0), &centroids),
+        centroids,
+    };
+    let mut out = Vec::new();
+    for k in cfg.frames.0..=cfg.frames.1 {
+        let mesh = posed(skinned, cfg, k);
+        let (obs, decompose_seconds, observe_seconds) = observe_frame(&mesh, cfg, k, template.h)?;
+        let t0 = Instant::now();
+        let poses = tracker.track(&obs)?;
+        let track_seconds = t0.elapsed().as_secs_f64();
+        let (smean, smax, point) = measure_frame(template, &truth, &mesh, &poses, cfg, k)?;
+        let r = FrameResult {
+            frame: k,
+            poses,
+            surface_error_mean: smean,
+            surface_error_max: smax,
+            point_error_mean: point,
+            decompose_seconds,
+            observe_seconds,
+            track_seconds,
+        };
+        on_frame(&r);
+        out.push(r);
+    }
+    Ok(out)
+}

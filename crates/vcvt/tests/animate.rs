@@ -1,0 +1,147 @@
+//! End-to-end tests of `vcvt animate track` on the fixtures (no `../shared`): bad input exits 2
+//! naming the problem, a short sequence writes every file of the contract, a seed fixes the
+//! poses.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn fixture(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fixtures")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn out_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vcvt-animate-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn track(gltf: &str, extra: &[&str], out: &Path) -> Output {
+    let mut args = vec![
+        "animate".to_string(),
+        "track".into(),
+        "--gltf".into(),
+        fixture(gltf),
+        "--out".into(),
+        out.to_string_lossy().into_owned(),
+        "--quiet".into(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    Command::new(env!("CARGO_BIN_EXE_vcvt"))
+        .args(&args)
+        .output()
+        .expect("run vcvt")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Exit status 2 with a message containing every one of `words`.
+fn refused(o: &Output, words: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "stderr: {e}");
+    for w in words {
+        assert!(e.contains(w), "'{w}' not in: {e}");
+    }
+}
+
+#[test]
+fn a_gltf_without_skin_is_refused() {
+    let out = out_dir("noskin");
+    let o = track("static-cube.gltf", &[], &out);
+    refused(&o, &["static-cube.gltf", "skin"]);
+}
+
+#[test]
+fn an_unknown_animation_is_refused_with_the_names() {
+    let out = out_dir("unknown");
+    let o = track("skinned-bar.gltf", &["--animation", "Dance"], &out);
+    refused(&o, &["Dance", "Bend", "Hold"]);
+}
+
+#[test]
+fn an_empty_frame_range_is_refused() {
+    let out = out_dir("empty");
+    let o = track("skinned-bar.gltf", &["--frames", "5:2"], &out);
+    refused(&o, &["5:2", "empty"]);
+}
+
+#[test]
+fn more_patches_than_cells_is_refused() {
+    let out = out_dir("patches");
+    let o = track(
+        "skinned-bar.gltf",
+        &["--cells", "50", "--patches", "60"],
+        &out,
+    );
+    refused(&o, &["60", "50", "patches"]);
+}
+
+const SMALL: [&str; 14] = [
+    "--animation",
+    "Bend",
+    "--frames",
+    "0:4",
+    "--cells",
+    "300",
+    "--patches",
+    "12",
+    "--template-iters",
+    "20",
+    "--surface-points",
+    "1500",
+    "--threads",
+    "1",
+];
+
+#[test]
+fn a_short_sequence_writes_the_contract_and_is_deterministic() {
+    let (a, b) = (out_dir("run-a"), out_dir("run-b"));
+    let oa = track("skinned-bar.gltf", &SMALL, &a);
+    assert!(oa.status.success(), "stderr: {}", stderr(&oa));
+    let json: serde_json::Value =
+        serde_json::from_slice(&oa.stdout).expect("one JSON line on stdout");
+    for key in [
+        "frames",
+        "cells",
+        "patches",
+        "surface_error_mean",
+        "surface_error_max",
+        "point_error_mean",
+        "decompose_seconds_per_frame",
+        "track_seconds_per_frame",
+    ] {
+        assert!(json.get(key).is_some(), "no {key} in {json}");
+    }
+    assert_eq!(json["frames"], 5);
+    let template = std::fs::read_to_string(a.join("template.csv")).unwrap();
+    assert!(template.starts_with("index,volume,cx,cy,cz,boundary,g,patch\n"));
+    assert_eq!(template.lines().count(), 301);
+    let poses = std::fs::read_to_string(a.join("poses.csv")).unwrap();
+    assert!(poses.starts_with("frame,patch,qw,qx,qy,qz,tx,ty,tz\n"));
+    assert_eq!(poses.lines().count(), 1 + 5 * 12);
+    for k in 0..5 {
+        let obj = a.join(format!("frames/{k:04}.obj"));
+        assert!(obj.exists(), "{} missing", obj.display());
+    }
+    // the template's frame is tracked to itself
+    let e0 = std::fs::read_to_string(a.join("errors.csv")).unwrap();
+    let first: Vec<f64> = e0
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .map(|f| f.parse().unwrap())
+        .collect();
+    assert!(first[1] < 0.05, "frame 0's surface error {} h", first[1]);
+    let ob = track("skinned-bar.gltf", &SMALL, &b);
+    assert!(ob.status.success(), "stderr: {}", stderr(&ob));
+    assert_eq!(poses, std::fs::read_to_string(b.join("poses.csv")).unwrap());
+    for d in [a, b] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
