@@ -43,6 +43,11 @@ struct Sequence {
     y_up: bool,
     #[serde(default)]
     points_noise: Option<f64>,
+    /// Cells and patches of this sequence (default: the config's).
+    #[serde(default)]
+    cells: Option<usize>,
+    #[serde(default)]
+    patches: Option<usize>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -142,11 +147,15 @@ fn config(cfg: &Config, s: &Sequence, quick: bool) -> TrackConfig {
     TrackConfig {
         fps: cfg.fps,
         frames: if quick { s.quick_frames } else { s.frames },
-        cells: if quick { cfg.quick_cells } else { cfg.cells },
+        cells: if quick {
+            cfg.quick_cells
+        } else {
+            s.cells.unwrap_or(cfg.cells)
+        },
         patches: if quick {
             cfg.quick_patches
         } else {
-            cfg.patches
+            s.patches.unwrap_or(cfg.patches)
         },
         window: cfg.window,
         iters: cfg.iters,

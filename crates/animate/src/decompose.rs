@@ -19,11 +19,14 @@
 //!   are neighbours when either cell has a boundary triangle on their bisector. These are the
 //!   pairs sharing a face inside the volume (fewer than the Delaunay graph's pairs).
 //!
+//! The implicit routes ([`decompose_points`], [`decompose_overlapping`]) run Lloyd iterations,
+//! not L-BFGS (see `Method::Lloyd` for why: their CVT1 clip lets L-BFGS lose cells).
+//!
 //! The thesis runs 10 iterations a frame and 50 for the template, with 5000 cells
 //! ([`FRAME_ITERATIONS`], [`TEMPLATE_ITERATIONS`], [`CELLS`]): a fixed budget, not a
 //! convergence test, so every frame costs the same.
 
-use cvt_opt::{initial_sites, lbfgs, CvtError, Init, Stop, Tessellated};
+use cvt_opt::{initial_sites, lbfgs, lloyd, CvtError, Init, Stop, Tessellated};
 use glam::DVec3;
 use implicit_clip::points::{ImlsSurface, OrientedPoints, PointsError};
 use implicit_clip::{Implicit, ImplicitDomain};
@@ -143,6 +146,8 @@ pub enum DecomposeError {
     Clip(voronoi_clip::ClipError),
     /// The final clip of the implicit surface failed (also the source).
     ImplicitClip(implicit_clip::ClipError),
+    /// The winding-number distance of a self-intersecting mesh could not be built.
+    Sdf(implicit_clip::mesh_sdf::MeshSdfError),
     /// The thread pool could not be built.
     Threads(String),
 }
@@ -156,6 +161,7 @@ impl std::fmt::Display for DecomposeError {
             DecomposeError::Optimiser(e) => write!(f, "CVT optimisation: {e}"),
             DecomposeError::Clip(e) => write!(f, "final clip: {e}"),
             DecomposeError::ImplicitClip(e) => write!(f, "final implicit clip: {e}"),
+            DecomposeError::Sdf(e) => write!(f, "winding-number route: {e}"),
             DecomposeError::Threads(e) => write!(f, "thread pool: {e}"),
         }
     }
@@ -165,6 +171,7 @@ impl std::error::Error for DecomposeError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             DecomposeError::Points(e) => Some(e),
+            DecomposeError::Sdf(e) => Some(e),
             DecomposeError::Domain(e) => Some(e),
             DecomposeError::Optimiser(e) => Some(e),
             DecomposeError::Clip(e) => Some(e),
@@ -285,7 +292,24 @@ struct Optimised {
 
 /// The random start and the L-BFGS iterations on `domain` (any tessellator), which is handed
 /// back.
-fn optimise<T>(domain: T, opts: &DecomposeOptions) -> Result<(Optimised, T), DecomposeError>
+/// The optimiser of a route.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+enum Method {
+    /// L-BFGS (thesis 6.2.7): the mesh route.
+    Lbfgs,
+    /// Lloyd: the implicit routes. Their CVT1 clip leaves a cell without an inside Voronoi
+    /// vertex empty, so a site that leaves the shape takes its cell's energy with it, and
+    /// L-BFGS's line search accepts such steps: measured on the Fox's `Run` frame 0 (winding
+    /// number route), 1000 cells and 50 iterations ended with every cell empty. A Lloyd step
+    /// moves each site to its cell's centroid, inside the shape, and never loses a cell.
+    Lloyd,
+}
+
+fn optimise<T>(
+    domain: T,
+    opts: &DecomposeOptions,
+    method: Method,
+) -> Result<(Optimised, T), DecomposeError>
 where
     T: Tessellator + Send,
 {
@@ -294,12 +318,11 @@ where
     let start = initial_sites(&domain, opts.cells, Init::Random, opts.seed)
         .map_err(DecomposeError::Optimiser)?;
     let init = t0.elapsed().as_secs_f64();
-    let out = lbfgs(
-        &domain,
-        &start.sites,
-        Stop::iterations(opts.iterations),
-        |_| true,
-    )
+    let stop = Stop::iterations(opts.iterations);
+    let out = match method {
+        Method::Lbfgs => lbfgs(&domain, &start.sites, stop, |_| true),
+        Method::Lloyd => lloyd(&domain, &start.sites, stop, |_| true),
+    }
     .map_err(DecomposeError::Optimiser)?;
     let o = Optimised {
         sites: sites3(&out.sites),
@@ -328,7 +351,7 @@ pub fn decompose(
         let t0 = Instant::now();
         let domain = FrameDomain::new(mesh, opts.threads);
         let t_domain = t0.elapsed().as_secs_f64();
-        let (o, domain) = optimise(domain, opts)?;
+        let (o, domain) = optimise(domain, opts, Method::Lbfgs)?;
         let t1 = Instant::now();
         let (last, phases) = domain.clipped_at(&o.sites);
         let last = if opts.meshes { None } else { last };
@@ -426,20 +449,47 @@ pub fn decompose_points(
     opts: &DecomposeOptions,
 ) -> Result<FrameCvt, DecomposeError> {
     check_options(opts)?;
+    let t0 = Instant::now();
+    let cloud = OrientedPoints {
+        points: points.to_vec(),
+        normals: normals.to_vec(),
+    };
+    let shape: Arc<dyn Implicit> =
+        Arc::new(ImlsSurface::new(&cloud).map_err(DecomposeError::Points)?);
+    decompose_implicit(shape, opts, t0)
+}
+
+/// The CVT of the volume of a closed triangle mesh that intersects itself (a linear blend
+/// skinned frame: its overlapping parts are counted once), through the implicit route on its
+/// signed distance with the fast generalised winding number (`implicit_clip::mesh_sdf::MeshSdf`,
+/// inside where the winding number exceeds 1/2, as `vcvt --sdf-mesh`), not the exact mesh
+/// clipper, which refuses such a mesh. The surface pieces of the cells are then on the
+/// winding number's level set (decision 0014).
+pub fn decompose_overlapping(
+    mesh: &geometry::TriMesh,
+    opts: &DecomposeOptions,
+) -> Result<FrameCvt, DecomposeError> {
+    check_options(opts)?;
+    let t0 = Instant::now();
+    let sdf = implicit_clip::mesh_sdf::MeshSdf::new(&mesh.vertices, &mesh.triangles)
+        .map_err(DecomposeError::Sdf)?;
+    decompose_implicit(Arc::new(sdf), opts, t0)
+}
+
+/// [`decompose_points`] and [`decompose_overlapping`] after their shape: the CVT of an implicit
+/// shape with `implicit_clip::ImplicitDomain` (CVT1), `t0` the start of the frame's clock.
+fn decompose_implicit(
+    shape: Arc<dyn Implicit>,
+    opts: &DecomposeOptions,
+    t0: Instant,
+) -> Result<FrameCvt, DecomposeError> {
     on_pool(opts.threads, || {
-        let t0 = Instant::now();
-        let cloud = OrientedPoints {
-            points: points.to_vec(),
-            normals: normals.to_vec(),
-        };
-        let shape: Arc<dyn Implicit> =
-            Arc::new(ImlsSurface::new(&cloud).map_err(DecomposeError::Points)?);
         let options = implicit_options(shape.as_ref(), opts.threads);
         let volume = start_volume(&shape, &options, opts)?;
         let domain = ImplicitDomain::new(shape.clone(), options.clone(), Some(volume))
             .map_err(DecomposeError::Domain)?;
         let t_domain = t0.elapsed().as_secs_f64();
-        let (o, _) = optimise(domain, opts)?;
+        let (o, _) = optimise(domain, opts, Method::Lloyd)?;
         let t1 = Instant::now();
         let final_opts = implicit_clip::ClipOptions {
             meshes: true,

@@ -5,7 +5,8 @@
 //! - Frame `k` is at time `k / fps`; frames `A..=B`; the template is frame `A`'s CVT with
 //!   `template_iters` L-BFGS iterations (thesis 6.2.7: 50), every frame's own CVT from its own
 //!   random start with `iters` iterations (thesis: 10), `cells` cells each (thesis: 5000).
-//! - Observations: the mesh route uses the frame's true surface (its CVT of the posed mesh, and
+//! - Observations: the mesh route uses the frame's true surface (its CVT of the posed mesh —
+//!   through the winding number when skinning made the frame intersect itself — and
 //!   `surface_points` blue-noise points of the posed mesh with their normals); with
 //!   `points_noise = Some(s)` the frame is seen only as a noisy oriented point cloud
 //!   (positions displaced by a Gaussian of standard deviation `s h` along the normal), whose
@@ -20,7 +21,9 @@
 pub mod measure;
 pub mod observe;
 
-use crate::decompose::{decompose, decompose_points, DecomposeOptions, FrameCvt};
+use crate::decompose::{
+    decompose, decompose_overlapping, decompose_points, DecomposeOptions, FrameCvt,
+};
 use crate::patches::{k_medoids, Patches};
 use crate::skin::Skinned;
 use crate::track::{Observation, TrackOptions, Tracker};
@@ -165,12 +168,23 @@ fn frame_cvt(
     opts: &DecomposeOptions,
 ) -> Result<FrameCvt, AnimateError> {
     match cloud {
-        None => Ok(decompose(mesh, opts)?),
+        None => mesh_cvt(mesh, opts),
         Some(points) => {
             let (p, n): (Vec<DVec3>, Vec<DVec3>) =
                 points.iter().map(|s| (s.point, s.normal)).unzip();
             Ok(decompose_points(&p, &n, opts)?)
         }
+    }
+}
+
+/// A posed mesh's CVT: by the exact mesh clipper, or, when linear blend skinning made the frame
+/// intersect itself (every posed frame of the Fox, decision 0014), through the winding number
+/// ([`decompose_overlapping`]), which counts the overlaps once.
+fn mesh_cvt(mesh: &TriMesh, opts: &DecomposeOptions) -> Result<FrameCvt, AnimateError> {
+    if geometry::mesh::self_intersections(mesh, 1).is_empty() {
+        Ok(decompose(mesh, opts)?)
+    } else {
+        Ok(decompose_overlapping(mesh, opts)?)
     }
 }
 
@@ -182,7 +196,7 @@ pub fn noisy_cloud(
     sigma: f64,
     seed: u64,
 ) -> Result<Vec<SurfacePoint>, AnimateError> {
-    let mut rng = geometry::rng::SplitMix64::new(seed ^ 0x6e6f_6973_79);
+    let mut rng = geometry::rng::SplitMix64::new(seed ^ 0x006e_6f69_7379);
     let mut points = surface.sample(n, seed)?;
     for s in &mut points {
         let u1 = rng.f64().max(f64::MIN_POSITIVE);
@@ -197,6 +211,46 @@ pub fn noisy_cloud(
 fn cell_size(cvt: &FrameCvt, n: usize) -> f64 {
     let v: f64 = cvt.cells.iter().map(|c| c.volume).sum();
     (v / n as f64).cbrt()
+}
+
+/// The template's patches: k-medoids over its non-empty cells (an empty cell, a site whose
+/// cell the implicit clip lost, has no neighbour and would take a patch of its own); each
+/// empty cell then joins the patch of the nearest non-empty cell's site.
+fn solid_patches(cvt: &FrameCvt, k: usize, seed: u64) -> Result<Patches, AnimateError> {
+    let keep: Vec<u32> = (0..cvt.cells.len() as u32)
+        .filter(|&i| cvt.cells[i as usize].volume > 0.0)
+        .collect();
+    let mut new_index = vec![u32::MAX; cvt.cells.len()];
+    for (n, &i) in keep.iter().enumerate() {
+        new_index[i as usize] = n as u32;
+    }
+    let lists = keep.iter().map(|&i| {
+        let of = cvt.adjacency.of(i).iter();
+        of.map(|&j| new_index[j as usize])
+            .filter(|&j| j != u32::MAX)
+            .collect()
+    });
+    let adjacency = tessellation::Adjacency::from_lists(lists);
+    let centroids: Vec<DVec3> = keep
+        .iter()
+        .map(|&i| cvt.cells[i as usize].centroid)
+        .collect();
+    let sub = k_medoids(&centroids, &adjacency, k, seed)?;
+    let solid = PointIndex::new(keep.iter().map(|&i| cvt.sites[i as usize]).collect());
+    let of_cell = (0..cvt.cells.len())
+        .map(|i| match new_index[i] {
+            u32::MAX => solid
+                .nearest(cvt.sites[i])
+                .map_or(0, |(n, _)| sub.of_cell[n as usize]),
+            n => sub.of_cell[n as usize],
+        })
+        .collect();
+    Ok(Patches {
+        of_cell,
+        medoids: sub.medoids.iter().map(|&m| keep[m as usize]).collect(),
+        neighbours: sub.neighbours,
+        iterations: sub.iterations,
+    })
 }
 
 /// Frame `A`'s CVT, its patches and pieces.
@@ -221,8 +275,7 @@ pub fn build_template(skinned: &Skinned, cfg: &TrackConfig) -> Result<TemplateCv
     };
     let cvt = frame_cvt(&mesh, cloud.as_deref(), &opts)?;
     let seconds = t0.elapsed().as_secs_f64();
-    let centroids: Vec<DVec3> = cvt.cells.iter().map(|c| c.centroid).collect();
-    let patches = k_medoids(&centroids, &cvt.adjacency, cfg.patches, cfg.seed)?;
+    let patches = solid_patches(&cvt, cfg.patches, cfg.seed)?;
     let pieces = observe::pieces(&cvt);
     if pieces.triangles.is_empty() {
         return Err(AnimateError::Config(
@@ -257,7 +310,7 @@ fn observe_frame(
     };
     let t0 = Instant::now();
     let (cloud, cvt) = match cfg.points_noise {
-        None => (None, decompose(mesh, &opts)?),
+        None => (None, mesh_cvt(mesh, &opts)?),
         Some(s) => {
             let cloud = noisy_cloud(&surface, cfg.surface_points, s * h, seed)?;
             let cvt = frame_cvt(mesh, Some(&cloud), &opts)?;
@@ -302,7 +355,9 @@ pub fn tracker(template: &TemplateCvt, cfg: &TrackConfig) -> Result<Tracker, Ani
 struct Truth<'a> {
     skinned: &'a Skinned,
     material: crate::skin::Material,
+    /// The non-empty template cells' centroids and patches.
     centroids: Vec<DVec3>,
+    patch: Vec<u32>,
 }
 
 /// Measures frame `k`'s tracked poses against the truth.
@@ -323,7 +378,7 @@ fn measure_frame(
     let tracked_points: Vec<DVec3> = truth
         .centroids
         .iter()
-        .zip(of_cell)
+        .zip(&truth.patch)
         .map(|(&c, &p)| poses[p as usize].apply(c))
         .collect();
     let point = measure::mean_distance(&tracked_points, &true_points);
@@ -339,10 +394,17 @@ pub fn track_frames(
     mut on_frame: impl FnMut(&FrameResult),
 ) -> Result<Vec<FrameResult>, AnimateError> {
     let mut tracker = tracker(template, cfg)?;
-    let centroids: Vec<DVec3> = template.cvt.cells.iter().map(|c| c.centroid).collect();
+    let solid: Vec<usize> = (0..template.cvt.cells.len())
+        .filter(|&i| template.cvt.cells[i].volume > 0.0)
+        .collect();
+    let centroids: Vec<DVec3> = solid
+        .iter()
+        .map(|&i| template.cvt.cells[i].centroid)
+        .collect();
     let truth = Truth {
         skinned,
         material: skinned.carry(cfg.time(cfg.frames.0), &centroids),
+        patch: solid.iter().map(|&i| template.patches.of_cell[i]).collect(),
         centroids,
     };
     let mut out = Vec::new();
