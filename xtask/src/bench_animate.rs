@@ -2,20 +2,21 @@
 //! the Fox of `../shared/models/animated/Fox.glb`, against the targets on this 2-core
 //! machine and the thesis's seconds:
 //!
-//! - `decompose-frame`: each frame's own CVT (`animate::decompose`, 5000 cells, 10 L-BFGS
+//! - `decompose-frame`: each frame's own CVT as `vcvt animate track` computes it
+//!   (`animate::pipeline::decompose_frame`: the exact mesh clipper and L-BFGS, or, for the
+//!   posed Fox frames, which intersect themselves, the winding number and Lloyd; 5000 cells, 10
 //!   iterations, 2 threads): median seconds a frame, target 0.6 s (thesis 6.27 s);
 //! - `decompose-template`: the template's CVT (50 iterations, with the cells' meshes);
-//! - `track`: tracking the template through the frames, seconds a frame, target 1 s (thesis
-//!   45 s), through [`track_seconds_per_frame`], the hook for `animate::pipeline`.
+//! - `track`: tracking the template through the frames (`animate::pipeline` on `Run`, `cells / 25`
+//!   patches), seconds a frame of the tracker alone, target 1 s (thesis 45 s):
+//!   [`track_seconds_per_frame`].
 //!
 //! The frames: [`fox_frames`], `animate::skin`'s linear blend skinning of `Run`, evenly spaced,
 //! seed = frame index. Skips with a printed note when `../shared` is absent.
 
 use std::path::{Path, PathBuf};
 
-use animate::decompose::{
-    decompose, DecomposeOptions, CELLS, FRAME_ITERATIONS, TEMPLATE_ITERATIONS,
-};
+use animate::decompose::{DecomposeOptions, CELLS, FRAME_ITERATIONS, TEMPLATE_ITERATIONS};
 use serde::Serialize;
 
 use crate::harness::{self, format_targets, markdown_table, target, QuietWait, Result};
@@ -96,14 +97,33 @@ fn fox_frames(
     Ok((frames, skinned.rest().clone(), note))
 }
 
-/// The hook for the tracking row: seconds a frame of `animate::pipeline` (decompose + track
-/// over the frames), `None` until the pipeline is in `main`.
-fn track_seconds_per_frame(
-    _frames: &[geometry::TriMesh],
-    _cells: usize,
-    _threads: usize,
-) -> Option<f64> {
-    None
+/// The tracking row: `animate::pipeline` on the Fox's `Run` (frames `0..n`, 30 fps; the
+/// template frame 0 with `cells` cells and `cells / 25` patches, the thesis's ratio), median
+/// seconds a frame of `Tracker::track` (the frames' own CVTs and observations excluded; those
+/// go through the winding number, decision 0014). `None` with the error printed when it fails.
+fn track_seconds_per_frame(fox: &Path, n: usize, cells: usize, threads: usize) -> Option<f64> {
+    let run = || -> std::result::Result<Vec<f64>, Box<dyn std::error::Error>> {
+        let skinned = animate::skin::Skinned::from_gltf(fox, Some(ANIMATION))?;
+        let cfg = animate::pipeline::TrackConfig {
+            frames: (0, n.saturating_sub(1)),
+            cells,
+            patches: (cells / 25).max(1),
+            threads,
+            ..animate::pipeline::TrackConfig::default()
+        };
+        let template = animate::pipeline::build_template(&skinned, &cfg)?;
+        let frames = animate::pipeline::track_frames(&skinned, &template, &cfg, |r| {
+            eprintln!("  track frame {}: {:.3} s", r.frame, r.track_seconds)
+        })?;
+        Ok(frames.iter().map(|r| r.track_seconds).collect())
+    };
+    match run() {
+        Ok(v) => harness::median(&v),
+        Err(e) => {
+            eprintln!("  track: {e}");
+            None
+        }
+    }
 }
 
 /// The median of `v`, or 0.
@@ -128,7 +148,8 @@ fn decompose_row(
                 seed: f as u64,
                 ..opts.clone()
             };
-            let out = decompose(mesh, &o).map_err(|e| format!("{key}, frame {f}: {e}"))?;
+            let out = animate::pipeline::decompose_frame(mesh, &o)
+                .map_err(|e| format!("{key}, frame {f}: {e}"))?;
             all.push(out.seconds);
             init.push(out.times.init);
             optim.push(out.times.optimise);
@@ -234,7 +255,8 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
         &quiet,
     )?;
     template.note = "once per sequence, with the cells' meshes".into();
-    let track_s = track_seconds_per_frame(&frames, cells, args.threads);
+    eprintln!("track: {n_frames} frames, {cells} cells ...");
+    let track_s = track_seconds_per_frame(&fox, n_frames, cells, args.threads);
     let track = RowOut {
         key: "track",
         frames: n_frames,
@@ -247,8 +269,7 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
         target_s: Some(TRACK_TARGET_S),
         thesis_s: Some(TRACK_THESIS_S),
         note: if track_s.is_none() {
-            "not measured: animate::pipeline is not in main yet (hook track_seconds_per_frame)"
-                .into()
+            "not measured: the pipeline failed (its error is printed above)".into()
         } else {
             String::new()
         },

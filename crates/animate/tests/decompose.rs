@@ -155,3 +155,31 @@ fn the_kept_last_clip_is_the_clip_of_the_final_sites() {
     assert_eq!(f.cells, g.cells);
     assert_eq!(g.meshes.len(), 250);
 }
+
+/// Two overlapping unit cubes as one self-intersecting mesh (what linear blend skinning makes
+/// of a bent limb): the winding-number route counts the overlap once (volume of the union,
+/// 1.5, not the signed 2), loses no cell, and `pipeline::decompose_frame` takes that route.
+#[test]
+fn a_self_intersecting_mesh_goes_through_the_winding_number() {
+    let a = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+    let b = TriMesh::cube(DVec3::new(0.5, 0.0, 0.0), DVec3::new(1.5, 1.0, 1.0));
+    let n = a.vertices.len() as u32;
+    let mut vertices = a.vertices.clone();
+    vertices.extend(&b.vertices);
+    let mut triangles = a.triangles.clone();
+    triangles.extend(b.triangles.iter().map(|t| t.map(|v| v + n)));
+    let mesh = TriMesh::new(vertices, triangles).expect("mesh");
+    assert!((mesh.volume() - 2.0).abs() < 1e-12);
+    assert!(!geometry::mesh::self_intersections(&mesh, 1).is_empty());
+    let o = opts(300, 10, 1);
+    let f = animate::decompose::decompose_overlapping(&mesh, &o).expect("winding route");
+    let empty = f.cells.iter().filter(|c| c.volume <= 0.0).count();
+    assert!(empty <= 3, "{empty} empty cells");
+    // CVT1 cuts the boxes' sharp edges (measured 1.42 with 300 cells): far from the 2 of a
+    // double count
+    assert!((f.volume() - 1.5).abs() < 0.12, "volume {}", f.volume());
+    let g = animate::pipeline::decompose_frame(&mesh, &o).expect("pipeline route");
+    assert_eq!(f.sites, g.sites);
+    // the exact clipper refuses it (the reason for the route)
+    assert!(decompose(&mesh, &o).is_err());
+}

@@ -168,7 +168,7 @@ fn frame_cvt(
     opts: &DecomposeOptions,
 ) -> Result<FrameCvt, AnimateError> {
     match cloud {
-        None => mesh_cvt(mesh, opts),
+        None => decompose_frame(mesh, opts),
         Some(points) => {
             let (p, n): (Vec<DVec3>, Vec<DVec3>) =
                 points.iter().map(|s| (s.point, s.normal)).unzip();
@@ -180,7 +180,7 @@ fn frame_cvt(
 /// A posed mesh's CVT: by the exact mesh clipper, or, when linear blend skinning made the frame
 /// intersect itself (every posed frame of the Fox, decision 0014), through the winding number
 /// ([`decompose_overlapping`]), which counts the overlaps once.
-fn mesh_cvt(mesh: &TriMesh, opts: &DecomposeOptions) -> Result<FrameCvt, AnimateError> {
+pub fn decompose_frame(mesh: &TriMesh, opts: &DecomposeOptions) -> Result<FrameCvt, AnimateError> {
     if geometry::mesh::self_intersections(mesh, 1).is_empty() {
         Ok(decompose(mesh, opts)?)
     } else {
@@ -310,7 +310,7 @@ fn observe_frame(
     };
     let t0 = Instant::now();
     let (cloud, cvt) = match cfg.points_noise {
-        None => (None, mesh_cvt(mesh, &opts)?),
+        None => (None, decompose_frame(mesh, &opts)?),
         Some(s) => {
             let cloud = noisy_cloud(&surface, cfg.surface_points, s * h, seed)?;
             let cvt = frame_cvt(mesh, Some(&cloud), &opts)?;
