@@ -4,7 +4,7 @@
 
 use super::observe::Pieces;
 use crate::Rigid;
-use geometry::surface::{Surface, SurfaceError, TriSurface};
+use geometry::surface::{Surface, SurfaceError, SurfacePoint, TriSurface};
 use glam::DVec3;
 
 /// The surface error of one frame (lengths, not yet divided by `h`).
@@ -27,29 +27,56 @@ pub fn moved_pieces(pieces: &Pieces, patch_of_cell: &[u32], poses: &[Rigid]) -> 
         .collect()
 }
 
-/// The symmetric distance between the surfaces `a` and `b`: `samples` blue-noise points of
-/// each, their distances to the other (exact closest points), mean and maximum over all.
+/// The symmetric distance between the tracked surface and the true one: `samples`
+/// blue-noise points of `tracked`, their distances to `truth` (exact closest points), and the
+/// distances of `truth_points` (points of the true surface) to `tracked`; mean and maximum
+/// over all.
 pub fn surface_distance(
-    a: &TriSurface,
-    b: &TriSurface,
+    tracked: &TriSurface,
+    truth: &TriSurface,
+    truth_points: &[SurfacePoint],
     samples: usize,
     seed: u64,
 ) -> Result<SurfaceGap, SurfaceError> {
     let mut sum = 0.0;
     let mut max: f64 = 0.0;
     let mut count = 0usize;
-    for (from, to) in [(a, b), (b, a)] {
-        for s in from.sample(samples, seed)? {
-            let d = to.closest(s.point)?.point.distance(s.point);
-            sum += d;
-            max = max.max(d);
-            count += 1;
-        }
+    let mut add = |d: f64| {
+        sum += d;
+        max = max.max(d);
+        count += 1;
+    };
+    for s in tracked.sample(samples, seed)? {
+        add(truth.closest(s.point)?.point.distance(s.point));
+    }
+    for s in truth_points {
+        add(tracked.closest(s.point)?.point.distance(s.point));
     }
     Ok(SurfaceGap {
         mean: sum / count.max(1) as f64,
         max,
     })
+}
+
+/// The points of a closed mesh's surface that bound its volume: all of `points` when the mesh
+/// does not intersect itself; else those where the winding number just outside (`eps` along
+/// the outward normal) is below 1/2 — the parts of a skinned frame buried inside another part
+/// (a leg pressed into the body) bound nothing and are left out.
+pub fn outer_points(
+    mesh: &geometry::TriMesh,
+    points: Vec<SurfacePoint>,
+    eps: f64,
+) -> Vec<SurfacePoint> {
+    if geometry::mesh::self_intersections(mesh, 1).is_empty() {
+        return points;
+    }
+    let Ok(sdf) = implicit_clip::mesh_sdf::MeshSdf::new(&mesh.vertices, &mesh.triangles) else {
+        return points;
+    };
+    points
+        .into_iter()
+        .filter(|s| sdf.winding_number(s.point + s.normal * eps) < 0.5)
+        .collect()
 }
 
 /// The mean distance between `tracked` and `truth` (same length).

@@ -14,7 +14,8 @@
 //!   itself is the surface observation.
 //! - Measures (in units of `h = (V / N)^(1/3)`, `V` the template's volume): the surface error,
 //!   the symmetric distance between the template's boundary pieces moved by their patches
-//!   (what `frames/NNNN.obj` holds) and the frame's true posed mesh; the point error, the
+//!   (what `frames/NNNN.obj` holds) and the frame's true posed mesh (of a self-intersecting
+//!   frame, only the parts that bound its volume: [`measure::outer_points`]); the point error, the
 //!   distance between each template cell's tracked centroid and the true position of the same
 //!   material point ([`crate::skin::Skinned::carry`]).
 
@@ -373,7 +374,18 @@ fn measure_frame(
     let moved = measure::moved_pieces(&template.pieces, of_cell, poses);
     let tracked = TriSurface::new(moved, template.pieces.triangles.clone())?;
     let true_surface = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?;
-    let gap = measure::surface_distance(&tracked, &true_surface, cfg.surface_points, cfg.seed)?;
+    let truth_points = measure::outer_points(
+        mesh,
+        true_surface.sample(cfg.surface_points, cfg.seed)?,
+        1e-3 * template.h,
+    );
+    let gap = measure::surface_distance(
+        &tracked,
+        &true_surface,
+        &truth_points,
+        cfg.surface_points,
+        cfg.seed,
+    )?;
     let true_points = truth.material.at(truth.skinned, cfg.time(k));
     let tracked_points: Vec<DVec3> = truth
         .centroids
