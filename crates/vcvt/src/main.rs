@@ -10,7 +10,16 @@
 //!          [--hierarchical [--levels s]] [--method lloyd|lbfgs|montecarlo] [--iters K]
 //!          [--perturbations K] [--rel-error e] [--seed S] [--out cells.csv] [--sites-out X.xyz] [--vtu F.vtu]
 //!          [--png F.png] [--threads N] [--quiet]
+//! vcvt animate track --gltf F.glb [--animation NAME] [--fps 30] [--frames A:B] [--cells N]
+//!          [--patches K] [--window W] [--iters I] [--template-iters J] [--points-noise s]
+//!          [--surface-points M] [--seed S] [--threads N] --out DIR [--quiet]
 //! ```
+//!
+//! `animate track` (module `cmd::animate`, crate `animate`, thesis 6.2.3-6.2.5): see
+//! `vcvt animate track --help`; besides the contract's files it writes `DIR/errors.csv` (per
+//! frame: `frame,surface_error_mean,surface_error_max,point_error_mean,decompose_seconds,
+//! observe_seconds,track_seconds`) and adds `observe_seconds_per_frame`, `template_seconds`,
+//! `h`, `animation`, `first_frame`, `last_frame`, `boundary_cells` and `seed` to the JSON line.
 //!
 //! `delaunay` triangulates the points of a `.xyz` file (one `x y z` point a line, `#` starts a
 //! comment, blank lines are ignored) and prints one JSON line to stdout, e.g.
