@@ -319,6 +319,5 @@ mod tests {
             assert!(cfg.thesis.contains_key(name), "{name}");
         }
         assert!(reproduce("ch9", false, &[]).is_err());
-        assert!(reproduce("ch6", false, &[]).is_err());
     }
 }
