@@ -7,10 +7,11 @@
 //! Two routes, the same [`FrameCvt`]:
 //!
 //! - [`decompose`]: a closed triangle mesh (the skinned surface of a frame), clipped exactly by
-//!   `voronoi_clip::clip` (through a tessellator equal to `voronoi_clip::MeshDomain` without a
-//!   density that keeps its last clip: without meshes, the cells of the optimiser's last
-//!   evaluation, at the final sites, are the result, and no clip is repeated); the adjacency is the clipper's (the sites' Delaunay neighbour
-//!   graph, see [`tessellation::Adjacency`]).
+//!   `voronoi_clip::clip` through `voronoi_clip::MeshDomain`, which keeps its last
+//!   tessellation: without meshes, the cells of the optimiser's last evaluation, at the final
+//!   sites ([`voronoi_clip::MeshDomain::into_last_at`]), are the result, and no clip is
+//!   repeated; the adjacency is the clipper's (the sites' Delaunay neighbour graph, see
+//!   [`tessellation::Adjacency`]).
 //! - [`decompose_points`]: an oriented point cloud (captured data), through its implicit
 //!   surface (`implicit_clip::points::ImlsSurface`) and `implicit_clip::ImplicitDomain`. The
 //!   implicit clipper reports no adjacency ([`tessellation::Tessellation::adjacency`] is
@@ -33,7 +34,7 @@ use implicit_clip::{Implicit, ImplicitDomain};
 use std::sync::Arc;
 use std::time::Instant;
 use tessellation::{flat3, sites3, Adjacency, Cell, CellMesh, Tessellation, Tessellator};
-use voronoi_clip::{ClipOptions, ClipTimes};
+use voronoi_clip::{ClipOptions, ClipTimes, MeshDomain};
 
 /// Cells per frame in the thesis (6.2.7).
 pub const CELLS: usize = 5000;
@@ -206,77 +207,25 @@ fn check_options(opts: &DecomposeOptions) -> Result<(), DecomposeError> {
     Ok(())
 }
 
-/// The frame's volume as the optimiser's tessellator: what `voronoi_clip::MeshDomain` does
-/// without a density (the same moments, sample, box and volume, so the same bits), keeping the
-/// sites and the clip of its last update, so that the final clip is not repeated when the last
-/// evaluation of the optimiser was at the final sites (it is, unless the line search gave up).
-struct FrameDomain {
-    mesh: geometry::TriMesh,
-    inside: geometry::mesh::Inside,
-    volume: f64,
-    threads: usize,
-    sites: Vec<f64>,
-    clipped: Option<voronoi_clip::Clipped>,
-    state: Tessellation,
-    /// The phases of all updates, summed.
-    phases: ClipTimes,
+/// The final tessellation of the mesh route: the optimiser's last clip or a clip of its own.
+struct Kept {
+    cells: Vec<Cell>,
+    meshes: Vec<CellMesh>,
+    adjacency: Adjacency,
+    /// The phases of the final clip (zero when it was the optimiser's last).
+    times: ClipTimes,
 }
 
-impl FrameDomain {
-    fn new(mesh: &geometry::TriMesh, threads: usize) -> FrameDomain {
-        FrameDomain {
-            inside: geometry::mesh::Inside::new(mesh),
-            volume: mesh.volume(),
-            mesh: mesh.clone(),
-            threads,
-            sites: Vec::new(),
-            clipped: None,
-            state: Tessellation::default(),
-            phases: ClipTimes::default(),
-        }
-    }
-
-    /// The last update's clip when it was of `sites`, and the phases of all updates.
-    fn clipped_at(self, sites: &[DVec3]) -> (Option<voronoi_clip::Clipped>, ClipTimes) {
-        let same = sites3(&self.sites) == sites;
-        (same.then_some(self.clipped).flatten(), self.phases)
-    }
-}
-
-impl Tessellator for FrameDomain {
-    type Error = voronoi_clip::ClipError;
-
-    fn dim(&self) -> usize {
-        3
-    }
-    fn measure(&self) -> f64 {
-        self.volume
-    }
-    fn bbox(&self) -> (DVec3, DVec3) {
-        self.inside.bbox()
-    }
-    fn contains(&self, p: &[f64]) -> bool {
-        self.inside.contains(DVec3::new(p[0], p[1], p[2]))
-    }
-    fn sample(&self, n: usize, seed: u64) -> Vec<f64> {
-        flat3(&geometry::mesh::sample_inside(&self.mesh, n, seed))
-    }
-    fn update(&mut self, sites: &[f64]) -> Result<&Tessellation, Self::Error> {
-        self.clipped = None;
-        self.sites.clear();
-        let opts = ClipOptions {
-            threads: self.threads,
-            meshes: false,
-        };
-        let c = voronoi_clip::clip(&self.mesh, &sites3(sites), &opts)?;
-        self.phases.delaunay += c.times.delaunay;
-        self.phases.surface += c.times.surface;
-        self.phases.flags += c.times.flags;
-        self.phases.cells += c.times.cells;
-        self.state.moments = c.cells.iter().map(Cell::moments).collect();
-        self.sites.extend_from_slice(sites);
-        self.clipped = Some(c);
-        Ok(&self.state)
+/// The mesh domain's last tessellation as the final one.
+fn kept_clip(t: Tessellation) -> Option<Kept> {
+    match (t.cells, t.adjacency) {
+        (tessellation::Cells::Three(cells), Some(adjacency)) => Some(Kept {
+            cells,
+            meshes: t.meshes,
+            adjacency,
+            times: ClipTimes::default(),
+        }),
+        _ => None,
     }
 }
 
@@ -349,20 +298,32 @@ pub fn decompose(
     check_options(opts)?;
     on_pool(opts.threads, || {
         let t0 = Instant::now();
-        let domain = FrameDomain::new(mesh, opts.threads);
+        let domain = MeshDomain::new(mesh.clone(), opts.threads);
         let t_domain = t0.elapsed().as_secs_f64();
         let (o, domain) = optimise(domain, opts, Method::Lbfgs)?;
         let t1 = Instant::now();
-        let (last, phases) = domain.clipped_at(&o.sites);
-        let last = if opts.meshes { None } else { last };
-        let c = match last {
+        let phases = domain.clip_times().clone();
+        // the optimiser's last clip is of the final sites unless the line search gave up
+        let last = if opts.meshes {
+            None
+        } else {
+            domain.into_last_at(&flat3(&o.sites))
+        };
+        let c = match last.and_then(kept_clip) {
             Some(c) => c,
             None => {
                 let clip_opts = ClipOptions {
                     threads: opts.threads,
                     meshes: opts.meshes,
                 };
-                voronoi_clip::clip(mesh, &o.sites, &clip_opts).map_err(DecomposeError::Clip)?
+                let c =
+                    voronoi_clip::clip(mesh, &o.sites, &clip_opts).map_err(DecomposeError::Clip)?;
+                Kept {
+                    cells: c.cells,
+                    meshes: c.meshes,
+                    adjacency: c.adjacency,
+                    times: c.times,
+                }
             }
         };
         let final_clip = t1.elapsed().as_secs_f64();

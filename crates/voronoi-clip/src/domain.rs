@@ -10,7 +10,7 @@
 
 use crate::clip2::{clip_voronoi_2d_with_adjacency, Clip2Error, Polygon};
 use crate::mesh::{Inside, TriMesh};
-use crate::{clip, ClipError, ClipOptions};
+use crate::{clip, ClipError, ClipOptions, ClipTimes};
 use glam::{DVec2, DVec3};
 use tessellation::{flat3, sites3, CellMoments, Cells, Density, Tessellation, Tessellator};
 
@@ -83,6 +83,10 @@ pub struct MeshDomain {
     threads: usize,
     density: Option<Density>,
     state: Tessellation,
+    /// The sites of the last update (flat), whose tessellation `state` is.
+    sites: Vec<f64>,
+    /// The clip phases of every update, summed.
+    times: ClipTimes,
 }
 
 impl MeshDomain {
@@ -97,7 +101,25 @@ impl MeshDomain {
             threads,
             density: None,
             state: Tessellation::default(),
+            sites: Vec::new(),
+            times: ClipTimes::default(),
         }
+    }
+
+    /// The last update's tessellation when it was of `sites` (flat), else `None`: what an
+    /// optimiser's caller takes instead of clipping the final sites once more.
+    pub fn last_at(&self, sites: &[f64]) -> Option<&Tessellation> {
+        (self.sites == sites).then_some(&self.state)
+    }
+
+    /// [`MeshDomain::last_at`], taken out of the domain.
+    pub fn into_last_at(self, sites: &[f64]) -> Option<Tessellation> {
+        (self.sites == sites).then_some(self.state)
+    }
+
+    /// The clip phases of all updates so far, summed.
+    pub fn clip_times(&self) -> &ClipTimes {
+        &self.times
     }
 
     /// The same domain with the density `rho`: each cell's moments are then integrated by a
@@ -148,6 +170,7 @@ impl Tessellator for MeshDomain {
     }
     fn update(&mut self, sites: &[f64]) -> Result<&Tessellation, ClipError> {
         self.state = Tessellation::default();
+        self.sites.clear();
         let pts = sites3(sites);
         let c = clip(
             &self.mesh,
@@ -157,6 +180,7 @@ impl Tessellator for MeshDomain {
                 meshes: self.density.is_some(),
             },
         )?;
+        self.times.add(&c.times);
         let moments = match &self.density {
             Some(rho) => c
                 .cells
@@ -173,6 +197,7 @@ impl Tessellator for MeshDomain {
             meshes: c.meshes,
             adjacency: Some(c.adjacency),
         };
+        self.sites.extend_from_slice(sites);
         Ok(&self.state)
     }
 }

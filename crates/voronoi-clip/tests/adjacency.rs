@@ -106,3 +106,31 @@ fn polygon_domain_adjacency_is_the_delaunay_graph() {
         .collect();
     assert_eq!(got, delaunay);
 }
+
+/// The mesh domain keeps its last update: `last_at` gives it for those sites only, and the
+/// summed clip phases grow with each update.
+#[test]
+fn mesh_domain_keeps_its_last_update() {
+    let mut rng = SplitMix64::new(3);
+    let pts: Vec<DVec3> = (0..60)
+        .map(|_| DVec3::new(rng.f64(), rng.f64(), rng.f64()))
+        .collect();
+    let sites = flat3(&pts);
+    let mut d = MeshDomain::new(TriMesh::cube(DVec3::ZERO, DVec3::ONE), 1);
+    assert!(
+        d.last_at(&sites).is_none(),
+        "nothing before the first update"
+    );
+    let first = d.update(&sites).expect("clip").clone();
+    let kept = d.last_at(&sites).expect("kept");
+    assert_eq!(kept.moments, first.moments);
+    assert_eq!(kept.adjacency, first.adjacency);
+    let t1 = d.clip_times().delaunay + d.clip_times().cells;
+    let mut moved = sites.clone();
+    moved[0] *= 0.5;
+    d.update(&moved).expect("clip");
+    assert!(d.last_at(&sites).is_none(), "other sites");
+    assert!(d.last_at(&moved).is_some());
+    assert!(d.clip_times().delaunay + d.clip_times().cells > t1);
+    assert!(d.into_last_at(&moved).is_some());
+}

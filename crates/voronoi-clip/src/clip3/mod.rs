@@ -107,6 +107,16 @@ pub struct ClipTimes {
     pub cells: f64,
 }
 
+impl ClipTimes {
+    /// Adds `other`'s phases to these (the time of several clips).
+    pub fn add(&mut self, other: &ClipTimes) {
+        self.delaunay += other.delaunay;
+        self.surface += other.surface;
+        self.flags += other.flags;
+        self.cells += other.cells;
+    }
+}
+
 /// Why a clip failed.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ClipError {
