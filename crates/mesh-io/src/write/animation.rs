@@ -34,18 +34,8 @@ pub fn write_template_csv(
     let mut w = BufWriter::with_capacity(BUF, out);
     writeln!(w, "{TEMPLATE_HEADER}")?;
     for (r, patch) in rows {
-        let c = r.centroid;
-        writeln!(
-            w,
-            "{},{},{},{},{},{},{},{patch}",
-            r.site,
-            Num(r.volume),
-            Num(c.x),
-            Num(c.y),
-            Num(c.z),
-            u8::from(r.boundary),
-            Num(r.g)
-        )?;
+        super::cells_csv::write_fields(&mut w, &r)?;
+        writeln!(w, ",{patch}")?;
     }
     w.flush()
 }

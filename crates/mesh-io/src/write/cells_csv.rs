@@ -10,20 +10,27 @@ pub fn write_csv(out: impl Write, rows: impl IntoIterator<Item = CellRow>) -> io
     let mut w = BufWriter::with_capacity(BUF, out);
     writeln!(w, "{CSV_HEADER}")?;
     for r in rows {
-        let c = r.centroid;
-        writeln!(
-            w,
-            "{},{},{},{},{},{},{}",
-            r.site,
-            Num(r.volume),
-            Num(c.x),
-            Num(c.y),
-            Num(c.z),
-            u8::from(r.boundary),
-            Num(r.g)
-        )?;
+        write_fields(&mut w, &r)?;
+        writeln!(w)?;
     }
     w.flush()
+}
+
+/// One row's fields `index,volume,cx,cy,cz,boundary,g`, without the line end (the template
+/// CSV of `vcvt animate track` appends its `patch`).
+pub(crate) fn write_fields(w: &mut impl Write, r: &CellRow) -> io::Result<()> {
+    let c = r.centroid;
+    write!(
+        w,
+        "{},{},{},{},{},{},{}",
+        r.site,
+        Num(r.volume),
+        Num(c.x),
+        Num(c.y),
+        Num(c.z),
+        u8::from(r.boundary),
+        Num(r.g)
+    )
 }
 
 #[cfg(test)]
