@@ -104,18 +104,7 @@ pub fn transformed(samples: &[Sample], patch: &[u32], pose: &[crate::Rigid]) -> 
     samples
         .par_iter()
         .zip(patch.par_iter())
-        .map(|(s, &k)| {
-            let t = &pose[k as usize];
-            Sample {
-                p: t.apply(s.p),
-                kind: match s.kind {
-                    Kind::Inner { depth } => Kind::Inner { depth },
-                    Kind::Surface { normal } => Kind::Surface {
-                        normal: t.rotate(normal),
-                    },
-                },
-            }
-        })
+        .map(|(s, &k)| s.moved(&pose[k as usize]))
         .collect()
 }
 

@@ -79,6 +79,22 @@ pub struct Sample {
     pub kind: Kind,
 }
 
+impl Sample {
+    /// The sample moved by a rigid transform: its position by `t`, its normal by `t`'s
+    /// rotation (the depth of an inner point is unchanged).
+    pub fn moved(&self, t: &crate::Rigid) -> Sample {
+        Sample {
+            p: t.apply(self.p),
+            kind: match self.kind {
+                Kind::Inner { depth } => Kind::Inner { depth },
+                Kind::Surface { normal } => Kind::Surface {
+                    normal: t.rotate(normal),
+                },
+            },
+        }
+    }
+}
+
 /// The template: its samples grouped into patches (thesis 6.2.5.2).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Template {

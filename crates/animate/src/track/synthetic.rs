@@ -108,15 +108,7 @@ pub fn bend(samples: &[Sample], angle: f64, global: &Rigid) -> Vec<Sample> {
         .collect()
 }
 
-/// A sample moved by a rigid transform (its normal rotated).
+/// A sample moved by a rigid transform (its normal rotated): [`Sample::moved`].
 pub fn moved(s: &Sample, t: &Rigid) -> Sample {
-    Sample {
-        p: t.apply(s.p),
-        kind: match s.kind {
-            Kind::Inner { depth } => Kind::Inner { depth },
-            Kind::Surface { normal } => Kind::Surface {
-                normal: t.rotate(normal),
-            },
-        },
-    }
+    s.moved(t)
 }
