@@ -229,6 +229,40 @@ fn kept_clip(t: Tessellation) -> Option<Kept> {
     }
 }
 
+/// The clock readings of a decomposition.
+struct Stamps {
+    /// The frame's start.
+    t0: Instant,
+    /// Seconds to build the domain.
+    domain: f64,
+    /// Seconds of the final clip.
+    final_clip: f64,
+    /// The optimiser's clips' phases (the mesh route's; zero for the implicit routes).
+    optimiser_phases: ClipTimes,
+}
+
+/// The result of either route: the optimised sites, the final tessellation, the times.
+fn frame_cvt(o: Optimised, c: Kept, s: Stamps) -> FrameCvt {
+    FrameCvt {
+        sites: o.sites,
+        cells: c.cells,
+        meshes: c.meshes,
+        adjacency: c.adjacency,
+        energy: o.energy,
+        iterations: o.iterations,
+        evaluations: o.evaluations,
+        seconds: s.t0.elapsed().as_secs_f64(),
+        times: DecomposeTimes {
+            domain: s.domain,
+            init: o.init,
+            optimise: o.optimise,
+            final_clip: s.final_clip,
+            final_clip_phases: c.times,
+            optimiser_clip_phases: s.optimiser_phases,
+        },
+    }
+}
+
 /// What the optimisation phase hands to the final clip.
 struct Optimised {
     sites: Vec<DVec3>,
@@ -326,25 +360,13 @@ pub fn decompose(
                 }
             }
         };
-        let final_clip = t1.elapsed().as_secs_f64();
-        Ok(FrameCvt {
-            sites: o.sites,
-            cells: c.cells,
-            meshes: c.meshes,
-            adjacency: c.adjacency,
-            energy: o.energy,
-            iterations: o.iterations,
-            evaluations: o.evaluations,
-            seconds: t0.elapsed().as_secs_f64(),
-            times: DecomposeTimes {
-                domain: t_domain,
-                init: o.init,
-                optimise: o.optimise,
-                final_clip,
-                final_clip_phases: c.times,
-                optimiser_clip_phases: phases,
-            },
-        })
+        let stamps = Stamps {
+            t0,
+            domain: t_domain,
+            final_clip: t1.elapsed().as_secs_f64(),
+            optimiser_phases: phases,
+        };
+        Ok(frame_cvt(o, c, stamps))
     })
 }
 
@@ -458,25 +480,18 @@ fn decompose_implicit(
         };
         let c = implicit_clip::clip_implicit(shape.as_ref(), &o.sites, &final_opts)
             .map_err(DecomposeError::ImplicitClip)?;
-        let adjacency = symmetric_from_meshes(&c.meshes);
-        let final_clip = t1.elapsed().as_secs_f64();
-        Ok(FrameCvt {
-            sites: o.sites,
+        let kept = Kept {
+            adjacency: symmetric_from_meshes(&c.meshes),
             cells: c.cells,
             meshes: if opts.meshes { c.meshes } else { Vec::new() },
-            adjacency,
-            energy: o.energy,
-            iterations: o.iterations,
-            evaluations: o.evaluations,
-            seconds: t0.elapsed().as_secs_f64(),
-            times: DecomposeTimes {
-                domain: t_domain,
-                init: o.init,
-                optimise: o.optimise,
-                final_clip,
-                final_clip_phases: ClipTimes::default(),
-                optimiser_clip_phases: ClipTimes::default(),
-            },
-        })
+            times: ClipTimes::default(),
+        };
+        let stamps = Stamps {
+            t0,
+            domain: t_domain,
+            final_clip: t1.elapsed().as_secs_f64(),
+            optimiser_phases: ClipTimes::default(),
+        };
+        Ok(frame_cvt(o, kept, stamps))
     })
 }
