@@ -58,18 +58,16 @@ pub fn surface_distance(
     })
 }
 
-/// The points of a closed mesh's surface that bound its volume: all of `points` when the mesh
-/// does not intersect itself; else those where the winding number just outside (`eps` along
-/// the outward normal) is below 1/2 — the parts of a skinned frame buried inside another part
-/// (a leg pressed into the body) bound nothing and are left out.
+/// The points of a self-intersecting closed mesh's surface that bound its volume: those where
+/// the winding number just outside (`eps` along the outward normal) is below 1/2 — the parts of
+/// a skinned frame buried inside another part (a leg pressed into the body) bound nothing and
+/// are left out. (Of a mesh without self-intersections every point bounds the volume: the
+/// caller, who knows, keeps them all.)
 pub fn outer_points(
     mesh: &geometry::TriMesh,
     points: Vec<SurfacePoint>,
     eps: f64,
 ) -> Vec<SurfacePoint> {
-    if geometry::mesh::self_intersections(mesh, 1).is_empty() {
-        return points;
-    }
     let Ok(sdf) = implicit_clip::mesh_sdf::MeshSdf::new(&mesh.vertices, &mesh.triangles) else {
         return points;
     };

@@ -150,7 +150,8 @@ pub struct FrameResult {
     pub point_error_mean: f64,
     /// Seconds of the frame's CVT.
     pub decompose_seconds: f64,
-    /// Seconds of the observation (surface points, depths of the sites).
+    /// Seconds of the observation: the posed surface's index and self-intersection test, its
+    /// surface points, the depths of the sites.
     pub observe_seconds: f64,
     /// Seconds of the tracking.
     pub track_seconds: f64,
@@ -182,10 +183,42 @@ fn frame_cvt(
 /// intersect itself (every posed frame of the Fox, decision 0014), through the winding number
 /// ([`decompose_overlapping`]), which counts the overlaps once.
 pub fn decompose_frame(mesh: &TriMesh, opts: &DecomposeOptions) -> Result<FrameCvt, AnimateError> {
-    if geometry::mesh::self_intersections(mesh, 1).is_empty() {
-        Ok(decompose(mesh, opts)?)
-    } else {
+    decompose_by_route(mesh, overlapping(mesh), opts)
+}
+
+/// Whether linear blend skinning made `mesh` intersect itself.
+fn overlapping(mesh: &TriMesh) -> bool {
+    !geometry::mesh::self_intersections(mesh, 1).is_empty()
+}
+
+/// [`decompose_frame`] with the self-intersection test's answer already known.
+fn decompose_by_route(
+    mesh: &TriMesh,
+    overlapping: bool,
+    opts: &DecomposeOptions,
+) -> Result<FrameCvt, AnimateError> {
+    if overlapping {
         Ok(decompose_overlapping(mesh, opts)?)
+    } else {
+        Ok(decompose(mesh, opts)?)
+    }
+}
+
+/// One posed frame and what every step reads of it, computed once: its surface (closest
+/// points, samples) and whether it intersects itself.
+struct Posed {
+    mesh: TriMesh,
+    surface: TriSurface,
+    overlapping: bool,
+}
+
+impl Posed {
+    fn new(mesh: TriMesh) -> Result<Posed, AnimateError> {
+        Ok(Posed {
+            surface: TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?,
+            overlapping: overlapping(&mesh),
+            mesh,
+        })
     }
 }
 
@@ -295,12 +328,12 @@ pub fn build_template(skinned: &Skinned, cfg: &TrackConfig) -> Result<TemplateCv
 
 /// Frame `k`'s observation and the seconds of its CVT and of the rest.
 fn observe_frame(
-    mesh: &TriMesh,
+    posed: &Posed,
     cfg: &TrackConfig,
     k: usize,
     h: f64,
 ) -> Result<(Observation, f64, f64), AnimateError> {
-    let surface = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?;
+    let (mesh, surface) = (&posed.mesh, &posed.surface);
     let seed = cfg.seed.wrapping_add(k as u64 + 1);
     let opts = DecomposeOptions {
         cells: cfg.cells,
@@ -311,9 +344,9 @@ fn observe_frame(
     };
     let t0 = Instant::now();
     let (cloud, cvt) = match cfg.points_noise {
-        None => (None, decompose_frame(mesh, &opts)?),
+        None => (None, decompose_by_route(mesh, posed.overlapping, &opts)?),
         Some(s) => {
-            let cloud = noisy_cloud(&surface, cfg.surface_points, s * h, seed)?;
+            let cloud = noisy_cloud(surface, cfg.surface_points, s * h, seed)?;
             let cvt = frame_cvt(mesh, Some(&cloud), &opts)?;
             (Some(cloud), cvt)
         }
@@ -365,7 +398,7 @@ struct Truth<'a> {
 fn measure_frame(
     template: &TemplateCvt,
     truth: &Truth<'_>,
-    mesh: &TriMesh,
+    posed: &Posed,
     poses: &[Rigid],
     cfg: &TrackConfig,
     k: usize,
@@ -373,15 +406,16 @@ fn measure_frame(
     let of_cell = &template.patches.of_cell;
     let moved = measure::moved_pieces(&template.pieces, of_cell, poses);
     let tracked = TriSurface::new(moved, template.pieces.triangles.clone())?;
-    let true_surface = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?;
-    let truth_points = measure::outer_points(
-        mesh,
-        true_surface.sample(cfg.surface_points, cfg.seed)?,
-        1e-3 * template.h,
-    );
+    let true_surface = &posed.surface;
+    let samples = true_surface.sample(cfg.surface_points, cfg.seed)?;
+    let truth_points = if posed.overlapping {
+        measure::outer_points(&posed.mesh, samples, 1e-3 * template.h)
+    } else {
+        samples
+    };
     let gap = measure::surface_distance(
         &tracked,
-        &true_surface,
+        true_surface,
         &truth_points,
         cfg.surface_points,
         cfg.seed,
@@ -421,12 +455,16 @@ pub fn track_frames(
     };
     let mut out = Vec::new();
     for k in cfg.frames.0..=cfg.frames.1 {
-        let mesh = posed(skinned, cfg, k);
-        let (obs, decompose_seconds, observe_seconds) = observe_frame(&mesh, cfg, k, template.h)?;
+        let t_posed = Instant::now();
+        let frame = Posed::new(posed(skinned, cfg, k))?;
+        let posed_seconds = t_posed.elapsed().as_secs_f64();
+        let (obs, decompose_seconds, observe_seconds) = observe_frame(&frame, cfg, k, template.h)?;
+        // the frame's surface index and self-intersection test count as observing it
+        let observe_seconds = observe_seconds + posed_seconds;
         let t0 = Instant::now();
         let poses = tracker.track(&obs)?;
         let track_seconds = t0.elapsed().as_secs_f64();
-        let (smean, smax, point) = measure_frame(template, &truth, &mesh, &poses, cfg, k)?;
+        let (smean, smax, point) = measure_frame(template, &truth, &frame, &poses, cfg, k)?;
         let r = FrameResult {
             frame: k,
             poses,
