@@ -279,9 +279,71 @@ impl Bvh {
     }
 }
 
+/// Points for nearest-neighbour queries: a [`Bvh`] over their degenerate boxes, the one
+/// point index of the workspace (the animation's observations, template samples and clouds).
+#[derive(Clone, Debug)]
+pub struct PointBvh {
+    points: Vec<DVec3>,
+    bvh: Bvh,
+}
+
+impl PointBvh {
+    /// An index of `points` (item `i` is `points[i]`).
+    pub fn new(points: Vec<DVec3>) -> PointBvh {
+        let boxes: Vec<(DVec3, DVec3)> = points.iter().map(|&p| (p, p)).collect();
+        PointBvh {
+            bvh: Bvh::build(&boxes, [true; 3]),
+            points,
+        }
+    }
+
+    /// The indexed points.
+    pub fn points(&self) -> &[DVec3] {
+        &self.points
+    }
+
+    /// The point nearest to `p` among those `keep` accepts: `(item, squared distance)`, ties
+    /// towards the smaller item ([`Bvh::nearest_within`]); `None` when none is accepted.
+    pub fn nearest_where(&self, p: DVec3, mut keep: impl FnMut(u32) -> bool) -> Option<(u32, f64)> {
+        self.bvh.nearest_within(p, f64::MAX, |i| {
+            if keep(i) {
+                (self.points[i as usize] - p).length_squared()
+            } else {
+                f64::INFINITY
+            }
+        })
+    }
+
+    /// The point nearest to `p`: `(item, squared distance)`; `None` without points.
+    pub fn nearest(&self, p: DVec3) -> Option<(u32, f64)> {
+        self.nearest_where(p, |_| true)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn point_bvh_agrees_with_brute_force() {
+        let mut rng = crate::rng::SplitMix64::new(7);
+        let pts: Vec<DVec3> = (0..300)
+            .map(|_| DVec3::new(rng.f64(), rng.f64(), rng.f64()))
+            .collect();
+        let index = PointBvh::new(pts.clone());
+        for _ in 0..200 {
+            let q = DVec3::new(rng.f64(), rng.f64(), rng.f64()) * 1.4 - 0.2;
+            let even = |i: u32| i % 2 == 0;
+            let brute = (0..pts.len() as u32)
+                .filter(|&i| even(i))
+                .map(|i| ((pts[i as usize] - q).length_squared(), i))
+                .min_by(|a, b| a.partial_cmp(b).unwrap())
+                .unwrap();
+            assert_eq!(index.nearest_where(q, even), Some((brute.1, brute.0)));
+        }
+        assert_eq!(index.nearest_where(DVec3::ZERO, |_| false), None);
+        assert_eq!(PointBvh::new(Vec::new()).nearest(DVec3::ZERO), None);
+    }
 
     /// The workspace's generator, with the two draws the tests use.
     struct Rng(crate::rng::SplitMix64);

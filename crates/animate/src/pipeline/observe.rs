@@ -4,7 +4,7 @@
 
 use crate::decompose::FrameCvt;
 use crate::track::{Kind, Observation, Sample, Template};
-use geometry::bvh::Bvh;
+use geometry::bvh::PointBvh;
 use geometry::surface::{Surface, SurfaceError, SurfacePoint, TriSurface};
 use glam::DVec3;
 use tessellation::Support;
@@ -52,27 +52,18 @@ pub fn pieces(cvt: &FrameCvt) -> Pieces {
     p
 }
 
-/// Points (as degenerate boxes) for nearest-neighbour queries.
-pub struct PointIndex {
-    points: Vec<DVec3>,
-    bvh: Bvh,
-}
+/// Points for nearest-neighbour queries (distances, not squared): `geometry::bvh::PointBvh`.
+pub struct PointIndex(PointBvh);
 
 impl PointIndex {
     /// An index of `points`.
     pub fn new(points: Vec<DVec3>) -> PointIndex {
-        let boxes: Vec<(DVec3, DVec3)> = points.iter().map(|&p| (p, p)).collect();
-        PointIndex {
-            bvh: Bvh::build(&boxes, [true; 3]),
-            points,
-        }
+        PointIndex(PointBvh::new(points))
     }
 
     /// The index of the point nearest to `p` and its distance (`None` without points).
     pub fn nearest(&self, p: DVec3) -> Option<(u32, f64)> {
-        self.bvh
-            .nearest(p, |i| self.points[i as usize].distance_squared(p))
-            .map(|(i, d2)| (i, d2.sqrt()))
+        self.0.nearest(p).map(|(i, d2)| (i, d2.sqrt()))
     }
 }
 

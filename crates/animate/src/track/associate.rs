@@ -9,7 +9,7 @@
 //! distance (incompatible items at infinity). The weight of an association at distance `d` is
 //! `exp(-d² / 2σ²)`, `σ = max(σ_min, median d)`.
 
-use geometry::bvh::Bvh;
+use geometry::bvh::PointBvh;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -34,7 +34,8 @@ pub struct Assoc {
 struct KindIndex {
     /// Indices of the samples, in the caller's numbering.
     items: Vec<u32>,
-    bvh: Bvh,
+    /// Their positions, indexed.
+    points: PointBvh,
 }
 
 /// Indices of a set of samples: one over the inner, one over the surface samples.
@@ -51,13 +52,10 @@ impl Index {
             let items: Vec<u32> = (0..samples.len() as u32)
                 .filter(|&i| matches!(samples[i as usize].kind, Kind::Surface { .. }) == surface)
                 .collect();
-            let boxes: Vec<(DVec3, DVec3)> = items
-                .iter()
-                .map(|&i| (samples[i as usize].p, samples[i as usize].p))
-                .collect();
+            let points = items.iter().map(|&i| samples[i as usize].p).collect();
             KindIndex {
                 items,
-                bvh: Bvh::build(&boxes, [true; 3]),
+                points: PointBvh::new(points),
             }
         };
         Index {
@@ -85,14 +83,9 @@ impl Index {
             }),
         };
         index
-            .bvh
-            .nearest_within(s.p, f64::MAX, |i| {
-                let t = &samples[index.items[i as usize] as usize];
-                if compatible(&t.kind) {
-                    (t.p - s.p).length_squared()
-                } else {
-                    f64::INFINITY
-                }
+            .points
+            .nearest_where(s.p, |i| {
+                compatible(&samples[index.items[i as usize] as usize].kind)
             })
             .map(|(i, d2)| (index.items[i as usize], d2))
     }
