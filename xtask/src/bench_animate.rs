@@ -78,12 +78,9 @@ struct RowOut {
 
 /// `n` frames of the Fox's `Run`, evenly spaced over the animation (`animate::skin`, linear
 /// blend skinning). They are not validated: posed frames intersect themselves (decision 0014),
-/// and the exact clipper refuses them ("not a closed, consistently oriented mesh"): the rows
-/// then fall back to `n` copies of the bind pose (`rest`), said in the note.
-fn fox_frames(
-    path: &Path,
-    n: usize,
-) -> Result<(Vec<geometry::TriMesh>, geometry::TriMesh, String)> {
+/// and `animate::pipeline::decompose_frame` takes them through the winding number, as
+/// `vcvt animate track` does.
+fn fox_frames(path: &Path, n: usize) -> Result<(Vec<geometry::TriMesh>, String)> {
     let skinned = animate::skin::Skinned::from_gltf(path, Some(ANIMATION))
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let d = skinned.duration();
@@ -94,7 +91,7 @@ fn fox_frames(
         "`{ANIMATION}` frames at t = k {d:.4} s / {n} ({} triangles, not validated)",
         skinned.rest().triangles.len()
     );
-    Ok((frames, skinned.rest().clone(), note))
+    Ok((frames, note))
 }
 
 /// The tracking row: `animate::pipeline` on the Fox's `Run` (frames `0..n`, 30 fps; the
@@ -217,7 +214,7 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
     } else {
         (CELLS, args.frames)
     };
-    let (mut frames, rest, mut source) = fox_frames(&fox, n_frames)?;
+    let (frames, source) = fox_frames(&fox, n_frames)?;
     let quiet = QuietWait::new(&root, !args.no_wait);
     let frame_opts = DecomposeOptions {
         cells,
@@ -227,20 +224,10 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
         meshes: false,
     };
     eprintln!("decompose-frame: {n_frames} frames, {cells} cells ...");
-    let mut frame = match decompose_row("decompose-frame", &frames, &frame_opts, args.runs, &quiet)
-    {
-        Ok(r) => r,
-        Err(e) => {
-            // posed frames intersect themselves (decision 0014): time the bind pose instead
-            eprintln!("  {e}; the bind pose instead");
-            source = format!("bind pose x {n_frames} (the `{ANIMATION}` frames fail: {e})");
-            frames = vec![rest; n_frames];
-            decompose_row("decompose-frame", &frames, &frame_opts, args.runs, &quiet)?
-        }
-    };
+    let mut frame = decompose_row("decompose-frame", &frames, &frame_opts, args.runs, &quiet)?;
     frame.target_s = Some(DECOMPOSE_TARGET_S);
     frame.thesis_s = Some(DECOMPOSE_THESIS_S);
-    frame.note = source.clone();
+    frame.note = source;
     let template_opts = DecomposeOptions {
         iterations: TEMPLATE_ITERATIONS,
         meshes: true,
