@@ -185,6 +185,7 @@ fn run(bytes: &[u8]) -> Verdict {
     let opts = ClipOptions {
         threads: 1,
         meshes: true,
+        winding: false,
     };
     match clip_mesh(&m.vertices, &m.triangles, &sites, &opts) {
         Err(e) => Verdict::Fail(format!("clip_mesh failed: {e}")),

@@ -416,6 +416,7 @@ fn time_clip(
     let opts = ClipOptions {
         threads: 0,
         meshes: false,
+        winding: false,
     };
     let mut first = None;
     let mut secs = Vec::with_capacity(runs);

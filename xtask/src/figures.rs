@@ -154,6 +154,7 @@ pub fn tessellation_png(
                 &ClipOptions {
                     threads: 0,
                     meshes: true,
+                    winding: false,
                 },
             )?;
             let (rgb, _) = tessellation::render3(&clipped.cells, &clipped.meshes)?;

@@ -6,7 +6,8 @@
 //!
 //! Two routes, the same [`FrameCvt`]:
 //!
-//! - [`decompose`]: a closed triangle mesh (the skinned surface of a frame), clipped exactly by
+//! - [`decompose`] and [`decompose_overlapping`] (a surface that intersects itself, counted
+//!   with its winding number): a closed triangle mesh (the skinned surface of a frame), clipped exactly by
 //!   `voronoi_clip::clip` through `voronoi_clip::MeshDomain`, which keeps its last
 //!   tessellation: without meshes, the cells of the optimiser's last evaluation, at the final
 //!   sites ([`voronoi_clip::MeshDomain::into_last_at`]), are the result, and no clip is
@@ -20,8 +21,8 @@
 //!   are neighbours when either cell has a boundary triangle on their bisector. These are the
 //!   pairs sharing a face inside the volume (fewer than the Delaunay graph's pairs).
 //!
-//! The implicit routes ([`decompose_points`], [`decompose_overlapping`]) run Lloyd iterations,
-//! not L-BFGS (see `Method::Lloyd` for why: their CVT1 clip lets L-BFGS lose cells).
+//! The implicit route ([`decompose_points`]) runs Lloyd iterations, not L-BFGS (see
+//! `Method::Lloyd` for why: its CVT1 clip lets L-BFGS lose cells).
 //!
 //! The thesis runs 10 iterations a frame and 50 for the template, with 5000 cells
 //! ([`FRAME_ITERATIONS`], [`TEMPLATE_ITERATIONS`], [`CELLS`]): a fixed budget, not a
@@ -147,8 +148,6 @@ pub enum DecomposeError {
     Clip(voronoi_clip::ClipError),
     /// The final clip of the implicit surface failed (also the source).
     ImplicitClip(implicit_clip::ClipError),
-    /// The winding-number distance of a self-intersecting mesh could not be built.
-    Sdf(implicit_clip::mesh_sdf::MeshSdfError),
     /// The thread pool could not be built.
     Threads(String),
 }
@@ -162,7 +161,6 @@ impl std::fmt::Display for DecomposeError {
             DecomposeError::Optimiser(e) => write!(f, "CVT optimisation: {e}"),
             DecomposeError::Clip(e) => write!(f, "final clip: {e}"),
             DecomposeError::ImplicitClip(e) => write!(f, "final implicit clip: {e}"),
-            DecomposeError::Sdf(e) => write!(f, "winding-number route: {e}"),
             DecomposeError::Threads(e) => write!(f, "thread pool: {e}"),
         }
     }
@@ -172,7 +170,6 @@ impl std::error::Error for DecomposeError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             DecomposeError::Points(e) => Some(e),
-            DecomposeError::Sdf(e) => Some(e),
             DecomposeError::Domain(e) => Some(e),
             DecomposeError::Optimiser(e) => Some(e),
             DecomposeError::Clip(e) => Some(e),
@@ -280,7 +277,7 @@ struct Optimised {
 enum Method {
     /// L-BFGS (thesis 6.2.7): the mesh route.
     Lbfgs,
-    /// Lloyd: the implicit routes. Their CVT1 clip leaves a cell without an inside Voronoi
+    /// Lloyd: the implicit route. Its CVT1 clip leaves a cell without an inside Voronoi
     /// vertex empty, so a site that leaves the shape takes its cell's energy with it, and
     /// L-BFGS's line search accepts such steps: measured on the Fox's `Run` frame 0 (winding
     /// number route), 1000 cells and 50 iterations ended with every cell empty. A Lloyd step
@@ -329,10 +326,37 @@ pub fn decompose(
     mesh: &geometry::TriMesh,
     opts: &DecomposeOptions,
 ) -> Result<FrameCvt, DecomposeError> {
+    decompose_mesh(mesh, opts, false)
+}
+
+/// The CVT of the volume of a closed triangle mesh that intersects itself (a linear blend
+/// skinned frame), as [`decompose`] with the exact clipper's winding-number semantics
+/// (`voronoi_clip::ClipOptions::winding`): where the surface overlaps itself, the volume counts
+/// once per layer, so the cells' volumes add up to the mesh's signed volume, and every cell's
+/// surface pieces are pieces of the frame's own triangles. The Fox's posed frames overlap by
+/// at most 0.6 % of their volume (decision 0016).
+///
+/// Errors: as [`decompose`]; a surface wound more than 64 times is refused as not closed.
+pub fn decompose_overlapping(
+    mesh: &geometry::TriMesh,
+    opts: &DecomposeOptions,
+) -> Result<FrameCvt, DecomposeError> {
+    decompose_mesh(mesh, opts, true)
+}
+
+/// [`decompose`] (`winding` false) and [`decompose_overlapping`] (true).
+fn decompose_mesh(
+    mesh: &geometry::TriMesh,
+    opts: &DecomposeOptions,
+    winding: bool,
+) -> Result<FrameCvt, DecomposeError> {
     check_options(opts)?;
     on_pool(opts.threads, || {
         let t0 = Instant::now();
-        let domain = MeshDomain::new(mesh.clone(), opts.threads);
+        let mut domain = MeshDomain::new(mesh.clone(), opts.threads);
+        if winding {
+            domain = domain.with_winding();
+        }
         let t_domain = t0.elapsed().as_secs_f64();
         let (o, domain) = optimise(domain, opts, Method::Lbfgs)?;
         let t1 = Instant::now();
@@ -349,6 +373,7 @@ pub fn decompose(
                 let clip_opts = ClipOptions {
                     threads: opts.threads,
                     meshes: opts.meshes,
+                    winding,
                 };
                 let c =
                     voronoi_clip::clip(mesh, &o.sites, &clip_opts).map_err(DecomposeError::Clip)?;
@@ -403,8 +428,10 @@ fn start_volume(
     Ok(c.volume())
 }
 
-/// The symmetric adjacency of cells whose boundary meshes have a triangle on their bisector.
-fn symmetric_from_meshes(meshes: &[CellMesh]) -> Adjacency {
+/// The symmetric adjacency of cells whose boundary meshes have a triangle on their bisector:
+/// the pairs of cells that share a face inside the volume (the Delaunay graph also joins cells
+/// across the outside, e.g. of two legs).
+pub(crate) fn symmetric_from_meshes(meshes: &[CellMesh]) -> Adjacency {
     let one_sided = Adjacency::from_meshes(meshes);
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); meshes.len()];
     for i in 0..one_sided.len() as u32 {
@@ -442,24 +469,7 @@ pub fn decompose_points(
     decompose_implicit(shape, opts, t0)
 }
 
-/// The CVT of the volume of a closed triangle mesh that intersects itself (a linear blend
-/// skinned frame: its overlapping parts are counted once), through the implicit route on its
-/// signed distance with the fast generalised winding number (`implicit_clip::mesh_sdf::MeshSdf`,
-/// inside where the winding number exceeds 1/2, as `vcvt --sdf-mesh`), not the exact mesh
-/// clipper, which refuses such a mesh. The surface pieces of the cells are then on the
-/// winding number's level set (decision 0014).
-pub fn decompose_overlapping(
-    mesh: &geometry::TriMesh,
-    opts: &DecomposeOptions,
-) -> Result<FrameCvt, DecomposeError> {
-    check_options(opts)?;
-    let t0 = Instant::now();
-    let sdf = implicit_clip::mesh_sdf::MeshSdf::new(&mesh.vertices, &mesh.triangles)
-        .map_err(DecomposeError::Sdf)?;
-    decompose_implicit(Arc::new(sdf), opts, t0)
-}
-
-/// [`decompose_points`] and [`decompose_overlapping`] after their shape: the CVT of an implicit
+/// [`decompose_points`] after its shape: the CVT of an implicit
 /// shape with `implicit_clip::ImplicitDomain` (CVT1), `t0` the start of the frame's clock.
 fn decompose_implicit(
     shape: Arc<dyn Implicit>,

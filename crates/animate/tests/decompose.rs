@@ -157,8 +157,9 @@ fn the_kept_last_clip_is_the_clip_of_the_final_sites() {
 }
 
 /// Two overlapping unit cubes as one self-intersecting mesh (what linear blend skinning makes
-/// of a bent limb): the winding-number route counts the overlap once (volume of the union,
-/// 1.5, not the signed 2), loses no cell, and `pipeline::decompose_frame` takes that route.
+/// of a bent limb): the exact clipper with the winding number counts the overlap twice, so the
+/// cells add up to the signed volume 2 exactly (the union is 1.5), no cell is lost, and
+/// `pipeline::decompose_frame` takes that route.
 #[test]
 fn a_self_intersecting_mesh_goes_through_the_winding_number() {
     let a = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
@@ -174,12 +175,10 @@ fn a_self_intersecting_mesh_goes_through_the_winding_number() {
     let o = opts(300, 10, 1);
     let f = animate::decompose::decompose_overlapping(&mesh, &o).expect("winding route");
     let empty = f.cells.iter().filter(|c| c.volume <= 0.0).count();
-    assert!(empty <= 3, "{empty} empty cells");
-    // CVT1 cuts the boxes' sharp edges (measured 1.42 with 300 cells): far from the 2 of a
-    // double count
-    assert!((f.volume() - 1.5).abs() < 0.12, "volume {}", f.volume());
+    assert_eq!(empty, 0, "{empty} empty cells");
+    assert!((f.volume() - 2.0).abs() < 1e-10, "volume {}", f.volume());
     let g = animate::pipeline::decompose_frame(&mesh, &o).expect("pipeline route");
     assert_eq!(f.sites, g.sites);
-    // the exact clipper refuses it (the reason for the route)
+    // the clipper without the winding number refuses it (the reason for the option)
     assert!(decompose(&mesh, &o).is_err());
 }

@@ -86,6 +86,31 @@ fn rigid_sequence_of_growing_motion() {
     }
 }
 
+/// A constant screw motion (the same rigid step every frame): after two tracked frames, the
+/// constant-velocity start of the third is its true pose; without `predict`, the last pose.
+#[test]
+fn constant_velocity_start_is_exact_for_a_screw_motion() {
+    let n = 600;
+    let h = cell_size(n);
+    let template = ellipsoid_template(n, 12);
+    let step = motion(7.0, h, 0.5);
+    let power = |f: usize| (0..f).fold(Rigid::IDENTITY, |t, _| step.compose(&t));
+    for predict in [true, false] {
+        let opts = TrackOptions {
+            predict,
+            ..tight(h)
+        };
+        let mut tracker = Tracker::new(template.clone(), opts).unwrap();
+        for f in 1..=2 {
+            tracker.track(&observe(&template, &power(f))).unwrap();
+        }
+        let expected = if predict { power(3) } else { power(2) };
+        assert_all_equal(&tracker.start_pose(), &expected, 1e-9);
+        let pose = tracker.track(&observe(&template, &power(3))).unwrap();
+        assert_all_equal(&pose, &power(3), 1e-9);
+    }
+}
+
 /// A bar of points along x, cut at x = 0 into two patches.
 fn bar(n: usize) -> Template {
     let samples = ellipsoid_samples(DVec3::new(3.0, 0.6, 0.6), n, n, 5);

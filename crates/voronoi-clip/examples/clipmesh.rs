@@ -28,6 +28,7 @@ fn main() {
                 &ClipOptions {
                     threads,
                     meshes: false,
+                    winding: false,
                 },
             )
             .unwrap();

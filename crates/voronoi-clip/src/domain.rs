@@ -81,6 +81,8 @@ pub struct MeshDomain {
     inside: Inside,
     volume: f64,
     threads: usize,
+    /// Clip with [`ClipOptions::winding`] (a surface that intersects itself).
+    winding: bool,
     density: Option<Density>,
     state: Tessellation,
     /// The sites of the last update (flat), whose tessellation `state` is.
@@ -99,6 +101,7 @@ impl MeshDomain {
             inside,
             volume,
             threads,
+            winding: false,
             density: None,
             state: Tessellation::default(),
             sites: Vec::new(),
@@ -127,6 +130,15 @@ impl MeshDomain {
     /// triangulation from its site (exact for `rho` linear). Costs the cell triangulations.
     pub fn with_density(mut self, rho: Density) -> MeshDomain {
         self.density = Some(rho);
+        self
+    }
+
+    /// The same domain for a closed surface that may intersect itself: clipped with
+    /// [`ClipOptions::winding`], the volume counted with the winding number as multiplicity
+    /// (the domain's measure, the mesh's signed volume, is that integral), sites sampled where
+    /// the winding number is nonzero ([`Inside::contains`]).
+    pub fn with_winding(mut self) -> MeshDomain {
+        self.winding = true;
         self
     }
 
@@ -178,6 +190,7 @@ impl Tessellator for MeshDomain {
             &ClipOptions {
                 threads: self.threads,
                 meshes: self.density.is_some(),
+                winding: self.winding,
             },
         )?;
         self.times.add(&c.times);

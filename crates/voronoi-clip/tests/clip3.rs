@@ -285,6 +285,7 @@ fn check_meshes(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3]) {
         &ClipOptions {
             threads: 0,
             meshes: true,
+            winding: false,
         },
     )
     .unwrap();
@@ -365,6 +366,7 @@ fn result_does_not_depend_on_threads() {
                     &ClipOptions {
                         threads,
                         meshes: false,
+                        winding: false,
                     },
                 )
                 .unwrap()

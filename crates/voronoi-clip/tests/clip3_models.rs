@@ -44,6 +44,7 @@ fn check(name: &str, mesh: &TriMesh, counts: &[usize]) {
             &ClipOptions {
                 threads: 0,
                 meshes: n <= 1000,
+                winding: false,
             },
         )
         .unwrap_or_else(|e| panic!("{name}, {n} sites: {e}"));

@@ -49,7 +49,11 @@ fn check(mesh: &TriMesh, sites: &[DVec3], meshes: bool) -> Result<(), TestCaseEr
         &mesh.vertices,
         &mesh.triangles,
         sites,
-        &ClipOptions { threads: 1, meshes },
+        &ClipOptions {
+            threads: 1,
+            meshes,
+            winding: false,
+        },
     )
     .map_err(|e| TestCaseError::fail(format!("clip failed: {e}")))?;
     for (i, cell) in c.cells.iter().enumerate() {

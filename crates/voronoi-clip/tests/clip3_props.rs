@@ -70,6 +70,7 @@ fn check(v: &[DVec3], t: &[[u32; 3]], sites: &[DVec3]) -> Result<(), TestCaseErr
         &ClipOptions {
             threads: 1,
             meshes: true,
+            winding: false,
         },
     )
     .unwrap();

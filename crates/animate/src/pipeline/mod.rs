@@ -254,12 +254,17 @@ fn solid_patches(cvt: &FrameCvt, k: usize, seed: u64) -> Result<Patches, Animate
     let keep: Vec<u32> = (0..cvt.cells.len() as u32)
         .filter(|&i| cvt.cells[i as usize].volume > 0.0)
         .collect();
+    // cells that share a face inside the volume: the Delaunay graph also joins cells across
+    // the outside (two legs, a leg and the belly), and a patch over both could not follow
+    let faces =
+        (!cvt.meshes.is_empty()).then(|| crate::decompose::symmetric_from_meshes(&cvt.meshes));
+    let graph = faces.as_ref().unwrap_or(&cvt.adjacency);
     let mut new_index = vec![u32::MAX; cvt.cells.len()];
     for (n, &i) in keep.iter().enumerate() {
         new_index[i as usize] = n as u32;
     }
     let lists = keep.iter().map(|&i| {
-        let of = cvt.adjacency.of(i).iter();
+        let of = graph.of(i).iter();
         of.map(|&j| new_index[j as usize])
             .filter(|&j| j != u32::MAX)
             .collect()

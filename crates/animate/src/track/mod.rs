@@ -150,6 +150,12 @@ pub struct TrackOptions {
     /// Associate each template sample to its nearest compatible observation too (besides each
     /// observation to its nearest template sample). Default on.
     pub bidirectional: bool,
+    /// Start each frame from the constant-velocity prediction of the last two tracked poses
+    /// (each patch's motion from frame `t-2` to `t-1`, `T^{t-1} ∘ (T^{t-2})^{-1}`, applied
+    /// once more), not from the last pose; the first two frames start from the last pose.
+    /// Default on (decision 0015: the procedural bar's fast bend, which the last pose lets
+    /// the soft ICP lose).
+    pub predict: bool,
     /// Most outer (association + Levenberg-Marquardt step) iterations a frame. Default 30.
     pub max_iterations: usize,
     /// Convergence: the largest move of a patch's points in one step (a length). Default
@@ -170,6 +176,7 @@ impl TrackOptions {
             anneal_step: 0.1 * h,
             identity_weight: 1.0,
             bidirectional: true,
+            predict: true,
             max_iterations: 30,
             tolerance: 0.01 * h,
         }
@@ -422,6 +429,8 @@ pub struct Tracker {
     /// The current pose (last tracked frame) and mean pose.
     pose: Vec<Rigid>,
     mean: Vec<Rigid>,
+    /// The pose of the frame before the last (after two frames).
+    before: Option<Vec<Rigid>>,
     /// The tracked poses of the last `window - 1` frames, oldest first.
     history: VecDeque<Vec<Rigid>>,
     /// Frames tracked so far.
@@ -451,6 +460,7 @@ impl Tracker {
             system,
             pose: vec![Rigid::IDENTITY; k],
             mean: vec![Rigid::IDENTITY; k],
+            before: None,
             history: VecDeque::new(),
             frame: 0,
         })
@@ -477,9 +487,24 @@ impl Tracker {
         self.frame
     }
 
+    /// The pose the next frame's solve starts from: the identity for the first frame, the
+    /// last pose for the second (or without [`TrackOptions::predict`]), else the constant-velocity
+    /// prediction `(T^{t-1} ∘ (T^{t-2})^{-1}) ∘ T^{t-1}` per patch.
+    pub fn start_pose(&self) -> Vec<Rigid> {
+        match (&self.before, self.options.predict) {
+            (Some(before), true) => self
+                .pose
+                .iter()
+                .zip(before)
+                .map(|(last, b)| last.compose(&b.inverse()).compose(last))
+                .collect(),
+            _ => self.pose.clone(),
+        }
+    }
+
     /// Tracks the next frame (frames in time order); returns the pose template -> this frame,
     /// one [`Rigid`] per patch (world coordinates: `x_frame = T_k.apply(x_template)`), starting
-    /// from the previous frame's pose (the identity for the first frame).
+    /// from [`Tracker::start_pose`].
     pub fn track(&mut self, obs: &Observation) -> Result<Vec<Rigid>, TrackError> {
         if obs.samples.is_empty() {
             return Err(TrackError::EmptyObservation { frame: self.frame });
@@ -492,6 +517,7 @@ impl Tracker {
         }
         let observed: Vec<Sample> = obs.samples.iter().map(normalised).collect();
         let (pose, mean) = solve::track_frame(self, &observed)?;
+        self.before = (self.frame > 0).then(|| std::mem::take(&mut self.pose));
         self.pose = pose.clone();
         self.mean = mean;
         if self.options.window > 1 {

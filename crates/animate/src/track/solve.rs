@@ -409,7 +409,7 @@ pub fn track_frame(
     let obs_index = Index::new(observed);
     let targets = prior::targets(&tr.pairs, tr.history.iter(), opts.identity_weight);
     let pair_points: f64 = tr.pairs.iter().map(|p| 6.0 * p.w).sum();
-    let (mut pose, mut mean) = (tr.pose.clone(), tr.mean.clone());
+    let (mut pose, mut mean) = (tr.start_pose(), tr.mean.clone());
     let mut mu = 1e-4;
     let mut stiffness = if tr.frame == 0 {
         opts.stiffness.max(opts.prior_weight)

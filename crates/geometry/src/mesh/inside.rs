@@ -55,20 +55,28 @@ fn orient2d_perturbed(a: DVec2, b: DVec2, q: DVec2) -> Sign {
     }
 }
 
-/// Does the ray from `p - (e, e^2, e^3)` along `+x` cross the triangle `(a, b, c)`?
+/// Does the ray from `p - (e, e^2, e^3)` along `+x` cross the triangle `(a, b, c)`? `0` when
+/// not, else the sign of the triangle's normal's `x` component: `+1` where the ray leaves the
+/// volume of an outward mesh, `-1` where it enters.
 #[inline]
-fn crosses(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> bool {
+fn crosses(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> i32 {
     let q = yz(p);
     let (a2, b2, c2) = (yz(a), yz(b), yz(c));
     let s = orient2d_perturbed(a2, b2, q);
     if s == Sign::Zero || orient2d_perturbed(b2, c2, q) != s || orient2d_perturbed(c2, a2, q) != s {
-        return false;
+        return 0;
     }
     // q' is strictly inside the projected triangle, whose orientation, the sign of the normal's
     // x component, is `s`. The crossing lies ahead (x > p'.x) iff p' is on the negative side of
     // the plane relative to that component: orient3d(a, b, c, p') = -s. With p on the plane
     // the perturbation term -e n_x decides, and it is -s: the crossing counts.
-    orient3d(a, b, c, p) != s
+    if orient3d(a, b, c, p) == s {
+        return 0;
+    }
+    match s {
+        Sign::Positive => 1,
+        _ => -1,
+    }
 }
 
 impl Inside {
@@ -109,14 +117,26 @@ impl Inside {
     }
 
     /// Is `p` inside the volume? Exact, with points on the surface decided by the symbolic
-    /// perturbation described on [`Inside`]: `p` is classified as `p - (e, e^2, e^3)`.
+    /// perturbation described on [`Inside`]: `p` is classified as `p - (e, e^2, e^3)`. Inside
+    /// means a nonzero [`winding`](Inside::winding) number: for a surface that does not
+    /// intersect itself, the parity of the crossings; for a closed surface that does (a skinned
+    /// frame), the union of the parts it winds around.
     pub fn contains(&self, p: DVec3) -> bool {
+        self.winding(p) != 0
+    }
+
+    /// The exact winding number of the closed surface about `p` (perturbed as in
+    /// [`contains`](Inside::contains)): the signed count of the crossings of the ray along
+    /// `+x`, `+1` for each triangle it leaves through (normal along `+x`), `-1` for each it
+    /// enters through. 1 inside and 0 outside an outward closed surface that does not
+    /// intersect itself; where such a surface overlaps itself, the number of layers.
+    pub fn winding(&self, p: DVec3) -> i32 {
         // The perturbed point lies in the closed box iff lo < p <= hi (false for NaN).
         let (lo, hi) = (self.lo, self.hi);
         if !(lo.x < p.x && p.x <= hi.x && lo.y < p.y && p.y <= hi.y && lo.z < p.z && p.z <= hi.z) {
-            return false;
+            return 0;
         }
-        let mut odd = false;
+        let mut w = 0;
         let tris = &self.tris;
         // A box can hold a crossing of the perturbed ray only if lo.y < p.y <= hi.y,
         // lo.z < p.z <= hi.z and p.x <= hi.x.
@@ -127,19 +147,13 @@ impl Inside {
                     let (ymin, ymax) = (a.y.min(b.y).min(c.y), a.y.max(b.y).max(c.y));
                     let (zmin, zmax) = (a.z.min(b.z).min(c.z), a.z.max(b.z).max(c.z));
                     let xmax = a.x.max(b.x).max(c.x);
-                    if ymin < p.y
-                        && p.y <= ymax
-                        && zmin < p.z
-                        && p.z <= zmax
-                        && p.x <= xmax
-                        && crosses(p, *a, *b, *c)
-                    {
-                        odd = !odd;
+                    if ymin < p.y && p.y <= ymax && zmin < p.z && p.z <= zmax && p.x <= xmax {
+                        w += crosses(p, *a, *b, *c);
                     }
                 }
             },
         );
-        odd
+        w
     }
 
     /// The generalized winding number at `p`: the sum of the signed solid angles of the
@@ -198,34 +212,37 @@ mod tests {
             DVec3::new(1.0, 1.0, 0.0),
             DVec3::new(1.0, 0.0, 1.0),
         );
-        assert!(crosses(DVec3::new(0.0, 0.25, 0.25), a, b, c));
-        assert!(
-            !crosses(DVec3::new(2.0, 0.25, 0.25), a, b, c),
+        assert_eq!(crosses(DVec3::new(0.0, 0.25, 0.25), a, b, c), 1);
+        assert_eq!(
+            crosses(DVec3::new(2.0, 0.25, 0.25), a, b, c),
+            0,
             "behind the ray"
         );
-        assert!(
+        assert_eq!(
             crosses(DVec3::new(1.0, 0.25, 0.25), a, b, c),
+            1,
             "on the plane: counts"
         );
-        assert!(
+        assert_eq!(
             crosses(DVec3::new(0.0, 0.25, 0.25), a, c, b),
-            "either orientation"
+            -1,
+            "either orientation, entering"
         );
-        assert!(!crosses(DVec3::new(0.0, 2.0, 0.25), a, b, c));
+        assert_eq!(crosses(DVec3::new(0.0, 2.0, 0.25), a, b, c), 0);
         // through the vertex a = (y, z) = (0, 0): p' = (-e^2, -e^3) is outside
-        assert!(!crosses(DVec3::new(0.0, 0.0, 0.0), a, b, c));
+        assert_eq!(crosses(DVec3::new(0.0, 0.0, 0.0), a, b, c), 0);
         // through the vertex b = (1, 0): p' lies just below z = 0: outside
-        assert!(!crosses(DVec3::new(0.0, 1.0, 0.0), a, b, c));
+        assert_eq!(crosses(DVec3::new(0.0, 1.0, 0.0), a, b, c), 0);
         // through the vertex c = (0, 1): p'.y < 0: outside
-        assert!(!crosses(DVec3::new(0.0, 0.0, 1.0), a, b, c));
+        assert_eq!(crosses(DVec3::new(0.0, 0.0, 1.0), a, b, c), 0);
         // on the hypotenuse y + z = 1: p' moves to y + z < 1: inside
-        assert!(crosses(DVec3::new(0.0, 0.5, 0.5), a, b, c));
+        assert_eq!(crosses(DVec3::new(0.0, 0.5, 0.5), a, b, c), 1);
         // a triangle parallel to the ray is never crossed
         let (d, e, f) = (
             DVec3::new(0.0, 0.5, 0.0),
             DVec3::new(2.0, 0.5, 0.0),
             DVec3::new(0.0, 0.5, 1.0),
         );
-        assert!(!crosses(DVec3::new(-1.0, 0.5, 0.5), d, e, f));
+        assert_eq!(crosses(DVec3::new(-1.0, 0.5, 0.5), d, e, f), 0);
     }
 }

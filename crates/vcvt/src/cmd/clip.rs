@@ -147,6 +147,7 @@ pub(crate) fn clip3_write(
     let opts = ClipOptions {
         threads,
         meshes: outputs.need_geometry(),
+        winding: false,
     };
     progress.phase(format!("clipping {} cells", sites.len()));
     let t0 = Instant::now();

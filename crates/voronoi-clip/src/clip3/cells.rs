@@ -44,7 +44,7 @@ impl Passes<'_> {
         let (s, f) = (self.s, self.f);
         !self.d.is_dup(i)
             && f.processed[i as usize]
-            && (s.boundary[i as usize] || f.cell_chi[i as usize] == 1)
+            && (s.boundary[i as usize] || f.cell_chi[i as usize] != 0)
     }
 
     fn cell(&self, star: &mut Star, i: u32) -> Cell {
@@ -71,9 +71,11 @@ impl Passes<'_> {
 
     /// A cell that meets no triangle and is inside: the whole Voronoi cell, as the cones from
     /// the site over the fans (o_ij, c_t, c_next) of its faces; the same edges in the same
-    /// order as `Star::build` gives them (canonical).
+    /// order as `Star::build` gives them (canonical); counted `w` times, `w` its winding
+    /// number (1 unless the surface overlaps itself here).
     fn whole_cell(&self, i: u32, mut m: Moments3, area: f64) -> Cell {
         let (d, cc) = (self.d, self.cc);
+        let w = self.f.cell_chi[i as usize] as i32;
         let pts = d.pts();
         let xi = pts[i as usize];
         for &t in d.stars.of(i) {
@@ -82,7 +84,7 @@ impl Passes<'_> {
             e.sort_unstable_by_key(|x| x.0);
             for (j, nt, _) in e {
                 let o = (pts[j as usize] - xi) * 0.5;
-                m.add_tet(o, a, cc[nt as usize] - xi);
+                add_cone(&mut m, w, o, a, cc[nt as usize] - xi);
             }
         }
         cell_of(i, xi, &m, area, d.adj.of(i).len() as u32, false)
@@ -103,29 +105,28 @@ impl Passes<'_> {
             // chi(A) [A, B] + sum_c jump_c [c, B], rewritten about a reference point R on
             // the edge that is never a vertex outside V (those can be far away, towards
             // the ghosts, and would only add cancellation):
-            // = chi(A) [A, B] + sum_c jump_c [c, R] + (chi(B) - chi(A)) [R, B]
-            let (ca, cb) = (chi[ta as usize], chi[tb as usize]);
+            // = chi(A) [A, R] + sum_c jump_c [c, R] + chi(B) [R, B]
+            // (chi the winding number: 0 or 1 unless the surface overlaps itself)
+            let (ca, cb) = (chi[ta as usize] as i32, chi[tb as usize] as i32);
             let mut cross = crossings_on(cr, j, k).peekable();
-            let r = match (ca, cb) {
-                (1, 1) => {
-                    m.add_tet(o, a, b);
-                    star.met.push(j);
-                    b
-                }
-                (1, _) => a,
-                (_, 1) => b,
-                _ => match cross.peek() {
+            let r = if cb != 0 {
+                b
+            } else if ca != 0 {
+                a
+            } else {
+                match cross.peek() {
                     Some(&(p, _)) => p - xi,
                     None => continue,
-                },
-            };
-            for (p, jump) in cross {
-                let p = p - xi;
-                if jump > 0 {
-                    m.add_tet(o, p, r);
-                } else {
-                    m.add_tet(o, r, p);
                 }
+            };
+            // with R = B: chi(A) [A, B]; with R = A (chi(B) = 0) or a crossing, both flag
+            // terms vanish
+            if ca != 0 && cb != 0 {
+                add_cone(&mut m, ca, o, a, b);
+                star.met.push(j);
+            }
+            for (p, jump) in cross {
+                add_cone(&mut m, jump as i32, o, p - xi, r);
                 star.met.push(j);
             }
         }
@@ -191,11 +192,14 @@ impl Passes<'_> {
         let reach = along.iter().map(|x| x.3.distance(a)).fold(0.0, f64::max);
         let scale = reach + a.distance(xi) + a.abs().max_element();
         let tol = 1e-12 * bb.distance(a) * scale;
-        let mut start = (self.f.chi[ta as usize] == 1).then_some((ka, a));
+        // the winding number along the edge (0 or 1 unless the surface overlaps itself): a
+        // segment runs where it is positive
+        let mut level = self.f.chi[ta as usize] as i32;
+        let mut start = (level > 0).then_some((ka, a));
         let mut e = 0;
         while e < along.len() {
             // among events at the same position, take the one the state allows
-            let want: i8 = if start.is_some() { -1 } else { 1 };
+            let want: i8 = if level > 0 { -1 } else { 1 };
             if along[e].1 != want {
                 if let Some(f) = (e + 1..along.len())
                     .take_while(|&f| along[f].0 - along[e].0 <= tol)
@@ -205,10 +209,13 @@ impl Passes<'_> {
                 }
             }
             let (_, s, kc, p) = along[e];
-            if s > 0 {
+            level += s as i32;
+            if level > 0 && start.is_none() {
                 start = Some((kc, p));
-            } else if let Some((kq, q)) = start.take() {
-                segs.push((j, kq, q, kc, p));
+            } else if level <= 0 {
+                if let Some((kq, q)) = start.take() {
+                    segs.push((j, kq, q, kc, p));
+                }
             }
             e += 1;
         }
@@ -259,6 +266,20 @@ fn surface_fans(b: &mut MeshBuilder, polys: &[PiecePoly], segs: &mut Vec<Seg>) {
                 let q = (k + 1) % m;
                 segs.push((pp.out[k], pp.keys[q], pp.pts[q], pp.keys[k], pp.pts[k]));
             }
+        }
+    }
+}
+
+/// Adds `w` times the signed cone from the site over the triangle `(o, p, q)` (relative to the
+/// site): the cone over the segment `[p, q]` of a face, `o` on its bisector, with multiplicity
+/// `w` (negative: reversed).
+#[inline]
+fn add_cone(m: &mut Moments3, w: i32, o: DVec3, p: DVec3, q: DVec3) {
+    for _ in 0..w.unsigned_abs() {
+        if w > 0 {
+            m.add_tet(o, p, q);
+        } else {
+            m.add_tet(o, q, p);
         }
     }
 }

@@ -7,14 +7,31 @@
 use super::{ClipError, Crossing, Diagram, Flags, Star, Surface};
 use delaunay3::{Adjacency, Triangulation};
 use rayon::prelude::*;
+use std::ops::RangeInclusive;
+
+/// The flag of a Voronoi vertex or a cell not yet known.
+pub(super) const UNSET: i8 = i8::MIN;
+
+/// The largest winding number [`inside_flags`] accepts with `winding` (a surface wound more
+/// often is refused as not closed).
+pub(super) const WINDING_MAX: i32 = 64;
 
 /// The inside flags of every Voronoi vertex and of every cell that meets no triangle.
-pub(super) fn inside_flags(d: &Diagram, s: &Surface) -> Result<Flags, ClipError> {
+///
+/// With `winding`, the flags are the surface's winding numbers (any value in
+/// `-WINDING_MAX..=WINDING_MAX`, see [`ClipOptions::winding`](super::ClipOptions::winding));
+/// without, a flag outside `{0, 1}` means the surface is not closed.
+pub(super) fn inside_flags(d: &Diagram, s: &Surface, winding: bool) -> Result<Flags, ClipError> {
     let (tri, n_real) = (&d.tri, d.n_real);
     let n_pts = tri.points().len();
+    let range = if winding {
+        -WINDING_MAX..=WINDING_MAX
+    } else {
+        0..=1
+    };
     let mut f = Flags {
-        chi: vec![-1i8; tri.num_tets()],
-        cell_chi: vec![-1i8; n_pts],
+        chi: vec![UNSET; tri.num_tets()],
+        cell_chi: vec![UNSET; n_pts],
         processed: vec![false; n_pts],
     };
     let mut queue: Vec<u32> = Vec::new();
@@ -51,7 +68,7 @@ pub(super) fn inside_flags(d: &Diagram, s: &Surface) -> Result<Flags, ClipError>
                 &mut f.cell_chi,
                 &mut f.processed,
                 &mut queue,
-                n_real,
+                (n_real, &range),
             )
             .map_err(|e| d.input_error(e))?;
         }
@@ -194,7 +211,7 @@ fn process_boundary(
     cell_chi: &mut [i8],
     processed: &mut [bool],
     queue: &mut Vec<u32>,
-    n_real: u32,
+    (n_real, range): (u32, &RangeInclusive<i32>),
 ) -> Result<(), ClipError> {
     let mut stack = vec![b];
     processed[b as usize] = true;
@@ -207,14 +224,14 @@ fn process_boundary(
         // the base: a vertex whose flag is known
         let mut base = None;
         for &(t, off) in &r.offs {
-            if chi[t as usize] >= 0 {
+            if chi[t as usize] != UNSET {
                 base = Some(chi[t as usize] as i32 - off);
                 break;
             }
         }
         if base.is_none() {
             for &(j, t) in &r.nbr {
-                if settled(j, processed) && cell_chi[j as usize] >= 0 {
+                if settled(j, processed) && cell_chi[j as usize] != UNSET {
                     base = Some(cell_chi[j as usize] as i32 - r.off(t).ok_or_else(err)?);
                     break;
                 }
@@ -223,11 +240,11 @@ fn process_boundary(
         let base = base.ok_or_else(err)?;
         for &(t, off) in &r.offs {
             let v = base + off;
-            if !(0..=1).contains(&v) {
+            if !range.contains(&v) {
                 return Err(err());
             }
             let y = &mut chi[t as usize];
-            if *y >= 0 && *y as i32 != v {
+            if *y != UNSET && *y as i32 != v {
                 return Err(err());
             }
             *y = v as i8;
@@ -235,7 +252,7 @@ fn process_boundary(
         queue.push(c);
         for &(j, t) in &r.nbr {
             if settled(j, processed) {
-                if cell_chi[j as usize] >= 0 && cell_chi[j as usize] != chi[t as usize] {
+                if cell_chi[j as usize] != UNSET && cell_chi[j as usize] != chi[t as usize] {
                     return Err(err());
                 }
                 continue;

@@ -57,6 +57,17 @@ pub struct ClipOptions {
     pub threads: usize,
     /// Also build each cell's closed boundary triangulation ([`Clipped::meshes`]).
     pub meshes: bool,
+    /// Accept a closed surface that intersects itself, and clip the volume counted with the
+    /// surface's winding number as its multiplicity: each cell's moments are those of
+    /// `∫_{Omega_i} w(x) (1, x, x x^T) dx`, `w` the winding number (exactly the divergence
+    /// theorem's sums over the surface pieces, so the cell volumes add up to the mesh's signed
+    /// volume). Where the surface does not intersect itself, `w` is 0 or 1 and the result is
+    /// the same bit for bit. Without it (the default), a flag outside `{0, 1}` is refused as
+    /// [`ClipError::NotClosed`]. A linear blend skinned frame overlaps itself at its joints by
+    /// a fraction of a percent of its volume; the overlap then counts twice (see `animate`'s
+    /// decision 0016). Cell meshes ([`ClipOptions::meshes`]) keep every surface piece, the
+    /// pieces inside the overlaps included, and the parts of the faces where `w > 0`.
+    pub winding: bool,
 }
 
 /// One clipped cell `Omega_i ∩ V` (the workspace's one 3D cell type, from `tessellation`).
@@ -333,7 +344,7 @@ pub fn clip_mesh(
     let cc = circumcentres(&d.tri);
     let t_surface = t_start.elapsed().as_secs_f64();
     // --- 2. inside flags of the Voronoi vertices
-    let f = flags::inside_flags(&d, &s)?;
+    let f = flags::inside_flags(&d, &s, opts.winding)?;
     let t_flags = t_start.elapsed().as_secs_f64();
     // --- 3. cells
     let passes = cells::Passes {
@@ -565,8 +576,9 @@ impl Surface {
     }
 }
 
-/// The inside flags: of the Voronoi vertices (by tetrahedron; -1 unknown), of the cells that
-/// meet no triangle (by site), and which cells the flood has reached.
+/// The inside flags (winding numbers, 0 or 1 for a surface that does not intersect itself): of
+/// the Voronoi vertices (by tetrahedron; [`flags::UNSET`] unknown), of the cells that meet no
+/// triangle (by site), and which cells the flood has reached.
 struct Flags {
     chi: Vec<i8>,
     cell_chi: Vec<i8>,
