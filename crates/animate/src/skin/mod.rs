@@ -35,7 +35,7 @@
 //! - **Posed frames may intersect themselves.** Skinning does not keep a surface embedded: the
 //!   Fox's `Run` and `Walk` frames all self-intersect (up to 2.8% of its bounding-box diagonal
 //!   deep), so [`Skinned::surface`] is not validated; the decision record gives the numbers and
-//!   the way round (the winding-number route).
+//!   the way round (the exact clipper with the winding number as multiplicity, decision 0016).
 //!
 //! Samplers (glTF 2.0 Appendix C) are in [`sample`].
 
