@@ -3,9 +3,9 @@
 //! machine and the thesis's seconds:
 //!
 //! - `decompose-frame`: each frame's own CVT as `vcvt animate track` computes it
-//!   (`animate::pipeline::decompose_frame`: the exact mesh clipper and L-BFGS, or, for the
-//!   posed Fox frames, which intersect themselves, the winding number and Lloyd; 5000 cells, 10
-//!   iterations, 2 threads): median seconds a frame, target 0.6 s (thesis 6.27 s);
+//!   (`animate::pipeline::decompose_frame`: the exact mesh clipper and L-BFGS, for the posed
+//!   Fox frames, which intersect themselves, with the winding number as multiplicity; 5000
+//!   cells, 10 iterations, 2 threads): median seconds a frame, target 0.6 s (thesis 6.27 s);
 //! - `decompose-template`: the template's CVT (50 iterations, with the cells' meshes);
 //! - `track`: tracking the template through the frames (`animate::pipeline` on `Run`, `cells / 25`
 //!   patches), seconds a frame of the tracker alone, target 1 s (thesis 45 s):
@@ -78,7 +78,7 @@ struct RowOut {
 
 /// `n` frames of the Fox's `Run`, evenly spaced over the animation (`animate::skin`, linear
 /// blend skinning). They are not validated: posed frames intersect themselves (decision 0014),
-/// and `animate::pipeline::decompose_frame` takes them through the winding number, as
+/// and `animate::pipeline::decompose_frame` clips them with the winding number, as
 /// `vcvt animate track` does.
 fn fox_frames(path: &Path, n: usize) -> Result<(Vec<geometry::TriMesh>, String)> {
     let skinned = animate::skin::Skinned::from_gltf(path, Some(ANIMATION))
@@ -97,7 +97,7 @@ fn fox_frames(path: &Path, n: usize) -> Result<(Vec<geometry::TriMesh>, String)>
 /// The tracking row: `animate::pipeline` on the Fox's `Run` (frames `0..n`, 30 fps; the
 /// template frame 0 with `cells` cells and `cells / 25` patches, the thesis's ratio), median
 /// seconds a frame of `Tracker::track` (the frames' own CVTs and observations excluded; those
-/// go through the winding number, decision 0014). `None` with the error printed when it fails.
+/// are clipped with the winding number, decision 0016). `None` with the error printed when it fails.
 fn track_seconds_per_frame(fox: &Path, n: usize, cells: usize, threads: usize) -> Option<f64> {
     let run = || -> std::result::Result<Vec<f64>, Box<dyn std::error::Error>> {
         let skinned = animate::skin::Skinned::from_gltf(fox, Some(ANIMATION))?;

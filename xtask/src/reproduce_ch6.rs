@@ -387,7 +387,7 @@ fn section(
     let _ = writeln!(
         md,
         "Source: {}; frames {}:{} at {} fps; {} cells (h = {:.4}), {} patches, window {}, \
-         {} L-BFGS iterations a frame, {} for the template{}; template CVT {:.2} s.\n",
+         {} {} iterations a frame, {} for the template{}; template CVT {:.2} s.\n",
         source_path(s).display(),
         tc.frames.0,
         tc.frames.1,
@@ -397,6 +397,13 @@ fn section(
         tc.patches,
         tc.window,
         tc.iters,
+        // the exact clipper (also of self-intersecting frames, with the winding number) runs
+        // L-BFGS; the points route's implicit clipper runs Lloyd (decision 0016)
+        if tc.points_noise.is_some() {
+            "Lloyd"
+        } else {
+            "L-BFGS"
+        },
         tc.template_iters,
         match tc.points_noise {
             Some(n) => format!("; observed as oriented point clouds with noise {n} h"),
