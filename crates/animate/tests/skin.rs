@@ -522,3 +522,49 @@ fn shared_model_with_procedural_bones() {
         assert!(bad.is_empty() && vol.0 > 0.9, "{name}");
     }
 }
+
+/// A frame that intersects itself: a small box driven by its own bone into a big one. An
+/// interior point of the big box next to the small box's buried face follows the big box (the
+/// closest triangle that bounds the volume); a point on the buried face itself follows its own
+/// triangle, the small box.
+#[test]
+fn interior_points_ignore_buried_triangles() {
+    let a = TriMesh::cube(DVec3::ZERO, DVec3::splat(2.0));
+    let b = TriMesh::cube(DVec3::new(20.0, 0.5, 0.5), DVec3::new(21.0, 1.5, 1.5));
+    let n = a.vertices.len() as u32;
+    let mut vertices = a.vertices.clone();
+    vertices.extend(&b.vertices);
+    let mut triangles = a.triangles.clone();
+    triangles.extend(b.triangles.iter().map(|t| t.map(|v| v + n)));
+    let mesh = TriMesh::new(vertices, triangles).unwrap();
+    let bones = vec![
+        Bone {
+            parent: None,
+            head: DVec3::new(0.2, 1.0, 1.0),
+            tail: DVec3::new(1.8, 1.0, 1.0),
+        },
+        Bone {
+            parent: None,
+            head: DVec3::new(20.1, 1.0, 1.0),
+            tail: DVec3::new(20.9, 1.0, 1.0),
+        },
+    ];
+    // the small box slides along -x by 19 a second: at t = 1 it sits in [1, 2] x ...
+    let pose: Pose = Arc::new(|t: f64| {
+        vec![
+            Rigid::IDENTITY,
+            Rigid::new(DQuat::IDENTITY, DVec3::new(-19.0 * t, 0.0, 0.0)),
+        ]
+    });
+    let s = Skinned::rigged(mesh, bones, "slide", 2.0, pose).unwrap();
+    let posed = s.surface(1.0);
+    assert!(!geometry::mesh::self_intersections(&posed, 1).is_empty());
+    let interior = DVec3::new(0.9, 1.0, 1.0); // 0.1 from the buried face x = 1
+                                              // on it (the small box's first corner and its opposite on that face: the blend of the
+                                              // distance weights leaves the face a little off x = 1)
+    let buried = posed.vertices[8] * 0.4 + posed.vertices[14] * 0.6;
+    let moved = s.carry(1.0, &[interior, buried]).at(&s, 1.5);
+    assert!(moved[0].distance(interior) < 1e-3, "interior: {}", moved[0]);
+    let with_small = buried + DVec3::new(-9.5, 0.0, 0.0);
+    assert!(moved[1].distance(with_small) < 1e-3, "buried: {}", moved[1]);
+}

@@ -2,7 +2,9 @@
 
 use super::merge::{blend, normalized, skin_point, Influence};
 use super::Skinned;
-use geometry::bvh::Bvh;
+use geometry::mesh::Inside;
+use geometry::surface::TriSurface;
+use geometry::TriMesh;
 use glam::{DMat4, DVec3};
 use rayon::prelude::*;
 
@@ -100,21 +102,12 @@ impl Skinned {
     /// [`Skinned::surface`]`(t)`'s vertex, up to rounding.
     pub fn carry(&self, t0: f64, points: &[DVec3]) -> Material {
         let posed = self.surface(t0);
-        let tris: Vec<[DVec3; 3]> = posed
-            .triangles
-            .iter()
-            .map(|t| t.map(|i| posed.vertices[i as usize]))
-            .collect();
-        let boxes: Vec<(DVec3, DVec3)> = tris
-            .iter()
-            .map(|[a, b, c]| (a.min(*b).min(*c), a.max(*b).max(*c)))
-            .collect();
-        let bvh = Bvh::build(&boxes, [true; 3]);
+        let near = Nearest::new(&posed);
         let joints = self.joint_matrices(t0);
         let (influences, rest): (Vec<Influence>, Vec<DVec3>) = points
             .par_iter()
             .map(|&p| {
-                let inf = self.influence_near(&bvh, &tris, p);
+                let inf = self.influence_near(&near, p);
                 let m = blend(&joints, &inf);
                 (inf.clone(), unblend(m, &joints, &inf, p))
             })
@@ -122,20 +115,93 @@ impl Skinned {
         Material { influences, rest }
     }
 
-    /// The influences of the closest surface point to `p` (surface triangles `tris` through
-    /// `bvh`); the first vertex's for a NaN `p`.
-    fn influence_near(&self, bvh: &Bvh, tris: &[[DVec3; 3]], p: DVec3) -> Influence {
-        let Some((k, foot, _)) = geometry::closest_on_triangles(bvh, tris, p) else {
+    /// The influences of the surface point `near` picks for `p` (the barycentric blend of its
+    /// triangle's vertex influences, renormalized); the first vertex's for a NaN `p`.
+    fn influence_near(&self, near: &Nearest, p: DVec3) -> Influence {
+        let Some((k, foot)) = near.foot(p) else {
             return self.influences.first().cloned().unwrap_or_default();
         };
         let corners = self.rest.triangles[k as usize];
-        let bary = barycentric(foot, tris[k as usize]);
+        let tri = near.corners(k);
+        let bary = barycentric(foot, tri);
         normalized((0..3).flat_map(|c| {
             self.influences[corners[c] as usize]
                 .iter()
                 .map(move |&(j, w)| (j, w * bary[c]))
         }))
     }
+}
+
+/// The surface point whose influences a material point takes: its closest point on the posed
+/// surface; for a point off the surface of a frame that intersects itself, its closest point on
+/// the triangles that bound the volume (a triangle whose centroid, moved a little along its
+/// normal, has winding number 0): a leg pressed into the body puts leg triangles inside it,
+/// and the body's interior there would otherwise follow the leg.
+struct Nearest {
+    mesh: TriMesh,
+    all: Option<TriSurface>,
+    /// The bounding triangles' surface and their indices in `mesh`, when `mesh` intersects
+    /// itself.
+    outer: Option<(TriSurface, Vec<u32>)>,
+    /// Distances up to this are on the surface (`1e-9` of the bounding-box diagonal).
+    on: f64,
+}
+
+impl Nearest {
+    fn new(mesh: &TriMesh) -> Nearest {
+        let (lo, hi) = mesh.bbox();
+        let diagonal = (hi - lo).length();
+        let all = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone()).ok();
+        let outer = if geometry::mesh::self_intersections(mesh, 1).is_empty() {
+            None
+        } else {
+            bounding(mesh, 1e-6 * diagonal)
+        };
+        Nearest {
+            mesh: mesh.clone(),
+            all,
+            outer,
+            on: 1e-9 * diagonal,
+        }
+    }
+
+    /// The triangle and the point `p` takes its influences from (`None` for a NaN `p`).
+    fn foot(&self, p: DVec3) -> Option<(u32, DVec3)> {
+        let (k, q) = self.all.as_ref()?.closest_face(p).ok()?;
+        match &self.outer {
+            Some((outer, index)) if q.distance(p) > self.on => {
+                let (j, q) = outer.closest_face(p).ok()?;
+                Some((index[j as usize], q))
+            }
+            _ => Some((k, q)),
+        }
+    }
+
+    /// The posed corners of triangle `k`.
+    fn corners(&self, k: u32) -> [DVec3; 3] {
+        self.mesh.triangles[k as usize].map(|i| self.mesh.vertices[i as usize])
+    }
+}
+
+/// The triangles of `mesh` that bound its volume (centroid moved by `eps` along the normal has
+/// winding number 0, exact: [`Inside::winding`]) as a surface, with their indices; `None` when
+/// none does or the surface cannot be built.
+fn bounding(mesh: &TriMesh, eps: f64) -> Option<(TriSurface, Vec<u32>)> {
+    let inside = Inside::new(mesh);
+    let index: Vec<u32> = (0..mesh.triangles.len() as u32)
+        .into_par_iter()
+        .filter(|&k| {
+            let [a, b, c] = mesh.triangles[k as usize].map(|i| mesh.vertices[i as usize]);
+            let n = (b - a).cross(c - a).normalize_or_zero();
+            n != DVec3::ZERO && inside.winding((a + b + c) / 3.0 + n * eps) == 0
+        })
+        .collect();
+    if index.is_empty() {
+        return None;
+    }
+    let triangles = index.iter().map(|&k| mesh.triangles[k as usize]).collect();
+    let surface = TriSurface::new(mesh.vertices.clone(), triangles).ok()?;
+    Some((surface, index))
 }
 
 #[cfg(test)]

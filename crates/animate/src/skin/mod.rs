@@ -27,7 +27,10 @@
 //!   continuous in time and exact on the surface (a surface vertex moves exactly as
 //!   [`Skinned::surface`]'s vertex, up to rounding). Alternatives such as harmonic weights
 //!   would need a volume mesh. The price: across the medial axis the closest surface point
-//!   jumps, so two nearby interior points there may follow different joints.
+//!   jumps, so two nearby interior points there may follow different joints. Of a frame that
+//!   intersects itself, a point off the surface looks only at the triangles that bound the
+//!   volume: a leg pressed into the body puts leg triangles inside it, and the body's inside
+//!   there would follow the leg (measured on the Fox's `Run` frame 0, decision 0015).
 //! - **Ends.** Before the first key and after the last a sampler holds its end value (glTF
 //!   2.0); times outside `[0, duration]` are not wrapped (a caller wanting a loop takes `t`
 //!   modulo [`Skinned::duration`]).
