@@ -182,3 +182,46 @@ fn a_self_intersecting_mesh_goes_through_the_winding_number() {
     // the clipper without the winding number refuses it (the reason for the option)
     assert!(decompose(&mesh, &o).is_err());
 }
+
+/// The template's surface of a self-intersecting frame: the pieces that bound the volume. Two
+/// overlapping boxes (areas 6 and 1.9; 0.15 of the first and 0.95 of the second buried in the
+/// other): all pieces sum to 7.9, the bounding ones to the union's 6.8, up to the pieces that
+/// straddle an intersection curve (each kept or dropped by its centroid).
+#[test]
+fn buried_pieces_are_dropped_from_the_template_surface() {
+    use animate::pipeline::observe::{bounding, pieces};
+    let a = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
+    let b = TriMesh::cube(DVec3::new(0.5, 0.2, 0.3), DVec3::new(1.5, 0.7, 0.6));
+    let n = a.vertices.len() as u32;
+    let mut vertices = a.vertices.clone();
+    vertices.extend(&b.vertices);
+    let mut triangles = a.triangles.clone();
+    triangles.extend(b.triangles.iter().map(|t| t.map(|v| v + n)));
+    let mesh = TriMesh::new(vertices, triangles).expect("mesh");
+    let mut o = opts(400, 0, 3);
+    o.meshes = true;
+    let f = animate::decompose::decompose_overlapping(&mesh, &o).expect("winding route");
+    let area = |p: &animate::pipeline::observe::Pieces| -> f64 {
+        p.triangles
+            .iter()
+            .map(|t| {
+                let [x, y, z] = t.map(|v| p.vertices[v as usize]);
+                0.5 * (y - x).cross(z - x).length()
+            })
+            .sum()
+    };
+    let all = pieces(&f);
+    assert!((area(&all) - 7.9).abs() < 1e-9, "all pieces {}", area(&all));
+    let outer = bounding(all, &mesh, 1e-6);
+    assert!(
+        (area(&outer) - 6.8).abs() < 0.1,
+        "bounding pieces {}",
+        area(&outer)
+    );
+    assert_eq!(outer.triangles.len(), outer.cell.len());
+    assert!(outer
+        .triangles
+        .iter()
+        .flatten()
+        .all(|&v| (v as usize) < outer.vertices.len()));
+}

@@ -59,21 +59,19 @@ pub fn surface_distance(
 }
 
 /// The points of a self-intersecting closed mesh's surface that bound its volume: those where
-/// the winding number just outside (`eps` along the outward normal) is below 1/2 — the parts of
-/// a skinned frame buried inside another part (a leg pressed into the body) bound nothing and
-/// are left out. (Of a mesh without self-intersections every point bounds the volume: the
-/// caller, who knows, keeps them all.)
+/// the exact winding number just outside (`eps` along the outward normal) is 0
+/// ([`geometry::mesh::Inside::bounds`]) — the parts of a skinned frame buried inside another
+/// part (a leg pressed into the body) bound nothing and are left out. (Of a mesh without
+/// self-intersections every point bounds the volume: the caller, who knows, keeps them all.)
 pub fn outer_points(
     mesh: &geometry::TriMesh,
     points: Vec<SurfacePoint>,
     eps: f64,
 ) -> Vec<SurfacePoint> {
-    let Ok(sdf) = implicit_clip::mesh_sdf::MeshSdf::new(&mesh.vertices, &mesh.triangles) else {
-        return points;
-    };
+    let inside = geometry::mesh::Inside::new(mesh);
     points
         .into_iter()
-        .filter(|s| sdf.winding_number(s.point + s.normal * eps) < 0.5)
+        .filter(|s| inside.bounds(s.point, s.normal, eps))
         .collect()
 }
 

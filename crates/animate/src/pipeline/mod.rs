@@ -12,6 +12,10 @@
 //!   (positions displaced by a Gaussian of standard deviation `s h` along the normal), whose
 //!   implicit surface (IMLS) gives the CVT (the implicit route of chapter 5), and the cloud
 //!   itself is the surface observation.
+//! - Frames that intersect themselves (linear blend skinning): the parts of the surface buried
+//!   inside another part bound nothing. The template's surface is its cells' pieces that bound
+//!   the volume ([`observe::bounding`]), and a frame's observed surface points are those that
+//!   bound its volume ([`measure::outer_points`]), as a capture would see it.
 //! - Measures (in units of `h = (V / N)^(1/3)`, `V` the template's volume): the surface error,
 //!   the symmetric distance between the template's boundary pieces moved by their patches
 //!   (what `frames/NNNN.obj` holds) and the frame's true posed mesh (of a self-intersecting
@@ -315,13 +319,19 @@ pub fn build_template(skinned: &Skinned, cfg: &TrackConfig) -> Result<TemplateCv
     let cvt = frame_cvt(&mesh, cloud.as_deref(), &opts)?;
     let seconds = t0.elapsed().as_secs_f64();
     let patches = solid_patches(&cvt, cfg.patches, cfg.seed)?;
-    let pieces = observe::pieces(&cvt);
+    let h = cell_size(&cvt, cfg.cells);
+    // the template's surface: its cells' pieces that bound the volume (of a frame that
+    // intersects itself, the pieces of buried triangles are dropped, as from the observations
+    // and the truth)
+    let mut pieces = observe::pieces(&cvt);
+    if cloud.is_none() && overlapping(&mesh) {
+        pieces = observe::bounding(pieces, &mesh, 1e-3 * h);
+    }
     if pieces.triangles.is_empty() {
         return Err(AnimateError::Config(
             "the template's CVT has no boundary pieces (its cells' meshes are missing)".into(),
         ));
     }
-    let h = cell_size(&cvt, cfg.cells);
     Ok(TemplateCvt {
         cvt,
         patches,
@@ -360,7 +370,11 @@ fn observe_frame(
     let t1 = Instant::now();
     let obs = match cloud {
         None => {
-            let points = surface.sample(cfg.surface_points, seed)?;
+            let mut points = surface.sample(cfg.surface_points, seed)?;
+            if posed.overlapping {
+                // what a capture would see: the parts of the surface that bound the volume
+                points = measure::outer_points(mesh, points, 1e-3 * h);
+            }
             observe::observation(&cvt, |x| Ok(surface.closest(x)?.point.distance(x)), &points)?
         }
         Some(cloud) => {
@@ -376,6 +390,7 @@ fn observe_frame(
 pub fn tracker(template: &TemplateCvt, cfg: &TrackConfig) -> Result<Tracker, AnimateError> {
     let t = observe::template(
         &template.cvt,
+        &template.pieces,
         &template.patches.of_cell,
         cfg.patches,
         template.patches.neighbours.clone(),

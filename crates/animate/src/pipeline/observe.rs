@@ -52,6 +52,41 @@ pub fn pieces(cvt: &FrameCvt) -> Pieces {
     p
 }
 
+/// The pieces of `p` that bound the volume of `mesh` (a self-intersecting frame's, the
+/// template's): a triangle is kept when its centroid does ([`geometry::mesh::Inside::bounds`],
+/// `eps` along its normal); the pieces of triangles buried inside another part (a leg pressed
+/// into the body) are dropped, as the measure drops those parts of the true surface
+/// ([`super::measure::outer_points`]).
+pub fn bounding(p: Pieces, mesh: &geometry::TriMesh, eps: f64) -> Pieces {
+    let inside = geometry::mesh::Inside::new(mesh);
+    let mut out = Pieces {
+        vertices: Vec::new(),
+        triangles: Vec::new(),
+        cell: Vec::new(),
+        vertex_cell: Vec::new(),
+    };
+    let mut map = vec![u32::MAX; p.vertices.len()];
+    for (t, &cell) in p.triangles.iter().zip(&p.cell) {
+        let [a, b, c] = t.map(|v| p.vertices[v as usize]);
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        if n == DVec3::ZERO || !inside.bounds((a + b + c) / 3.0, n, eps) {
+            continue;
+        }
+        let tri = t.map(|v| {
+            let slot = &mut map[v as usize];
+            if *slot == u32::MAX {
+                *slot = out.vertices.len() as u32;
+                out.vertices.push(p.vertices[v as usize]);
+                out.vertex_cell.push(p.vertex_cell[v as usize]);
+            }
+            *slot
+        });
+        out.triangles.push(tri);
+        out.cell.push(cell);
+    }
+    out
+}
+
 /// Points for nearest-neighbour queries (distances, not squared): `geometry::bvh::PointBvh`.
 pub struct PointIndex(PointBvh);
 
@@ -105,14 +140,14 @@ pub fn surface_samples(points: &[SurfacePoint]) -> Vec<Sample> {
 /// the nearest site: a clipped cell is its Voronoi cell in the shape).
 pub fn template(
     cvt: &FrameCvt,
+    p: &Pieces,
     patch_of_cell: &[u32],
     patches: usize,
     neighbours: Vec<[u32; 2]>,
     surface_points: usize,
     seed: u64,
 ) -> Result<Template, SurfaceError> {
-    let p = pieces(cvt);
-    let surface = TriSurface::new(p.vertices, p.triangles)?;
+    let surface = TriSurface::new(p.vertices.clone(), p.triangles.clone())?;
     let (mut samples, cells) = inner_samples(cvt, |x| Ok(surface.closest(x)?.point.distance(x)))?;
     let mut patch: Vec<u32> = cells.iter().map(|&c| patch_of_cell[c as usize]).collect();
     let sites = PointIndex::new(cvt.sites.clone());

@@ -183,8 +183,8 @@ impl Nearest {
     }
 }
 
-/// The triangles of `mesh` that bound its volume (centroid moved by `eps` along the normal has
-/// winding number 0, exact: [`Inside::winding`]) as a surface, with their indices; `None` when
+/// The triangles of `mesh` that bound its volume (at their centroid, [`Inside::bounds`]) as a
+/// surface, with their indices; `None` when
 /// none does or the surface cannot be built.
 fn bounding(mesh: &TriMesh, eps: f64) -> Option<(TriSurface, Vec<u32>)> {
     let inside = Inside::new(mesh);
@@ -193,7 +193,7 @@ fn bounding(mesh: &TriMesh, eps: f64) -> Option<(TriSurface, Vec<u32>)> {
         .filter(|&k| {
             let [a, b, c] = mesh.triangles[k as usize].map(|i| mesh.vertices[i as usize]);
             let n = (b - a).cross(c - a).normalize_or_zero();
-            n != DVec3::ZERO && inside.winding((a + b + c) / 3.0 + n * eps) == 0
+            n != DVec3::ZERO && inside.bounds((a + b + c) / 3.0, n, eps)
         })
         .collect();
     if index.is_empty() {

@@ -156,6 +156,15 @@ impl Inside {
         w
     }
 
+    /// Does the surface point `p`, with outward `normal`, bound the volume? True when the point
+    /// `eps` outside along the normal has winding number 0 ([`Inside::winding`]): false for
+    /// the parts of a self-intersecting closed surface buried inside another part (a skinned
+    /// leg pressed into the body). Every point of a surface that does not intersect itself
+    /// bounds the volume (for `eps` below the distance to the next layer).
+    pub fn bounds(&self, p: DVec3, normal: DVec3, eps: f64) -> bool {
+        self.winding(p + normal * eps) == 0
+    }
+
     /// The generalized winding number at `p`: the sum of the signed solid angles of the
     /// triangles seen from `p`, over `4 pi` (Van Oosterom–Strackee formula). For a closed
     /// outward mesh it is 1 inside, 0 outside (up to rounding), about 1/2 on a smooth part of
