@@ -6,7 +6,10 @@
 //! The oracle: the clip succeeds; no cell has a NaN volume or centroid; every volume is
 //! `>= -1e-12 V`; the volumes sum to the mesh volume `V` within `1e-9 V`; every non-empty
 //! cell's triangulated boundary is closed and consistently oriented and encloses the cell's
-//! volume (within `1e-9 V`).
+//! volume (within `1e-9 V`). With [`ClipOptions::winding`]: the mesh and a copy moved by half
+//! its box in `x` and a quarter in `y` (faces coplanar in `z`), clipped as one self-intersecting
+//! surface, give cell by cell the sum of the two clips (volumes and first moments within
+//! `1e-9 V`).
 
 use crate::{Target, Verdict};
 use glam::DVec3;
@@ -189,11 +192,61 @@ fn run(bytes: &[u8]) -> Verdict {
     };
     match clip_mesh(&m.vertices, &m.triangles, &sites, &opts) {
         Err(e) => Verdict::Fail(format!("clip_mesh failed: {e}")),
-        Ok(c) => match check(&m, &c) {
+        Ok(c) => match check(&m, &c).and_then(|class| {
+            check_winding(&m, &sites, &c)?;
+            Ok(class)
+        }) {
             Ok(class) => Verdict::Pass(class),
             Err(why) => Verdict::Fail(why),
         },
     }
+}
+
+/// The winding oracle: `m` and its copy moved by `(0.5, 0.25, 0)` of its box, clipped as one
+/// surface with [`ClipOptions::winding`], against the clip `c` of `m` plus the clip of the copy.
+fn check_winding(
+    m: &TriMesh,
+    sites: &[DVec3],
+    c: &voronoi_clip::clip3::Clipped,
+) -> Result<(), String> {
+    let (lo, hi) = m.bbox();
+    let d = (hi - lo) * DVec3::new(0.5, 0.25, 0.0);
+    let n = m.vertices.len() as u32;
+    let mut vertices = m.vertices.clone();
+    vertices.extend(m.vertices.iter().map(|&p| p + d));
+    if vertices
+        .iter()
+        .any(|&p| geom_predicates::check_point3(p).is_err())
+    {
+        return Ok(()); // the copy leaves the admissible range: nothing to compare
+    }
+    let mut triangles = m.triangles.clone();
+    triangles.extend(m.triangles.iter().map(|t| t.map(|v| v + n)));
+    let shifted: Vec<DVec3> = vertices[n as usize..].to_vec();
+    let opts = |winding| ClipOptions {
+        threads: 1,
+        meshes: false,
+        winding,
+    };
+    let both = clip_mesh(&vertices, &triangles, sites, &opts(true))
+        .map_err(|e| format!("winding clip of the mesh and its copy failed: {e}"))?;
+    let copy = clip_mesh(&shifted, &m.triangles, sites, &opts(false))
+        .map_err(|e| format!("clip of the moved copy failed: {e}"))?;
+    let tol = 2e-9 * m.volume();
+    let first = |x: &voronoi_clip::Cell| x.centroid * x.volume;
+    for (i, ((u, a), b)) in both.cells.iter().zip(&c.cells).zip(&copy.cells).enumerate() {
+        let dv = u.volume - (a.volume + b.volume);
+        let dm = (first(u) - first(a) - first(b)).length();
+        let reach = 1.0 + u.centroid.abs().max_element();
+        if !(dv.abs() <= tol && dm <= tol * reach) {
+            return Err(format!(
+                "winding: cell {i} of the mesh and its copy holds {} with first moment off by \
+                 {dm:e}; the two clips hold {} + {}",
+                u.volume, a.volume, b.volume
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The oracle; `Ok` carries a coarse class of the case (cells, boundary cells, duplicates).
@@ -281,7 +334,7 @@ fn describe(bytes: &[u8]) -> String {
 pub fn target() -> Target {
     Target {
         name: "clip",
-        about: "voronoi_clip::clip3::clip_mesh on small meshes, sites near their features; oracle: sum, NaN, sign, closed cells",
+        about: "voronoi_clip::clip3::clip_mesh on small meshes, sites near their features; oracle: sum, NaN, sign, closed cells, winding additivity",
         run,
         dict: &[],
         describe: Some(describe),

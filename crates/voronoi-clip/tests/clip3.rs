@@ -461,3 +461,58 @@ fn an_open_surface_is_an_error_not_a_panic() {
         other => panic!("expected NotClosed, got {:?}", other.map(|c| c.stats)),
     }
 }
+
+/// Found by the fuzzer (`fuzz/crashes/clip/fail-51d573a5476ff31f`): three sites whose Voronoi
+/// edge is parallel to a face of the octahedron, one site an ulp outside that face. The side
+/// tests decide the crossing by the symbolic perturbation; no intersection point exists, and the
+/// constructed one was infinite, making three cells NaN. Now: finite cells that sum to the
+/// volume and close.
+#[test]
+fn voronoi_edge_parallel_to_a_face() {
+    let v = vec![
+        DVec3::new(1.1, 0.1, 0.1),
+        DVec3::new(-0.9, 0.1, 0.1),
+        DVec3::new(0.1, 1.1, 0.1),
+        DVec3::new(0.1, -0.9, 0.1),
+        DVec3::new(0.1, 0.1, 1.1),
+        DVec3::new(0.1, 0.1, -0.9),
+    ];
+    let t: Vec<[u32; 3]> = [
+        [0, 2, 4],
+        [2, 0, 5],
+        [2, 1, 4],
+        [1, 2, 5],
+        [1, 3, 4],
+        [3, 1, 5],
+        [3, 0, 4],
+        [0, 3, 5],
+    ]
+    .to_vec();
+    let sites = [
+        DVec3::new(0.1, 0.6000000000000001, 0.6000000000000001),
+        DVec3::new(-0.9, 0.1, 0.1),
+        DVec3::new(0.09999999999999991, 0.0999999999999999, 0.09999999999999987),
+    ];
+    let c = clip_mesh(
+        &v,
+        &t,
+        &sites,
+        &ClipOptions {
+            threads: 1,
+            meshes: true,
+            winding: false,
+        },
+    )
+    .unwrap();
+    let vol: f64 = c.cells.iter().map(|c| c.volume).sum();
+    assert!((vol - 4.0 / 3.0).abs() < 1e-12, "{vol}");
+    for (cell, m) in c.cells.iter().zip(&c.meshes) {
+        assert!(
+            cell.volume.is_finite() && cell.centroid.is_finite(),
+            "{cell:?}"
+        );
+        if cell.volume > 0.0 {
+            assert!(m.check_closed().is_ok(), "cell {} not closed", cell.site);
+        }
+    }
+}

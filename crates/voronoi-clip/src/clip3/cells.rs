@@ -44,7 +44,7 @@ impl Passes<'_> {
         let (s, f) = (self.s, self.f);
         !self.d.is_dup(i)
             && f.processed[i as usize]
-            && (s.boundary[i as usize] || f.cell_chi[i as usize] != 0)
+            && (s.boundary[i as usize] || winding(&f.cell_chi, i) != 0)
     }
 
     fn cell(&self, star: &mut Star, i: u32) -> Cell {
@@ -75,7 +75,7 @@ impl Passes<'_> {
     /// number (1 unless the surface overlaps itself here).
     fn whole_cell(&self, i: u32, mut m: Moments3, area: f64) -> Cell {
         let (d, cc) = (self.d, self.cc);
-        let w = self.f.cell_chi[i as usize] as i32;
+        let w = winding(&self.f.cell_chi, i);
         let pts = d.pts();
         let xi = pts[i as usize];
         for &t in d.stars.of(i) {
@@ -107,7 +107,7 @@ impl Passes<'_> {
             // the ghosts, and would only add cancellation):
             // = chi(A) [A, R] + sum_c jump_c [c, R] + chi(B) [R, B]
             // (chi the winding number: 0 or 1 unless the surface overlaps itself)
-            let (ca, cb) = (chi[ta as usize] as i32, chi[tb as usize] as i32);
+            let (ca, cb) = (winding(chi, ta), winding(chi, tb));
             let mut cross = crossings_on(cr, j, k).peekable();
             let r = if cb != 0 {
                 b
@@ -194,7 +194,7 @@ impl Passes<'_> {
         let tol = 1e-12 * bb.distance(a) * scale;
         // the winding number along the edge (0 or 1 unless the surface overlaps itself): a
         // segment runs where it is positive
-        let mut level = self.f.chi[ta as usize] as i32;
+        let mut level = winding(&self.f.chi, ta);
         let mut start = (level > 0).then_some((ka, a));
         let mut e = 0;
         while e < along.len() {
@@ -267,6 +267,16 @@ fn surface_fans(b: &mut MeshBuilder, polys: &[PiecePoly], segs: &mut Vec<Seg>) {
                 segs.push((pp.out[k], pp.keys[q], pp.pts[q], pp.keys[k], pp.pts[k]));
             }
         }
+    }
+}
+
+/// The winding number of flag `k` (a Voronoi vertex's or a cell's); a flag the flood never set
+/// ([`super::flags::UNSET`]) counts as outside, 0.
+#[inline]
+fn winding(flags: &[i8], k: u32) -> i32 {
+    match flags[k as usize] {
+        super::flags::UNSET => 0,
+        v => v as i32,
     }
 }
 

@@ -353,8 +353,28 @@ fn pierce_point(mut s: [(u32, DVec3); 3], corners: &[DVec3; 3]) -> DVec3 {
         .chain(x.iter())
         .map(|q| q.distance(o))
         .fold(p.distance(o), f64::max);
-    if err <= FILTER_REL * size {
+    if err <= FILTER_REL * size && p.is_finite() {
         return p;
     }
-    edge_plane_exact(x, *corners).unwrap_or(p)
+    let q = edge_plane_exact(x, *corners).unwrap_or(p);
+    if q.is_finite() {
+        return q;
+    }
+    along_the_plane(x, corners)
+}
+
+/// The stand-in for [`pierce_point`] when the Voronoi edge of the sites `x` is parallel to the
+/// triangle's plane (exactly: its crossing was decided by the symbolic perturbation of the side
+/// tests, and no intersection point exists; found by the fuzzer, a site on an octahedron's
+/// face): the point of the edge's line nearest the triangle's centroid. The three cells of the
+/// edge compute it identically, so their pieces stay consistent; `NaN` only for collinear sites
+/// (which have no Voronoi edge).
+fn along_the_plane(x: [DVec3; 3], corners: &[DVec3; 3]) -> DVec3 {
+    let (a, b) = (x[1] - x[0], x[2] - x[0]);
+    let n = a.cross(b);
+    let nn = n.length_squared();
+    // the circumcentre of the three sites, then along the normal to the centroid's level
+    let c = x[0] + (b * a.length_squared() - a * b.length_squared()).cross(n) / (2.0 * nn);
+    let g = (corners[0] + corners[1] + corners[2]) / 3.0;
+    c + n * ((g - c).dot(n) / nn)
 }
