@@ -211,26 +211,26 @@ fn check_winding(
 ) -> Result<(), String> {
     let (lo, hi) = m.bbox();
     let d = (hi - lo) * DVec3::new(0.5, 0.25, 0.0);
-    let n = m.vertices.len() as u32;
-    let mut vertices = m.vertices.clone();
-    vertices.extend(m.vertices.iter().map(|&p| p + d));
-    if vertices
+    let moved = TriMesh {
+        vertices: m.vertices.iter().map(|&p| p + d).collect(),
+        triangles: m.triangles.clone(),
+    };
+    if moved
+        .vertices
         .iter()
         .any(|&p| geom_predicates::check_point3(p).is_err())
     {
         return Ok(()); // the copy leaves the admissible range: nothing to compare
     }
-    let mut triangles = m.triangles.clone();
-    triangles.extend(m.triangles.iter().map(|t| t.map(|v| v + n)));
-    let shifted: Vec<DVec3> = vertices[n as usize..].to_vec();
+    let union = TriMesh::concat(&[m, &moved]);
     let opts = |winding| ClipOptions {
         threads: 1,
         meshes: false,
         winding,
     };
-    let both = clip_mesh(&vertices, &triangles, sites, &opts(true))
+    let both = clip_mesh(&union.vertices, &union.triangles, sites, &opts(true))
         .map_err(|e| format!("winding clip of the mesh and its copy failed: {e}"))?;
-    let copy = clip_mesh(&shifted, &m.triangles, sites, &opts(false))
+    let copy = clip_mesh(&moved.vertices, &moved.triangles, sites, &opts(false))
         .map_err(|e| format!("clip of the moved copy failed: {e}"))?;
     let tol = 2e-9 * m.volume();
     let first = |x: &voronoi_clip::Cell| x.centroid * x.volume;

@@ -164,12 +164,7 @@ fn the_kept_last_clip_is_the_clip_of_the_final_sites() {
 fn a_self_intersecting_mesh_goes_through_the_winding_number() {
     let a = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
     let b = TriMesh::cube(DVec3::new(0.5, 0.0, 0.0), DVec3::new(1.5, 1.0, 1.0));
-    let n = a.vertices.len() as u32;
-    let mut vertices = a.vertices.clone();
-    vertices.extend(&b.vertices);
-    let mut triangles = a.triangles.clone();
-    triangles.extend(b.triangles.iter().map(|t| t.map(|v| v + n)));
-    let mesh = TriMesh::new(vertices, triangles).expect("mesh");
+    let mesh = TriMesh::concat(&[&a, &b]);
     assert!((mesh.volume() - 2.0).abs() < 1e-12);
     assert!(!geometry::mesh::self_intersections(&mesh, 1).is_empty());
     let o = opts(300, 10, 1);
@@ -192,27 +187,18 @@ fn buried_pieces_are_dropped_from_the_template_surface() {
     use animate::pipeline::observe::{bounding, pieces};
     let a = TriMesh::cube(DVec3::ZERO, DVec3::ONE);
     let b = TriMesh::cube(DVec3::new(0.5, 0.2, 0.3), DVec3::new(1.5, 0.7, 0.6));
-    let n = a.vertices.len() as u32;
-    let mut vertices = a.vertices.clone();
-    vertices.extend(&b.vertices);
-    let mut triangles = a.triangles.clone();
-    triangles.extend(b.triangles.iter().map(|t| t.map(|v| v + n)));
-    let mesh = TriMesh::new(vertices, triangles).expect("mesh");
+    let mesh = TriMesh::concat(&[&a, &b]);
     let mut o = opts(400, 0, 3);
     o.meshes = true;
     let f = animate::decompose::decompose_overlapping(&mesh, &o).expect("winding route");
-    let area = |p: &animate::pipeline::observe::Pieces| -> f64 {
-        p.triangles
-            .iter()
-            .map(|t| {
-                let [x, y, z] = t.map(|v| p.vertices[v as usize]);
-                0.5 * (y - x).cross(z - x).length()
-            })
-            .sum()
+    let area = |p: &animate::pipeline::observe::Pieces| {
+        TriMesh::new(p.vertices.clone(), p.triangles.clone())
+            .expect("pieces")
+            .area()
     };
     let all = pieces(&f);
     assert!((area(&all) - 7.9).abs() < 1e-9, "all pieces {}", area(&all));
-    let outer = bounding(all, &mesh, 1e-6);
+    let outer = bounding(all, &geometry::mesh::Inside::new(&mesh), 1e-6);
     assert!(
         (area(&outer) - 6.8).abs() < 0.1,
         "bounding pieces {}",

@@ -531,12 +531,7 @@ fn shared_model_with_procedural_bones() {
 fn interior_points_ignore_buried_triangles() {
     let a = TriMesh::cube(DVec3::ZERO, DVec3::splat(2.0));
     let b = TriMesh::cube(DVec3::new(20.0, 0.5, 0.5), DVec3::new(21.0, 1.5, 1.5));
-    let n = a.vertices.len() as u32;
-    let mut vertices = a.vertices.clone();
-    vertices.extend(&b.vertices);
-    let mut triangles = a.triangles.clone();
-    triangles.extend(b.triangles.iter().map(|t| t.map(|v| v + n)));
-    let mesh = TriMesh::new(vertices, triangles).unwrap();
+    let mesh = TriMesh::concat(&[&a, &b]);
     let bones = vec![
         Bone {
             parent: None,

@@ -469,33 +469,19 @@ fn an_open_surface_is_an_error_not_a_panic() {
 /// volume and close.
 #[test]
 fn voronoi_edge_parallel_to_a_face() {
-    let v = vec![
-        DVec3::new(1.1, 0.1, 0.1),
-        DVec3::new(-0.9, 0.1, 0.1),
-        DVec3::new(0.1, 1.1, 0.1),
-        DVec3::new(0.1, -0.9, 0.1),
-        DVec3::new(0.1, 0.1, 1.1),
-        DVec3::new(0.1, 0.1, -0.9),
-    ];
-    let t: Vec<[u32; 3]> = [
-        [0, 2, 4],
-        [2, 0, 5],
-        [2, 1, 4],
-        [1, 2, 5],
-        [1, 3, 4],
-        [3, 1, 5],
-        [3, 0, 4],
-        [0, 3, 5],
-    ]
-    .to_vec();
+    let m = TriMesh::octahedron(DVec3::splat(0.1), 1.0);
+    // the crash file's vertices, bit for bit
+    assert_eq!(m.vertices[0], DVec3::new(1.1, 0.1, 0.1));
+    assert_eq!(m.vertices[1], DVec3::new(-0.9, 0.1, 0.1));
+    let (v, t) = (&m.vertices, &m.triangles);
     let sites = [
         DVec3::new(0.1, 0.6000000000000001, 0.6000000000000001),
         DVec3::new(-0.9, 0.1, 0.1),
         DVec3::new(0.09999999999999991, 0.0999999999999999, 0.09999999999999987),
     ];
     let c = clip_mesh(
-        &v,
-        &t,
+        v,
+        t,
         &sites,
         &ClipOptions {
             threads: 1,

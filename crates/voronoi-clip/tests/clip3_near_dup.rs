@@ -239,30 +239,9 @@ fn fuzz_octahedron_vertices_and_ulps() {
     check(&m, &sites, true).unwrap();
 }
 
-/// The octahedron of centre `c` and radius `r` as the fuzz target builds it (vertices
-/// `c ± r e_k`, outward triangles).
+/// The octahedron of centre `c` and radius `r` as the fuzz target builds it.
 fn octahedron(c: DVec3, r: f64) -> TriMesh {
-    let dirs = [
-        DVec3::X,
-        -DVec3::X,
-        DVec3::Y,
-        -DVec3::Y,
-        DVec3::Z,
-        -DVec3::Z,
-    ];
-    TriMesh {
-        vertices: dirs.iter().map(|&d| c + d * r).collect(),
-        triangles: vec![
-            [0, 2, 4],
-            [2, 0, 5],
-            [2, 1, 4],
-            [1, 2, 5],
-            [1, 3, 4],
-            [3, 1, 5],
-            [3, 0, 4],
-            [0, 3, 5],
-        ],
-    }
+    TriMesh::octahedron(c, r)
 }
 
 /// Open fuzz finding `fail-87ccb94a4543f408`: the octahedron of radius 1e-3, sites at two of

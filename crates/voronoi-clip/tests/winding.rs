@@ -17,24 +17,11 @@ fn opts(winding: bool, meshes: bool) -> ClipOptions {
 
 /// `a` and `b` as one mesh (`b` reversed when `flip`: an inside-out part, winding -1).
 fn union(a: &TriMesh, b: &TriMesh, flip: bool) -> TriMesh {
-    let n = a.vertices.len() as u32;
-    let mut vertices = a.vertices.clone();
-    vertices.extend(&b.vertices);
-    let mut triangles = a.triangles.clone();
-    triangles.extend(b.triangles.iter().map(|t| {
-        let t = t.map(|v| v + n);
-        if flip {
-            [t[0], t[2], t[1]]
-        } else {
-            t
-        }
-    }));
-    TriMesh::new(vertices, triangles).expect("mesh")
-}
-
-fn reversed(m: &TriMesh) -> TriMesh {
-    let t = m.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
-    TriMesh::new(m.vertices.clone(), t).expect("mesh")
+    if flip {
+        TriMesh::concat(&[a, &b.flipped()])
+    } else {
+        TriMesh::concat(&[a, b])
+    }
 }
 
 /// Cell by cell, the clip of `a ∪ b` (winding) against the sum of the clips of `a` and of `b`
@@ -42,7 +29,7 @@ fn reversed(m: &TriMesh) -> TriMesh {
 fn check_additive(a: &TriMesh, b: &TriMesh, flip: bool, sites: &[DVec3]) -> Result<(), String> {
     let both = clip(&union(a, b, flip), sites, &opts(true, false)).map_err(|e| e.to_string())?;
     let ca = clip(a, sites, &opts(false, false)).map_err(|e| e.to_string())?;
-    let b = if flip { reversed(b) } else { b.clone() };
+    let b = if flip { b.flipped() } else { b.clone() };
     let cb = clip(&b, sites, &opts(true, false)).map_err(|e| e.to_string())?;
     let scale = a.volume().abs() + b.volume().abs();
     let tol = 1e-10 * scale;

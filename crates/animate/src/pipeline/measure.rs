@@ -58,17 +58,17 @@ pub fn surface_distance(
     })
 }
 
-/// The points of a self-intersecting closed mesh's surface that bound its volume: those where
+/// The points of a self-intersecting closed mesh's surface (`inside` its inside test) that
+/// bound its volume: those where
 /// the exact winding number just outside (`eps` along the outward normal) is 0
 /// ([`geometry::mesh::Inside::bounds`]) — the parts of a skinned frame buried inside another
 /// part (a leg pressed into the body) bound nothing and are left out. (Of a mesh without
 /// self-intersections every point bounds the volume: the caller, who knows, keeps them all.)
 pub fn outer_points(
-    mesh: &geometry::TriMesh,
+    inside: &geometry::mesh::Inside,
     points: Vec<SurfacePoint>,
     eps: f64,
 ) -> Vec<SurfacePoint> {
-    let inside = geometry::mesh::Inside::new(mesh);
     points
         .into_iter()
         .filter(|s| inside.bounds(s.point, s.normal, eps))

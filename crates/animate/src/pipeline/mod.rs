@@ -33,6 +33,7 @@ use crate::patches::{k_medoids, Patches};
 use crate::skin::Skinned;
 use crate::track::{Observation, TrackOptions, Tracker};
 use crate::{AnimateError, Rigid};
+use geometry::mesh::Inside;
 use geometry::surface::{Surface, SurfacePoint, TriSurface};
 use geometry::TriMesh;
 use glam::DVec3;
@@ -169,12 +170,12 @@ fn posed(skinned: &Skinned, cfg: &TrackConfig, k: usize) -> TriMesh {
 /// A frame's (or the template's) CVT: of the mesh, or (`cloud`) of the implicit surface of
 /// an oriented point cloud.
 fn frame_cvt(
-    mesh: &TriMesh,
+    posed: &Posed,
     cloud: Option<&[SurfacePoint]>,
     opts: &DecomposeOptions,
 ) -> Result<FrameCvt, AnimateError> {
     match cloud {
-        None => decompose_frame(mesh, opts),
+        None => decompose_by_route(&posed.mesh, posed.overlapping, opts),
         Some(points) => {
             let (p, n): (Vec<DVec3>, Vec<DVec3>) =
                 points.iter().map(|s| (s.point, s.normal)).unzip();
@@ -183,9 +184,10 @@ fn frame_cvt(
     }
 }
 
-/// A posed mesh's CVT: by the exact mesh clipper, or, when linear blend skinning made the frame
-/// intersect itself (every posed frame of the Fox, decision 0014), through the winding number
-/// ([`decompose_overlapping`]), which counts the overlaps once.
+/// A posed mesh's CVT by the exact mesh clipper; when linear blend skinning made the frame
+/// intersect itself (every posed frame of the Fox, decision 0014), with the winding number as
+/// the volume's multiplicity ([`decompose_overlapping`]: an overlap counts twice, decision
+/// 0016).
 pub fn decompose_frame(mesh: &TriMesh, opts: &DecomposeOptions) -> Result<FrameCvt, AnimateError> {
     decompose_by_route(mesh, overlapping(mesh), opts)
 }
@@ -214,15 +216,28 @@ struct Posed {
     mesh: TriMesh,
     surface: TriSurface,
     overlapping: bool,
+    /// The exact inside test of an overlapping frame (which parts of the surface bound it),
+    /// built once for the observation and the measure.
+    inside: Option<Inside>,
 }
 
 impl Posed {
     fn new(mesh: TriMesh) -> Result<Posed, AnimateError> {
+        let overlapping = overlapping(&mesh);
         Ok(Posed {
             surface: TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?,
-            overlapping: overlapping(&mesh),
+            overlapping,
+            inside: overlapping.then(|| Inside::new(&mesh)),
             mesh,
         })
+    }
+
+    /// `points` of the surface less those buried in the volume (of an overlapping frame).
+    fn outer(&self, points: Vec<SurfacePoint>, eps: f64) -> Vec<SurfacePoint> {
+        match &self.inside {
+            Some(inside) => measure::outer_points(inside, points, eps),
+            None => points,
+        }
     }
 }
 
@@ -300,8 +315,7 @@ fn solid_patches(cvt: &FrameCvt, k: usize, seed: u64) -> Result<Patches, Animate
 pub fn build_template(skinned: &Skinned, cfg: &TrackConfig) -> Result<TemplateCvt, AnimateError> {
     cfg.check()?;
     let t0 = Instant::now();
-    let mesh = posed(skinned, cfg, cfg.frames.0);
-    let surface = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone())?;
+    let frame = Posed::new(posed(skinned, cfg, cfg.frames.0))?;
     let opts = DecomposeOptions {
         cells: cfg.cells,
         iterations: cfg.template_iters,
@@ -312,11 +326,16 @@ pub fn build_template(skinned: &Skinned, cfg: &TrackConfig) -> Result<TemplateCv
     let cloud = match cfg.points_noise {
         None => None,
         Some(s) => {
-            let h = (mesh.volume() / cfg.cells as f64).cbrt();
-            Some(noisy_cloud(&surface, cfg.surface_points, s * h, cfg.seed)?)
+            let h = (frame.mesh.volume() / cfg.cells as f64).cbrt();
+            Some(noisy_cloud(
+                &frame.surface,
+                cfg.surface_points,
+                s * h,
+                cfg.seed,
+            )?)
         }
     };
-    let cvt = frame_cvt(&mesh, cloud.as_deref(), &opts)?;
+    let cvt = frame_cvt(&frame, cloud.as_deref(), &opts)?;
     let seconds = t0.elapsed().as_secs_f64();
     let patches = solid_patches(&cvt, cfg.patches, cfg.seed)?;
     let h = cell_size(&cvt, cfg.cells);
@@ -324,8 +343,8 @@ pub fn build_template(skinned: &Skinned, cfg: &TrackConfig) -> Result<TemplateCv
     // intersects itself, the pieces of buried triangles are dropped, as from the observations
     // and the truth)
     let mut pieces = observe::pieces(&cvt);
-    if cloud.is_none() && overlapping(&mesh) {
-        pieces = observe::bounding(pieces, &mesh, 1e-3 * h);
+    if let (None, Some(inside)) = (&cloud, &frame.inside) {
+        pieces = observe::bounding(pieces, inside, 1e-3 * h);
     }
     if pieces.triangles.is_empty() {
         return Err(AnimateError::Config(
@@ -362,7 +381,7 @@ fn observe_frame(
         None => (None, decompose_by_route(mesh, posed.overlapping, &opts)?),
         Some(s) => {
             let cloud = noisy_cloud(surface, cfg.surface_points, s * h, seed)?;
-            let cvt = frame_cvt(mesh, Some(&cloud), &opts)?;
+            let cvt = frame_cvt(posed, Some(&cloud), &opts)?;
             (Some(cloud), cvt)
         }
     };
@@ -370,11 +389,8 @@ fn observe_frame(
     let t1 = Instant::now();
     let obs = match cloud {
         None => {
-            let mut points = surface.sample(cfg.surface_points, seed)?;
-            if posed.overlapping {
-                // what a capture would see: the parts of the surface that bound the volume
-                points = measure::outer_points(mesh, points, 1e-3 * h);
-            }
+            // what a capture would see: the parts of the surface that bound the volume
+            let points = posed.outer(surface.sample(cfg.surface_points, seed)?, 1e-3 * h);
             observe::observation(&cvt, |x| Ok(surface.closest(x)?.point.distance(x)), &points)?
         }
         Some(cloud) => {
@@ -428,11 +444,7 @@ fn measure_frame(
     let tracked = TriSurface::new(moved, template.pieces.triangles.clone())?;
     let true_surface = &posed.surface;
     let samples = true_surface.sample(cfg.surface_points, cfg.seed)?;
-    let truth_points = if posed.overlapping {
-        measure::outer_points(&posed.mesh, samples, 1e-3 * template.h)
-    } else {
-        samples
-    };
+    let truth_points = posed.outer(samples, 1e-3 * template.h);
     let gap = measure::surface_distance(
         &tracked,
         true_surface,

@@ -52,13 +52,13 @@ pub fn pieces(cvt: &FrameCvt) -> Pieces {
     p
 }
 
-/// The pieces of `p` that bound the volume of `mesh` (a self-intersecting frame's, the
-/// template's): a triangle is kept when its centroid does ([`geometry::mesh::Inside::bounds`],
-/// `eps` along its normal); the pieces of triangles buried inside another part (a leg pressed
-/// into the body) are dropped, as the measure drops those parts of the true surface
-/// ([`super::measure::outer_points`]).
-pub fn bounding(p: Pieces, mesh: &geometry::TriMesh, eps: f64) -> Pieces {
-    let inside = geometry::mesh::Inside::new(mesh);
+/// The pieces of `p` that bound the volume `inside` answers for (a self-intersecting frame's,
+/// the template's): a triangle is kept when its centroid does
+/// ([`geometry::mesh::Inside::bounding_triangles`], `eps` along its normal); the pieces of
+/// triangles buried inside another part (a leg pressed into the body) are dropped, as the
+/// measure drops those parts of the true surface ([`super::measure::outer_points`]).
+pub fn bounding(p: Pieces, inside: &geometry::mesh::Inside, eps: f64) -> Pieces {
+    let keep = inside.bounding_triangles(&p.vertices, &p.triangles, eps);
     let mut out = Pieces {
         vertices: Vec::new(),
         triangles: Vec::new(),
@@ -66,13 +66,8 @@ pub fn bounding(p: Pieces, mesh: &geometry::TriMesh, eps: f64) -> Pieces {
         vertex_cell: Vec::new(),
     };
     let mut map = vec![u32::MAX; p.vertices.len()];
-    for (t, &cell) in p.triangles.iter().zip(&p.cell) {
-        let [a, b, c] = t.map(|v| p.vertices[v as usize]);
-        let n = (b - a).cross(c - a).normalize_or_zero();
-        if n == DVec3::ZERO || !inside.bounds((a + b + c) / 3.0, n, eps) {
-            continue;
-        }
-        let tri = t.map(|v| {
+    for k in keep {
+        let tri = p.triangles[k as usize].map(|v| {
             let slot = &mut map[v as usize];
             if *slot == u32::MAX {
                 *slot = out.vertices.len() as u32;
@@ -82,7 +77,7 @@ pub fn bounding(p: Pieces, mesh: &geometry::TriMesh, eps: f64) -> Pieces {
             *slot
         });
         out.triangles.push(tri);
-        out.cell.push(cell);
+        out.cell.push(p.cell[k as usize]);
     }
     out
 }

@@ -117,7 +117,7 @@ impl Skinned {
 
     /// The influences of the surface point `near` picks for `p` (the barycentric blend of its
     /// triangle's vertex influences, renormalized); the first vertex's for a NaN `p`.
-    fn influence_near(&self, near: &Nearest, p: DVec3) -> Influence {
+    fn influence_near(&self, near: &Nearest<'_>, p: DVec3) -> Influence {
         let Some((k, foot)) = near.foot(p) else {
             return self.influences.first().cloned().unwrap_or_default();
         };
@@ -137,8 +137,8 @@ impl Skinned {
 /// the triangles that bound the volume (a triangle whose centroid, moved a little along its
 /// normal, has winding number 0): a leg pressed into the body puts leg triangles inside it,
 /// and the body's interior there would otherwise follow the leg.
-struct Nearest {
-    mesh: TriMesh,
+struct Nearest<'a> {
+    mesh: &'a TriMesh,
     all: Option<TriSurface>,
     /// The bounding triangles' surface and their indices in `mesh`, when `mesh` intersects
     /// itself.
@@ -147,8 +147,8 @@ struct Nearest {
     on: f64,
 }
 
-impl Nearest {
-    fn new(mesh: &TriMesh) -> Nearest {
+impl<'a> Nearest<'a> {
+    fn new(mesh: &'a TriMesh) -> Nearest<'a> {
         let (lo, hi) = mesh.bbox();
         let diagonal = (hi - lo).length();
         let all = TriSurface::new(mesh.vertices.clone(), mesh.triangles.clone()).ok();
@@ -158,7 +158,7 @@ impl Nearest {
             bounding(mesh, 1e-6 * diagonal)
         };
         Nearest {
-            mesh: mesh.clone(),
+            mesh,
             all,
             outer,
             on: 1e-9 * diagonal,
@@ -183,19 +183,10 @@ impl Nearest {
     }
 }
 
-/// The triangles of `mesh` that bound its volume (at their centroid, [`Inside::bounds`]) as a
-/// surface, with their indices; `None` when
-/// none does or the surface cannot be built.
+/// The triangles of `mesh` that bound its volume ([`Inside::bounding_triangles`]) as a
+/// surface, with their indices; `None` when none does or the surface cannot be built.
 fn bounding(mesh: &TriMesh, eps: f64) -> Option<(TriSurface, Vec<u32>)> {
-    let inside = Inside::new(mesh);
-    let index: Vec<u32> = (0..mesh.triangles.len() as u32)
-        .into_par_iter()
-        .filter(|&k| {
-            let [a, b, c] = mesh.triangles[k as usize].map(|i| mesh.vertices[i as usize]);
-            let n = (b - a).cross(c - a).normalize_or_zero();
-            n != DVec3::ZERO && inside.bounds((a + b + c) / 3.0, n, eps)
-        })
-        .collect();
+    let index = Inside::new(mesh).bounding_triangles(&mesh.vertices, &mesh.triangles, eps);
     if index.is_empty() {
         return None;
     }

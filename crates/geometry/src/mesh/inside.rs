@@ -165,6 +165,27 @@ impl Inside {
         self.winding(p + normal * eps) == 0
     }
 
+    /// The triangles of `triangles` (over `vertices`, any surface: the volume's own or pieces
+    /// of it) whose centroid bounds the volume ([`Inside::bounds`], `eps` along the triangle's
+    /// normal), by index; degenerate triangles are left out. A triangle crossed by an
+    /// intersection curve is kept or dropped whole, by its centroid.
+    pub fn bounding_triangles(
+        &self,
+        vertices: &[DVec3],
+        triangles: &[[u32; 3]],
+        eps: f64,
+    ) -> Vec<u32> {
+        use rayon::prelude::*;
+        (0..triangles.len() as u32)
+            .into_par_iter()
+            .filter(|&k| {
+                let [a, b, c] = triangles[k as usize].map(|i| vertices[i as usize]);
+                let n = (b - a).cross(c - a).normalize_or_zero();
+                n != DVec3::ZERO && self.bounds((a + b + c) / 3.0, n, eps)
+            })
+            .collect()
+    }
+
     /// The generalized winding number at `p`: the sum of the signed solid angles of the
     /// triangles seen from `p`, over `4 pi` (Van Oosterom–Strackee formula). For a closed
     /// outward mesh it is 1 inside, 0 outside (up to rounding), about 1/2 on a smooth part of

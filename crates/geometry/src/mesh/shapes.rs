@@ -13,6 +13,50 @@ impl TriMesh {
         crate::polytopes::cuboid(lo, hi)
     }
 
+    /// The octahedron of centre `c` and radius `r`: vertices `c + r d` for
+    /// `d = +x, -x, +y, -y, +z, -z` in that order, 8 outward triangles (the fuzz target's
+    /// octahedron, so that its crash cases can be written as tests).
+    pub fn octahedron(c: DVec3, r: f64) -> TriMesh {
+        let dirs = [
+            DVec3::X,
+            -DVec3::X,
+            DVec3::Y,
+            -DVec3::Y,
+            DVec3::Z,
+            -DVec3::Z,
+        ];
+        TriMesh {
+            vertices: dirs.iter().map(|&d| c + d * r).collect(),
+            triangles: vec![
+                [0, 2, 4],
+                [2, 0, 5],
+                [2, 1, 4],
+                [1, 2, 5],
+                [1, 3, 4],
+                [3, 1, 5],
+                [3, 0, 4],
+                [0, 3, 5],
+            ],
+        }
+    }
+
+    /// The surfaces of `parts` as one mesh: vertices appended in order, each part's triangles
+    /// offset to its vertices. Two overlapping closed meshes give one closed surface that
+    /// intersects itself (what linear blend skinning makes of a bent limb).
+    pub fn concat(parts: &[&TriMesh]) -> TriMesh {
+        let mut out = TriMesh {
+            vertices: Vec::new(),
+            triangles: Vec::new(),
+        };
+        for m in parts {
+            let n = out.vertices.len() as u32;
+            out.vertices.extend(&m.vertices);
+            out.triangles
+                .extend(m.triangles.iter().map(|t| t.map(|v| v + n)));
+        }
+        out
+    }
+
     /// A geodesic sphere of radius `radius` centred at the origin: the regular icosahedron
     /// with each triangle split into four `subdivisions` times, vertices projected onto the
     /// sphere (`10 * 4^s + 2` vertices, `20 * 4^s` triangles, outward). Its volume tends to

@@ -68,7 +68,8 @@ pub(super) fn inside_flags(d: &Diagram, s: &Surface, winding: bool) -> Result<Fl
                 &mut f.cell_chi,
                 &mut f.processed,
                 &mut queue,
-                (n_real, &range),
+                n_real,
+                &range,
             )
             .map_err(|e| d.input_error(e))?;
         }
@@ -211,7 +212,8 @@ fn process_boundary(
     cell_chi: &mut [i8],
     processed: &mut [bool],
     queue: &mut Vec<u32>,
-    (n_real, range): (u32, &RangeInclusive<i32>),
+    n_real: u32,
+    range: &RangeInclusive<i32>,
 ) -> Result<(), ClipError> {
     let mut stack = vec![b];
     processed[b as usize] = true;
