@@ -78,6 +78,9 @@ struct Outcome {
     frames: usize,
     surface_mean_worst: f64,
     surface_max_worst: f64,
+    /// The floor (best rigid fit of each patch to the truth): its worst mean and largest max.
+    floor_mean_worst: f64,
+    floor_max_worst: f64,
     point_mean: f64,
     decompose: f64,
     track: f64,
@@ -182,11 +185,13 @@ fn sequence(
     let template = pipeline::build_template(skinned, &tc)?;
     let results = pipeline::track_frames(skinned, &template, &tc, |r| {
         eprintln!(
-            "ch6: {} frame {}: surface {:.3}/{:.3} h, point {:.3} h, {:.2}+{:.2}+{:.2} s",
+            "ch6: {} frame {}: surface {:.3}/{:.3} h (floor {:.3}/{:.3}), point {:.3} h, {:.2}+{:.2}+{:.2} s",
             s.name,
             r.frame,
             r.surface_error_mean,
             r.surface_error_max,
+            r.floor_surface_mean,
+            r.floor_surface_max,
             r.point_error_mean,
             r.decompose_seconds,
             r.observe_seconds,
@@ -203,6 +208,8 @@ fn sequence(
         frames: results.len(),
         surface_mean_worst: worst(col(|r| r.surface_error_mean)),
         surface_max_worst: worst(col(|r| r.surface_error_max)),
+        floor_mean_worst: worst(col(|r| r.floor_surface_mean)),
+        floor_max_worst: worst(col(|r| r.floor_surface_max)),
         point_mean: points.iter().sum::<f64>() / points.len().max(1) as f64,
         decompose: median(&col(|r| r.decompose_seconds)).unwrap_or(f64::NAN),
         track: median(&col(|r| r.track_seconds)).unwrap_or(f64::NAN),
@@ -341,10 +348,11 @@ fn errors_png(s: &Sequence, results: &[FrameResult], png: &Path) -> Result<()> {
     let pts = |f: fn(&FrameResult) -> f64| -> Vec<(f64, f64)> {
         results.iter().map(|r| (r.frame as f64, f(r))).collect()
     };
-    let (a, b, c) = (
+    let (a, b, c, d) = (
         pts(|r| r.surface_error_mean),
         pts(|r| r.surface_error_max),
         pts(|r| r.point_error_mean),
+        pts(|r| r.floor_surface_max),
     );
     let title = format!("{}: tracking errors per frame", s.name);
     figures::curves_png(
@@ -364,6 +372,10 @@ fn errors_png(s: &Sequence, results: &[FrameResult], png: &Path) -> Result<()> {
                 Series {
                     name: "point error, mean",
                     points: &c,
+                },
+                Series {
+                    name: "floor of rigid patches, max",
+                    points: &d,
                 },
             ],
             references: &[("target mean 0.25 h", 0.25), ("target max 1.5 h", 1.5)],
@@ -422,15 +434,17 @@ fn section(
     let _ = writeln!(md, "![errors]({})\n", link(&f.errors));
     let _ = writeln!(
         md,
-        "| frame | surface error mean (h) | surface error max (h) | point error mean (h) | decompose s | observe s | track s |\n|---:|---:|---:|---:|---:|---:|---:|"
+        "| frame | surface error mean (h) | surface error max (h) | floor mean (h) | floor max (h) | point error mean (h) | decompose s | observe s | track s |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
     );
     for r in results {
         let _ = writeln!(
             md,
-            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            "| {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
             r.frame,
             r.surface_error_mean,
             r.surface_error_max,
+            r.floor_surface_mean,
+            r.floor_surface_max,
             r.point_error_mean,
             r.decompose_seconds,
             r.observe_seconds,
@@ -444,6 +458,17 @@ fn held(ok: bool) -> &'static str {
         "held"
     } else {
         "**not held**"
+    }
+}
+
+/// Held, or not held and whether the floor of rigid patches already misses the target.
+fn verdict(value: f64, floor: f64, target: f64) -> String {
+    if value <= target {
+        held(true).to_string()
+    } else if floor > target {
+        format!("{} (floor {floor:.3} misses it too)", held(false))
+    } else {
+        format!("{} (floor {floor:.3} holds it)", held(false))
     }
 }
 
@@ -463,7 +488,12 @@ fn page(
          size h = (V/N)^(1/3). Surface error: the symmetric distance between the template's \
          boundary pieces moved by their patches and the frame's true surface (blue-noise \
          points of each, exact closest points on the other); point error: the distance of each \
-         template cell's tracked centroid to the true position of the same material point.\n",
+         template cell's tracked centroid to the true position of the same material point. \
+         Floor: the surface error of each patch's best rigid motion, fitted in least squares to \
+         the true positions of its piece vertices (`animate::pipeline::measure::floor_poses`, an \
+         oracle that reads the truth): an estimate of the least error any tracker of these \
+         patches can reach. Where a target is not held, the verdict says whether the floor \
+         already misses it.\n",
         if quick { " --quick" } else { "" },
         cfg_path
             .strip_prefix(workspace_root())
@@ -472,23 +502,26 @@ fn page(
     );
     let _ = writeln!(
         md,
-        "| sequence | frames | worst frame's mean surface error (h) | largest surface error (h) | mean point error (h) | decompose s/frame (median) | track s/frame (median) | template s | mean <= {} h | max <= {} h |\n|---|---:|---:|---:|---:|---:|---:|---:|---|---|",
+        "| sequence | frames | worst frame's mean surface error (h) | largest surface error (h) | floor: worst mean / largest max (h) | mean point error (h) | decompose s/frame (median) | track s/frame (median) | template s | mean <= {} h | max <= {} h |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|",
         cfg.surface_mean_max, cfg.surface_max_max
     );
     for o in outcomes {
-        let _ = writeln!(
+        let _ =
+            writeln!(
             md,
-            "| {} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {} |",
+            "| {} | {} | {:.3} | {:.3} | {:.3} / {:.3} | {:.3} | {:.3} | {:.3} | {:.2} | {} | {} |",
             o.name,
             o.frames,
             o.surface_mean_worst,
             o.surface_max_worst,
+            o.floor_mean_worst,
+            o.floor_max_worst,
             o.point_mean,
             o.decompose,
             o.track,
             o.template,
-            held(o.surface_mean_worst <= cfg.surface_mean_max),
-            held(o.surface_max_worst <= cfg.surface_max_max)
+            verdict(o.surface_mean_worst, o.floor_mean_worst, cfg.surface_mean_max),
+            verdict(o.surface_max_worst, o.floor_max_worst, cfg.surface_max_max)
         );
     }
     let _ = writeln!(

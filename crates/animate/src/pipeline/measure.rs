@@ -27,6 +27,31 @@ pub fn moved_pieces(pieces: &Pieces, patch_of_cell: &[u32], poses: &[Rigid]) -> 
         .collect()
 }
 
+/// The floor of any tracking by rigid patches (an oracle, not a tracker): for each patch,
+/// the rigid motion that takes its cells' piece vertices closest, in least squares, to their
+/// true positions `truth` (one per piece vertex; [`Rigid::fit`]). The surface error of these
+/// poses estimates the least surface error any pose of the patches can reach (estimates:
+/// the fit minimises vertex distances, the error measures surface distances). A patch
+/// without piece vertices keeps the identity.
+pub fn floor_poses(
+    pieces: &Pieces,
+    patch_of_cell: &[u32],
+    patches: usize,
+    truth: &[DVec3],
+) -> Vec<Rigid> {
+    let mut src = vec![Vec::new(); patches];
+    let mut dst = vec![Vec::new(); patches];
+    for ((&v, &c), &t) in pieces.vertices.iter().zip(&pieces.vertex_cell).zip(truth) {
+        let p = patch_of_cell[c as usize] as usize;
+        src[p].push(v);
+        dst[p].push(t);
+    }
+    src.iter()
+        .zip(&dst)
+        .map(|(s, d)| Rigid::fit(s, d).unwrap_or(Rigid::IDENTITY))
+        .collect()
+}
+
 /// The symmetric distance between the tracked surface and the true one: `samples`
 /// blue-noise points of `tracked`, their distances to `truth` (exact closest points), and the
 /// distances of `truth_points` (points of the true surface) to `tracked`; mean and maximum

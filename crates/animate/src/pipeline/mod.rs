@@ -153,6 +153,11 @@ pub struct FrameResult {
     pub surface_error_max: f64,
     /// Mean point error, in `h`.
     pub point_error_mean: f64,
+    /// The floor of the surface error, mean and max in `h`: that of each patch's best rigid
+    /// fit to the truth ([`measure::floor_poses`]), what no tracker of these patches beats.
+    pub floor_surface_mean: f64,
+    /// See [`FrameResult::floor_surface_mean`].
+    pub floor_surface_max: f64,
     /// Seconds of the frame's CVT.
     pub decompose_seconds: f64,
     /// Seconds of the observation: the posed surface's index and self-intersection test, its
@@ -428,9 +433,18 @@ struct Truth<'a> {
     /// The non-empty template cells' centroids and patches.
     centroids: Vec<DVec3>,
     patch: Vec<u32>,
+    /// The template's piece vertices as material points (for the floor).
+    pieces: crate::skin::Material,
 }
 
-/// Measures frame `k`'s tracked poses against the truth.
+/// One frame's errors against the truth, in `h`.
+struct FrameErrors {
+    surface: measure::SurfaceGap,
+    floor: measure::SurfaceGap,
+    point: f64,
+}
+
+/// Measures frame `k`'s tracked poses against the truth, and the floor of any poses.
 fn measure_frame(
     template: &TemplateCvt,
     truth: &Truth<'_>,
@@ -438,30 +452,42 @@ fn measure_frame(
     poses: &[Rigid],
     cfg: &TrackConfig,
     k: usize,
-) -> Result<(f64, f64, f64), AnimateError> {
+) -> Result<FrameErrors, AnimateError> {
     let of_cell = &template.patches.of_cell;
-    let moved = measure::moved_pieces(&template.pieces, of_cell, poses);
-    let tracked = TriSurface::new(moved, template.pieces.triangles.clone())?;
     let true_surface = &posed.surface;
     let samples = true_surface.sample(cfg.surface_points, cfg.seed)?;
     let truth_points = posed.outer(samples, 1e-3 * template.h);
-    let gap = measure::surface_distance(
-        &tracked,
-        true_surface,
-        &truth_points,
-        cfg.surface_points,
-        cfg.seed,
-    )?;
-    let true_points = truth.material.at(truth.skinned, cfg.time(k));
+    let gap_of = |poses: &[Rigid]| -> Result<measure::SurfaceGap, AnimateError> {
+        let moved = measure::moved_pieces(&template.pieces, of_cell, poses);
+        let tracked = TriSurface::new(moved, template.pieces.triangles.clone())?;
+        let gap = measure::surface_distance(
+            &tracked,
+            true_surface,
+            &truth_points,
+            cfg.surface_points,
+            cfg.seed,
+        )?;
+        let h = template.h;
+        Ok(measure::SurfaceGap {
+            mean: gap.mean / h,
+            max: gap.max / h,
+        })
+    };
+    let t = cfg.time(k);
+    let true_vertices = truth.pieces.at(truth.skinned, t);
+    let floor = measure::floor_poses(&template.pieces, of_cell, poses.len(), &true_vertices);
+    let true_points = truth.material.at(truth.skinned, t);
     let tracked_points: Vec<DVec3> = truth
         .centroids
         .iter()
         .zip(&truth.patch)
         .map(|(&c, &p)| poses[p as usize].apply(c))
         .collect();
-    let point = measure::mean_distance(&tracked_points, &true_points);
-    let h = template.h;
-    Ok((gap.mean / h, gap.max / h, point / h))
+    Ok(FrameErrors {
+        surface: gap_of(poses)?,
+        floor: gap_of(&floor)?,
+        point: measure::mean_distance(&tracked_points, &true_points) / template.h,
+    })
 }
 
 /// Tracks the template through frames `A..=B`, calling `on_frame` after each.
@@ -484,6 +510,7 @@ pub fn track_frames(
         material: skinned.carry(cfg.time(cfg.frames.0), &centroids),
         patch: solid.iter().map(|&i| template.patches.of_cell[i]).collect(),
         centroids,
+        pieces: skinned.carry(cfg.time(cfg.frames.0), &template.pieces.vertices),
     };
     let mut out = Vec::new();
     for k in cfg.frames.0..=cfg.frames.1 {
@@ -496,13 +523,15 @@ pub fn track_frames(
         let t0 = Instant::now();
         let poses = tracker.track(&obs)?;
         let track_seconds = t0.elapsed().as_secs_f64();
-        let (smean, smax, point) = measure_frame(template, &truth, &frame, &poses, cfg, k)?;
+        let errors = measure_frame(template, &truth, &frame, &poses, cfg, k)?;
         let r = FrameResult {
             frame: k,
             poses,
-            surface_error_mean: smean,
-            surface_error_max: smax,
-            point_error_mean: point,
+            surface_error_mean: errors.surface.mean,
+            surface_error_max: errors.surface.max,
+            point_error_mean: errors.point,
+            floor_surface_mean: errors.floor.mean,
+            floor_surface_max: errors.floor.max,
             decompose_seconds,
             observe_seconds,
             track_seconds,

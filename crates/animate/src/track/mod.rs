@@ -131,8 +131,10 @@ pub struct TrackOptions {
     /// Least width of the Gaussian association weight (a length). Default `h / 2`.
     pub sigma: f64,
     /// Weight `λ` of the prior (eq. 6.9) against the data term (eq. 6.4), both normalised (see
-    /// the module docs). Default 1 (decision record 0015: the least point error of 0.01, 0.1, 1 on
-    /// the synthetic bent ellipsoid of `examples/track_speed.rs`).
+    /// the module docs). Default 0.1 (decision record 0015: on the Fox's `Run` and `Walk`,
+    /// frames 0-8, the worst frame's mean surface error 0.290 h and 0.131 h against 0.732 h
+    /// and 0.464 h at 1, the bar's still held; 1 had the least point error on the synthetic
+    /// bent ellipsoid of `examples/track_speed.rs`).
     pub prior_weight: f64,
     /// Weight of the prior at the first outer iteration of the first frame (later frames start
     /// from the previous pose, at [`TrackOptions::prior_weight`]), halved at every
@@ -171,7 +173,7 @@ impl TrackOptions {
             epsilon: h,
             window: 10,
             sigma: 0.5 * h,
-            prior_weight: 1.0,
+            prior_weight: 0.1,
             stiffness: 10.0,
             anneal_step: 0.1 * h,
             identity_weight: 1.0,
