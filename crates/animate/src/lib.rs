@@ -9,6 +9,8 @@
 //!   graph (thesis 6.2.5.2, Figure 6.6).
 //! - [`track`]: a rigid transform per patch per frame (eq. 6.2) by soft ICP (eqs. 6.3-6.4) under
 //!   the pose prior of eqs. 6.5-6.9, solved by Gauss-Newton on sparse normal equations.
+//! - [`simulate`]: every tracked cell a rigid body of a physics engine, recalled towards its
+//!   tracked pose (eq. 6.10) until an effect releases it (thesis 6.2.6).
 //! - [`rigid`]: the rigid transform shared by all of them.
 //! - [`pipeline`]: all of it as `vcvt animate track` runs it: per-frame CVTs, the template and
 //!   its patches, the tracking, and its errors against the truth.
@@ -18,6 +20,7 @@ mod error;
 pub mod patches;
 pub mod pipeline;
 pub mod rigid;
+pub mod simulate;
 pub mod skin;
 pub mod track;
 

@@ -1,0 +1,21 @@
+//! Rigid CVT cells in a physics engine (thesis 6.2.6): every tracked template cell a
+//! homogeneous rigid body of the `rapier3d-f64` engine (the thesis used Bullet), pulled towards
+//! its acquired pose by the kinematic recall force of eq. 6.10 until an effect releases it.
+//!
+//! - [`body`]: a cell's mass, centre and inertia tensor from the clipper's exact moments, and
+//!   its convex collider.
+//! - [`acquired`]: the tracked poses resampled to the simulation's times (eq. 6.10's
+//!   `x^a(t)`, `R^a(t)`): position interpolation and quaternion slerp.
+//! - [`recall`]: the recall force and its rotational analogue, with gains chosen for
+//!   stability at the time step.
+//! - [`world`]: the simulation: cells, ground plane, gravity, contacts, release.
+
+pub mod acquired;
+pub mod body;
+pub mod recall;
+pub mod world;
+
+pub use acquired::{Acquired, CellTarget};
+pub use body::CellBody;
+pub use recall::RecallGains;
+pub use world::{SimError, SimOptions, Simulation};

@@ -1,0 +1,275 @@
+//! The simulation: every cell a dynamic rigid body of `rapier3d-f64`, recalled towards its
+//! acquired pose (eq. 6.10) until released; gravity, a ground plane, cell-cell and
+//! cell-ground contacts (the engine's convex-convex narrow phase and its contact solver).
+
+use super::acquired::CellTarget;
+use super::body::CellBody;
+use super::recall::RecallGains;
+use crate::Rigid;
+use glam::{DMat3, DQuat, DVec3};
+use rapier3d_f64::prelude::{
+    ColliderBuilder, ColliderHandle, PhysicsWorld, Pose, RigidBodyBuilder, RigidBodyHandle,
+};
+use std::fmt;
+
+/// Why a simulation could not be set up.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    /// A bad parameter, named.
+    Config(String),
+    /// Cell `cell`'s vertices span no volume: the engine has no convex hull of them.
+    Hull {
+        /// The cell's index.
+        cell: usize,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Config(m) => f.write_str(m),
+            SimError::Hull { cell } => {
+                write!(
+                    f,
+                    "cell {cell}: its vertices are flat, they have no convex hull"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// The scene and the integration.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct SimOptions {
+    /// The time step (seconds).
+    pub dt: f64,
+    /// Gravity (length units per second²).
+    pub gravity: DVec3,
+    /// A ground plane: its height along `-gravity`'s direction (`None`: no ground).
+    pub ground: Option<f64>,
+    /// The recall's gains.
+    pub gains: RecallGains,
+    /// Contact friction coefficient.
+    pub friction: f64,
+}
+
+impl SimOptions {
+    /// Checks the numbers (bad input, named).
+    pub fn check(&self) -> Result<(), SimError> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(SimError::Config(format!(
+                "--dt {} is not a positive number",
+                self.dt
+            )));
+        }
+        if !self.gravity.is_finite() || self.ground.is_some_and(|g| !g.is_finite()) {
+            return Err(SimError::Config("gravity and ground must be finite".into()));
+        }
+        if !(self.friction.is_finite() && self.friction >= 0.0) {
+            return Err(SimError::Config(format!(
+                "friction {} is negative",
+                self.friction
+            )));
+        }
+        self.gains.check(self.dt).map_err(SimError::Config)
+    }
+}
+
+/// One simulated cell.
+#[derive(Clone, Debug)]
+struct SimCell {
+    handle: RigidBodyHandle,
+    body: CellBody,
+    released: bool,
+    /// The magnitude of the last recall force (0 once released).
+    recall: f64,
+}
+
+/// Rigid cells in one physics world.
+pub struct Simulation {
+    world: PhysicsWorld,
+    cells: Vec<SimCell>,
+    options: SimOptions,
+    time: f64,
+    _ground: Option<ColliderHandle>,
+}
+
+impl Simulation {
+    /// The cells `bodies`, each placed at its start pose `start[i]` (template to world) with
+    /// the start velocities of `targets[i]`.
+    pub fn new(
+        bodies: Vec<CellBody>,
+        start: &[Rigid],
+        targets: &[CellTarget],
+        options: SimOptions,
+    ) -> Result<Simulation, SimError> {
+        options.check()?;
+        if start.len() != bodies.len() || targets.len() != bodies.len() {
+            return Err(SimError::Config(format!(
+                "{} cells, {} start poses, {} targets",
+                bodies.len(),
+                start.len(),
+                targets.len()
+            )));
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = options.gravity;
+        world.integration_parameters.dt = options.dt;
+        let ground = options.ground.map(|h| add_ground(&mut world, &options, h));
+        let mut cells = Vec::with_capacity(bodies.len());
+        for (i, body) in bodies.into_iter().enumerate() {
+            if !super::body::spans_volume(&body.hull) {
+                return Err(SimError::Hull { cell: i });
+            }
+            let handle = add_cell(&mut world, &body, &start[i], &targets[i], options.friction)
+                .ok_or(SimError::Hull { cell: i })?;
+            cells.push(SimCell {
+                handle,
+                body,
+                released: false,
+                recall: 0.0,
+            });
+        }
+        Ok(Simulation {
+            world,
+            cells,
+            options,
+            time: 0.0,
+            _ground: ground,
+        })
+    }
+
+    /// Simulated seconds so far.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The number of cells.
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+
+    /// Whether there are no cells.
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// One time step: the recall force and torque on every held cell towards `targets[i]`
+    /// (its acquired pose at the step's start), then the engine's step (gravity, contacts).
+    pub fn step(&mut self, targets: &[CellTarget]) {
+        for (cell, target) in self.cells.iter_mut().zip(targets) {
+            let Some(rb) = self.world.bodies.get_mut(cell.handle) else {
+                continue;
+            };
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+            if cell.released {
+                continue;
+            }
+            let rot = *rb.rotation();
+            let force =
+                self.options
+                    .gains
+                    .force(cell.body.mass, target, rb.center_of_mass(), rb.linvel());
+            let inertia = world_inertia(&cell.body.inertia, rot);
+            let torque = self
+                .options
+                .gains
+                .torque(&inertia, target, rot, rb.angvel());
+            cell.recall = force.length();
+            rb.add_force(force, true);
+            rb.add_torque(torque, true);
+        }
+        self.world.step();
+        self.time += self.options.dt;
+    }
+
+    /// Releases cell `i` from its recall force (an effect's decision); it then moves under
+    /// gravity and contacts only.
+    pub fn release(&mut self, i: usize) {
+        if let Some(c) = self.cells.get_mut(i) {
+            c.released = true;
+            c.recall = 0.0;
+        }
+    }
+
+    /// Whether cell `i` is released.
+    pub fn released(&self, i: usize) -> bool {
+        self.cells.get(i).is_some_and(|c| c.released)
+    }
+
+    /// The magnitude of the recall force of the last step on cell `i` (0 once released).
+    pub fn recall_force(&self, i: usize) -> f64 {
+        self.cells.get(i).map_or(0.0, |c| c.recall)
+    }
+
+    /// The pose of cell `i`, template to world.
+    pub fn pose(&self, i: usize) -> Rigid {
+        let rb = &self.world.bodies[self.cells[i].handle];
+        let p = rb.position();
+        Rigid::new(p.rotation, p.translation)
+    }
+
+    /// The centre of mass of cell `i` and its velocity.
+    pub fn motion(&self, i: usize) -> (DVec3, DVec3) {
+        let rb = &self.world.bodies[self.cells[i].handle];
+        (rb.center_of_mass(), rb.linvel())
+    }
+}
+
+/// `R I Rᵀ`: the inertia tensor in world axes.
+fn world_inertia(inertia: &DMat3, rot: DQuat) -> DMat3 {
+    let r = DMat3::from_quat(rot);
+    r * *inertia * r.transpose()
+}
+
+/// The ground: a fixed slab whose top face is the plane at `height` along `-gravity`.
+fn add_ground(world: &mut PhysicsWorld, options: &SimOptions, height: f64) -> ColliderHandle {
+    let up = (-options.gravity).try_normalize().unwrap_or(DVec3::Y);
+    let half = 1e4;
+    let rot = DQuat::from_rotation_arc(DVec3::Y, up);
+    let pose = Pose::from_parts(up * (height - half), rot);
+    let body = world
+        .bodies
+        .insert(RigidBodyBuilder::fixed().pose(pose).build());
+    let collider = ColliderBuilder::cuboid(half, half, half)
+        .friction(options.friction)
+        .build();
+    world
+        .colliders
+        .insert_with_parent(collider, body, &mut world.bodies)
+}
+
+/// One cell as a dynamic body: pose `start`, its exact mass properties, the convex hull of
+/// its vertices as the collider (of density 0: the exact moments are the body's).
+fn add_cell(
+    world: &mut PhysicsWorld,
+    body: &CellBody,
+    start: &Rigid,
+    target: &CellTarget,
+    friction: f64,
+) -> Option<RigidBodyHandle> {
+    let props = rapier3d_f64::prelude::MassProperties::with_inertia_matrix(
+        body.centroid,
+        body.mass,
+        body.inertia,
+    );
+    let collider = ColliderBuilder::convex_hull(&body.hull)?
+        .density(0.0)
+        .friction(friction)
+        .build();
+    let rb = RigidBodyBuilder::dynamic()
+        .pose(Pose::from_parts(start.trans, start.rot))
+        .additional_mass_properties(props)
+        .linvel(target.velocity)
+        .angvel(target.angular_velocity)
+        .can_sleep(false)
+        .build();
+    let handle = world.bodies.insert(rb);
+    world
+        .colliders
+        .insert_with_parent(collider, handle, &mut world.bodies);
+    Some(handle)
+}

@@ -1,0 +1,107 @@
+//! The rigid-cell simulation (thesis 6.2.6) in small scenes whose answer is known.
+
+use animate::simulate::{CellBody, CellTarget, RecallGains, SimError, SimOptions, Simulation};
+use animate::Rigid;
+use glam::{DMat3, DQuat, DVec3};
+
+/// A cube cell of side `a`, density 1, corner at the origin.
+fn cube(a: f64) -> CellBody {
+    CellBody {
+        mass: a * a * a,
+        centroid: DVec3::splat(a / 2.0),
+        inertia: DMat3::from_diagonal(DVec3::splat(a.powi(5) / 6.0)),
+        hull: (0..8)
+            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, (i >> 2) as f64) * a)
+            .collect(),
+    }
+}
+
+fn still(p: DVec3) -> CellTarget {
+    CellTarget {
+        position: p,
+        rotation: DQuat::IDENTITY,
+        velocity: DVec3::ZERO,
+        angular_velocity: DVec3::ZERO,
+    }
+}
+
+fn options(dt: f64, gravity: DVec3, ground: Option<f64>) -> SimOptions {
+    SimOptions {
+        dt,
+        gravity,
+        ground,
+        gains: RecallGains::for_step(dt),
+        friction: 0.5,
+    }
+}
+
+#[test]
+fn a_released_cell_falls_and_rests_on_the_ground() {
+    let dt = 1.0 / 240.0;
+    let start = Rigid::new(DQuat::IDENTITY, DVec3::new(0.0, 3.0, 0.0));
+    let targets = [still(start.apply(DVec3::splat(0.5)))];
+    let opts = options(dt, DVec3::new(0.0, -9.81, 0.0), Some(0.0));
+    let mut sim = Simulation::new(vec![cube(1.0)], &[start], &targets, opts).unwrap();
+    sim.release(0);
+    for _ in 0..480 {
+        sim.step(&targets);
+    }
+    let (c, v) = sim.motion(0);
+    // the cube's centre rests half a side above the ground (within the contact's slop)
+    assert!((c.y - 0.5).abs() < 0.02, "centre at {c:?}");
+    assert!(v.length() < 1e-2, "still moving at {v:?}");
+    assert_eq!(sim.recall_force(0), 0.0);
+}
+
+#[test]
+fn a_held_cell_follows_its_moving_target_against_gravity() {
+    let dt = 1.0 / 240.0;
+    let speed = DVec3::new(2.0, 0.0, 0.0);
+    let turn = DVec3::new(0.0, 0.0, 1.5);
+    let c0 = DVec3::splat(0.5);
+    let target_at = |t: f64| CellTarget {
+        position: c0 + speed * t,
+        rotation: DQuat::from_scaled_axis(turn * t),
+        velocity: speed,
+        angular_velocity: turn,
+    };
+    let opts = options(dt, DVec3::new(0.0, -9.81, 0.0), None);
+    let mut sim =
+        Simulation::new(vec![cube(1.0)], &[Rigid::IDENTITY], &[target_at(0.0)], opts).unwrap();
+    let mut worst: f64 = 0.0;
+    for step in 0..480 {
+        let t = step as f64 * dt;
+        sim.step(&[target_at(t)]);
+        if step > 240 {
+            let want = target_at(t + dt);
+            let (c, _) = sim.motion(0);
+            worst = worst.max((c - want.position).length());
+            let angle = sim.pose(0).rot.angle_between(want.rotation);
+            assert!(angle < 0.05, "rotation off by {angle} rad at step {step}");
+        }
+    }
+    // gravity's sag under the spring: g / omega^2 = 9.81 / 60^2 m
+    let sag = 9.81 / RecallGains::for_step(dt).omega.powi(2);
+    assert!(worst < 2.0 * sag + 1e-3, "off by {worst} (sag {sag})");
+    assert!(sim.recall_force(0) > 0.0);
+}
+
+#[test]
+fn bad_parameters_are_named() {
+    let bad_dt = options(0.0, DVec3::ZERO, None);
+    let e = Simulation::new(vec![], &[], &[], bad_dt).err().unwrap();
+    assert!(e.to_string().contains("--dt"), "{e}");
+    let mut stiff = options(0.01, DVec3::ZERO, None);
+    stiff.gains.omega = 500.0;
+    let e = Simulation::new(vec![], &[], &[], stiff).err().unwrap();
+    assert!(e.to_string().contains("unstable"), "{e}");
+    let mut flat = cube(1.0);
+    for v in &mut flat.hull {
+        v.z = 0.0;
+    }
+    let opts = options(0.01, DVec3::ZERO, None);
+    let e = Simulation::new(vec![flat], &[Rigid::IDENTITY], &[still(DVec3::ZERO)], opts)
+        .err()
+        .unwrap();
+    assert_eq!(e, SimError::Hull { cell: 0 });
+}
