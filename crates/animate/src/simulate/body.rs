@@ -36,6 +36,16 @@ impl CellBody {
     }
 }
 
+/// The bodies of a CVT's cells (`None` for an empty cell or a missing mesh), density
+/// `density`.
+pub fn bodies(cells: &[Cell], meshes: &[CellMesh], density: f64) -> Vec<Option<CellBody>> {
+    cells
+        .iter()
+        .zip(meshes)
+        .map(|(c, m)| CellBody::from_cell(c, m, density))
+        .collect()
+}
+
 /// Whether `points` span a volume (four of them not coplanar), decided exactly: the first
 /// point, one distinct from it, one off their line ([`geom_predicates::collinear3`]), one off
 /// their plane ([`geom_predicates::orient3d`]).

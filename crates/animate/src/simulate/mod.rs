@@ -16,6 +16,6 @@ pub mod recall;
 pub mod world;
 
 pub use acquired::{Acquired, CellTarget};
-pub use body::CellBody;
+pub use body::{bodies, CellBody};
 pub use recall::RecallGains;
 pub use world::{SimError, SimOptions, Simulation};

@@ -8,7 +8,8 @@ use super::recall::RecallGains;
 use crate::Rigid;
 use glam::{DMat3, DQuat, DVec3};
 use rapier3d_f64::prelude::{
-    ColliderBuilder, ColliderHandle, PhysicsWorld, Pose, RigidBodyBuilder, RigidBodyHandle,
+    ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, PhysicsWorld,
+    Pose, RigidBodyBuilder, RigidBodyHandle,
 };
 use std::fmt;
 
@@ -77,10 +78,32 @@ impl SimOptions {
     }
 }
 
+/// Contact groups. Two held cells never touch: their relative motion is the tracking's, the
+/// recall already imposes it, and the small overlaps of cells of different patches (each patch
+/// moves rigidly, the gaps between patches open and close) would otherwise be resolved by
+/// contact impulses fighting the recall. A released cell touches every cell and the
+/// obstacles; held cells touch released ones and the obstacles.
+const HELD: InteractionGroups = InteractionGroups::new(
+    Group::GROUP_1,
+    Group::GROUP_2.union(Group::GROUP_3),
+    InteractionTestMode::And,
+);
+const RELEASED: InteractionGroups = InteractionGroups::new(
+    Group::GROUP_2,
+    Group::GROUP_1.union(Group::GROUP_2).union(Group::GROUP_3),
+    InteractionTestMode::And,
+);
+const OBSTACLE: InteractionGroups = InteractionGroups::new(
+    Group::GROUP_3,
+    Group::GROUP_1.union(Group::GROUP_2).union(Group::GROUP_3),
+    InteractionTestMode::And,
+);
+
 /// One simulated cell.
 #[derive(Clone, Debug)]
 struct SimCell {
     handle: RigidBodyHandle,
+    collider: ColliderHandle,
     body: CellBody,
     released: bool,
     /// The magnitude of the last recall force (0 once released).
@@ -123,10 +146,12 @@ impl Simulation {
             if !super::body::spans_volume(&body.hull) {
                 return Err(SimError::Hull { cell: i });
             }
-            let handle = add_cell(&mut world, &body, &start[i], &targets[i], options.friction)
-                .ok_or(SimError::Hull { cell: i })?;
+            let (handle, collider) =
+                add_cell(&mut world, &body, &start[i], &targets[i], options.friction)
+                    .ok_or(SimError::Hull { cell: i })?;
             cells.push(SimCell {
                 handle,
+                collider,
                 body,
                 released: false,
                 recall: 0.0,
@@ -192,6 +217,9 @@ impl Simulation {
         if let Some(c) = self.cells.get_mut(i) {
             c.released = true;
             c.recall = 0.0;
+            if let Some(collider) = self.world.colliders.get_mut(c.collider) {
+                collider.set_collision_groups(RELEASED);
+            }
         }
     }
 
@@ -236,6 +264,7 @@ fn add_ground(world: &mut PhysicsWorld, options: &SimOptions, height: f64) -> Co
         .insert(RigidBodyBuilder::fixed().pose(pose).build());
     let collider = ColliderBuilder::cuboid(half, half, half)
         .friction(options.friction)
+        .collision_groups(OBSTACLE)
         .build();
     world
         .colliders
@@ -250,7 +279,7 @@ fn add_cell(
     start: &Rigid,
     target: &CellTarget,
     friction: f64,
-) -> Option<RigidBodyHandle> {
+) -> Option<(RigidBodyHandle, ColliderHandle)> {
     let props = rapier3d_f64::prelude::MassProperties::with_inertia_matrix(
         body.centroid,
         body.mass,
@@ -259,6 +288,7 @@ fn add_cell(
     let collider = ColliderBuilder::convex_hull(&body.hull)?
         .density(0.0)
         .friction(friction)
+        .collision_groups(HELD)
         .build();
     let rb = RigidBodyBuilder::dynamic()
         .pose(Pose::from_parts(start.trans, start.rot))
@@ -268,8 +298,8 @@ fn add_cell(
         .can_sleep(false)
         .build();
     let handle = world.bodies.insert(rb);
-    world
+    let collider = world
         .colliders
         .insert_with_parent(collider, handle, &mut world.bodies);
-    Some(handle)
+    Some((handle, collider))
 }

@@ -1,0 +1,76 @@
+//! Seconds a simulation step of rigid CVT cells (issue 19's target: 5000 cells with contacts,
+//! <= 35 ms a step): the CVT of a ball of radius 1 (built in), every cell held at its pose by
+//! the recall force under gravity above a ground, the ball resting on it.
+//!
+//! `cargo run --release -p animate --example sim_speed -- [CELLS] [STEPS] [EVERY]`: every
+//! `EVERY`-th cell released at the start (0: none), the released ones falling onto the ground
+//! and onto each other.
+
+use animate::decompose::{decompose, DecomposeOptions};
+use animate::simulate::{bodies, CellTarget, RecallGains, SimOptions, Simulation};
+use animate::Rigid;
+use geometry::mesh::TriMesh;
+use glam::{DQuat, DVec3};
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .map(|a| a.parse())
+        .collect::<Result<_, _>>()?;
+    let cells = args.first().copied().unwrap_or(5000);
+    let steps = args.get(1).copied().unwrap_or(100);
+    // every `release`-th cell released at the start (0: none)
+    let release = args.get(2).copied().unwrap_or(0);
+
+    let mesh = TriMesh::icosphere(4, 1.0);
+    let opts = DecomposeOptions {
+        cells,
+        iterations: 10,
+        meshes: true,
+        ..DecomposeOptions::default()
+    };
+    let cvt = decompose(&mesh, &opts)?;
+    let bodies: Vec<_> = bodies(&cvt.cells, &cvt.meshes, 1.0)
+        .into_iter()
+        .flatten()
+        .collect();
+    let targets: Vec<CellTarget> = bodies
+        .iter()
+        .map(|b| CellTarget {
+            position: b.centroid,
+            rotation: DQuat::IDENTITY,
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+        })
+        .collect();
+    let dt = 1.0 / 120.0;
+    let sim_opts = SimOptions {
+        dt,
+        gravity: DVec3::new(0.0, -9.81, 0.0),
+        ground: Some(-1.0),
+        gains: RecallGains::for_step(dt),
+        friction: 0.5,
+    };
+    let start = vec![Rigid::IDENTITY; bodies.len()];
+    let n = bodies.len();
+    let mut sim = Simulation::new(bodies, &start, &targets, sim_opts)?;
+    if release > 0 {
+        for i in (0..n).step_by(release) {
+            sim.release(i);
+        }
+    }
+    let mut times = Vec::with_capacity(steps);
+    for _ in 0..steps {
+        let t0 = Instant::now();
+        sim.step(&targets);
+        times.push(t0.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    println!(
+        "{n} cells, every {release}-th released, {steps} steps: median {:.2} ms a step",
+        median * 1e3
+    );
+    Ok(())
+}
