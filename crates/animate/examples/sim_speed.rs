@@ -7,7 +7,7 @@
 //! and onto each other.
 
 use animate::decompose::{decompose, DecomposeOptions};
-use animate::simulate::{bodies, CellTarget, RecallGains, SimOptions, Simulation};
+use animate::simulate::{bodies, CellTarget, Heat, RecallGains, SimOptions, Simulation};
 use animate::Rigid;
 use geometry::mesh::TriMesh;
 use glam::{DQuat, DVec3};
@@ -67,6 +67,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         times.push(t0.elapsed().as_secs_f64());
     }
     times.sort_by(f64::total_cmp);
+    let clock = Instant::now();
+    let mut hot = vec![0.0; cvt.cells.len()];
+    hot[0] = 1.0;
+    let heat = Heat::new(&cvt.adjacency, &hot, 1.0).ok_or("heat: eigensolver failed")?;
+    let setup = clock.elapsed().as_secs_f64();
+    let clock = Instant::now();
+    let _ = heat.at(0.5);
+    println!(
+        "heat of {} cells: decomposition {setup:.2} s, temperatures {:.1} ms",
+        cvt.cells.len(),
+        clock.elapsed().as_secs_f64() * 1e3
+    );
     let median = times[times.len() / 2];
     println!(
         "{n} cells, every {release}-th released, {steps} steps: median {:.2} ms a step",

@@ -105,3 +105,61 @@ fn bad_parameters_are_named() {
         .unwrap();
     assert_eq!(e, SimError::Hull { cell: 0 });
 }
+
+/// A 2×2×2 block of unit cubes resting 0.5 above the ground, held still.
+fn block() -> (Vec<CellBody>, Vec<f64>) {
+    let mut bodies = Vec::new();
+    let mut depth = Vec::new();
+    for i in 0..8 {
+        let corner = DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64 + 0.5, (i >> 2) as f64);
+        let mut b = cube(1.0);
+        b.centroid += corner;
+        for v in &mut b.hull {
+            *v += corner;
+        }
+        bodies.push(b);
+        // the top layer first
+        depth.push(1.0 - ((i >> 1) & 1) as f64);
+    }
+    (bodies, depth)
+}
+
+#[test]
+fn erosion_drops_the_block_layer_by_layer_and_hold_keeps_it() {
+    use animate::simulate::{run, Acquired, Effect, Erosion, Scene};
+    let acquired = Acquired::new(0.0, 1.0, vec![vec![Rigid::IDENTITY]; 2]).unwrap();
+    let dt = 1.0 / 240.0;
+    let opts = options(dt, DVec3::new(0.0, -9.81, 0.0), Some(0.0));
+    let (bodies, depth) = block();
+    let scene = |bodies: Vec<CellBody>| Scene {
+        patch: vec![0; bodies.len()],
+        bodies,
+        acquired: &acquired,
+    };
+    let held = run(scene(bodies.clone()), opts, Effect::Hold, 1.0, 30.0).unwrap();
+    assert_eq!(held.poses.len(), 31);
+    assert!(held.released_at.iter().all(Option::is_none));
+    let last = held.poses.last().unwrap();
+    for (b, p) in bodies.iter().zip(last) {
+        assert!((p.apply(b.centroid) - b.centroid).length() < 0.01);
+    }
+    let erosion = Effect::Erosion(Erosion::new(&depth, 0.1, 0.5));
+    let rec = run(scene(bodies.clone()), opts, erosion, 2.0, 30.0).unwrap();
+    for (i, r) in rec.released_at.iter().enumerate() {
+        let want = 0.1 + 0.5 * depth[i];
+        assert!(
+            (r.unwrap() - want).abs() <= dt + 1e-12,
+            "cell {i}: {r:?}, {want}"
+        );
+    }
+    // all fell: the bottom layer onto the ground, the top layer onto it
+    let last = rec.poses.last().unwrap();
+    for (i, (b, p)) in bodies.iter().zip(last).enumerate() {
+        let y = p.apply(b.centroid).y;
+        let want = if (i >> 1) & 1 == 0 { 0.5 } else { 1.5 };
+        assert!(
+            (y - want).abs() < 0.05,
+            "cell {i} at height {y}, want {want}"
+        );
+    }
+}

@@ -12,7 +12,8 @@
 //!   provided, so that in CI a test that would skip with its peer present is a failure.
 //!
 //! The peers used: `skimage` (python3 with scikit-image), `cgal` (g++ with the CGAL, GMP and
-//! MPFR headers), `shared` (the data set in `../shared` beside the workspace).
+//! MPFR headers), `shared` (the data set in `../shared` beside the workspace), `gltf-validator`
+//! (node with the npm package `gltf-validator`, which `.ci/run` installs into `target/node`).
 
 use std::io::Write as _;
 use std::path::PathBuf;

@@ -34,6 +34,11 @@ impl Acquired {
         ok.then_some(Acquired { start, fps, frames })
     }
 
+    /// The time of the first frame.
+    pub fn start(&self) -> f64 {
+        self.start
+    }
+
     /// The time of the last frame.
     pub fn end(&self) -> f64 {
         self.start + (self.frames.len() - 1) as f64 / self.fps

@@ -8,14 +8,21 @@
 //!   `x^a(t)`, `R^a(t)`): position interpolation and quaternion slerp.
 //! - [`recall`]: the recall force and its rotational analogue, with gains chosen for
 //!   stability at the time step.
+//! - [`effects`]: when a cell is released: erosion (by depth), rupture (by recall force),
+//!   heat diffusion on the cell graph.
+//! - [`run`]: one effect's simulation from start to end, every cell's pose recorded.
 //! - [`world`]: the simulation: cells, ground plane, gravity, contacts, release.
 
 pub mod acquired;
 pub mod body;
+pub mod effects;
 pub mod recall;
+pub mod run;
 pub mod world;
 
 pub use acquired::{Acquired, CellTarget};
 pub use body::{bodies, CellBody};
+pub use effects::{ruptured, Erosion, Heat};
 pub use recall::RecallGains;
+pub use run::{run, Effect, Recording, Scene};
 pub use world::{SimError, SimOptions, Simulation};

@@ -233,6 +233,16 @@ impl Simulation {
         self.cells.get(i).map_or(0.0, |c| c.recall)
     }
 
+    /// The mass of cell `i`.
+    pub fn mass(&self, i: usize) -> f64 {
+        self.cells[i].body.mass
+    }
+
+    /// The scene's options.
+    pub fn options(&self) -> &SimOptions {
+        &self.options
+    }
+
     /// The pose of cell `i`, template to world.
     pub fn pose(&self, i: usize) -> Rigid {
         let rb = &self.world.bodies[self.cells[i].handle];

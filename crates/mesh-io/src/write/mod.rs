@@ -41,9 +41,14 @@
 //! ([`TEMPLATE_HEADER`]); [`write_poses_csv`]: `frame,patch,qw,qx,qy,qz,tx,ty,tz`, the rigid
 //! transform `x -> q x + t` of each patch from the template to frame `frame`
 //! ([`POSES_HEADER`]); [`write_obj_mesh`]: a triangle mesh (or soup) as one OBJ object.
+//!
+//! # Animated glTF (`vcvt animate simulate`)
+//! [`write_animated_glb`]: rigid pieces as nodes of a glTF 2.0 binary, each animated by
+//! translation, rotation (and 1/0 scale for visibility) channels.
 
 mod animation;
 mod cells_csv;
+mod glb;
 mod obj;
 mod points;
 mod vtu;
@@ -53,6 +58,7 @@ pub use animation::{
     write_obj_mesh, write_poses_csv, write_template_csv, PoseRow, POSES_HEADER, TEMPLATE_HEADER,
 };
 pub use cells_csv::write_csv;
+pub use glb::{write_animated_glb, RigidAnimation, RigidNode};
 pub use obj::{write_obj2, write_obj3};
 pub use points::write_points;
 pub use vtu::{write_vtu2, write_vtu3};
