@@ -51,6 +51,7 @@ mod off;
 pub mod ply;
 pub mod points;
 mod polygon;
+pub mod poses_csv;
 mod text;
 pub mod write;
 pub mod xyz;

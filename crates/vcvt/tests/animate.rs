@@ -145,3 +145,80 @@ fn a_short_sequence_writes_the_contract_and_is_deterministic() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+fn simulate(dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "animate".to_string(),
+        "simulate".into(),
+        dir.to_string_lossy().into_owned(),
+        "--quiet".into(),
+    ];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    Command::new(env!("CARGO_BIN_EXE_vcvt"))
+        .args(&args)
+        .output()
+        .expect("run vcvt")
+}
+
+#[test]
+fn simulate_erodes_the_tracked_cells_into_an_animated_gltf_and_checks_its_input() {
+    let dir = out_dir("sim");
+    let o = track("skinned-bar.gltf", &SMALL, &dir);
+    assert!(o.status.success(), "stderr: {}", stderr(&o));
+    let glb = dir.join("eroded.glb");
+    let glb_arg = glb.to_string_lossy().into_owned();
+    let args = [
+        "--effect",
+        "erosion",
+        "--duration",
+        "0.4",
+        "--out",
+        &glb_arg,
+    ];
+    let s = simulate(&dir, &args);
+    assert!(s.status.success(), "stderr: {}", stderr(&s));
+    let json: serde_json::Value = serde_json::from_slice(&s.stdout).expect("one JSON line");
+    for key in ["cells", "steps", "seconds_per_step", "released"] {
+        assert!(json.get(key).is_some(), "no {key} in {json}");
+    }
+    let cells = json["cells"].as_u64().unwrap() as usize;
+    assert!(cells > 250, "{json}");
+    assert_eq!(json["steps"], 48);
+    // erosion releases every cell within 90 % of the duration
+    assert_eq!(json["released"].as_u64().unwrap() as usize, cells, "{json}");
+    let (doc, _, _) = gltf::import(&glb).expect("the glTF reads back");
+    assert_eq!(doc.nodes().count(), cells);
+    assert_eq!(
+        doc.animations().next().unwrap().channels().count(),
+        2 * cells
+    );
+    // bad input: no track.json; a template that is not the tracked one; a broken pose line
+    let empty = out_dir("sim-empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    refused(&simulate(&empty, &["--effect", "hold"]), &["track.json"]);
+    let poses = std::fs::read_to_string(dir.join("poses.csv")).unwrap();
+    let broken = poses.replacen("\n0,3,", "\n0,x,", 1);
+    std::fs::write(dir.join("poses.csv"), &broken).unwrap();
+    refused(
+        &simulate(&dir, &["--effect", "hold"]),
+        &["poses.csv:5", "patch 'x'"],
+    );
+    std::fs::write(dir.join("poses.csv"), &poses).unwrap();
+    let template = std::fs::read_to_string(dir.join("template.csv")).unwrap();
+    std::fs::write(
+        dir.join("template.csv"),
+        template.replacen(",1\n", ",0\n", 1),
+    )
+    .unwrap();
+    refused(
+        &simulate(&dir, &["--effect", "hold"]),
+        &["template.csv", "differs"],
+    );
+    refused(
+        &simulate(&dir, &["--effect", "hold", "--dt", "0"]),
+        &["--dt"],
+    );
+    for d in [dir, empty] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}

@@ -25,6 +25,7 @@
 
 pub mod measure;
 pub mod observe;
+pub mod scene;
 
 use crate::decompose::{
     decompose, decompose_overlapping, decompose_points, DecomposeOptions, FrameCvt,

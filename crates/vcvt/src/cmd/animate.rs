@@ -22,12 +22,22 @@ pub(crate) enum AnimateCommand {
     /// at time k/fps. Writes DIR/template.csv (index,volume,cx,cy,cz,boundary,g,patch),
     /// DIR/poses.csv (frame,patch,qw,qx,qy,qz,tx,ty,tz: template to frame k),
     /// DIR/frames/NNNN.obj (the template's boundary surface moved by its patches at frame k),
-    /// DIR/errors.csv (per frame: the errors and times) and prints one JSON line {"frames",
+    /// DIR/errors.csv (per frame: the errors and times), DIR/track.json (the parameters, for
+    /// `vcvt animate simulate`) and prints one JSON line {"frames",
     /// "cells", "patches", "surface_error_mean", "surface_error_max", "point_error_mean",
     /// "decompose_seconds_per_frame", "track_seconds_per_frame", ...}; errors in units of
     /// h = (V/N)^(1/3). Exit status 2 for bad input (no skin or animation, an unknown
     /// animation, an empty frame range, more patches than cells).
     Track(TrackArgs),
+    /// Simulate the tracked cells of a TRACKDIR as rigid bodies under one effect.
+    ///
+    /// Every cell a rigid body (exact mass, centre and inertia; convex-hull collider) pulled
+    /// towards its tracked pose by the recall force of eq. 6.10 until the effect releases it;
+    /// gravity along -Y and a ground under the shape. Writes an animated glTF 2.0 binary (one
+    /// node per cell) and prints one JSON line {"cells", "steps", "seconds_per_step",
+    /// "released", ...}. Effects built so far: erosion, heat, hold (rupture, persistence and
+    /// morph: not yet).
+    Simulate(super::simulate::SimulateArgs),
 }
 
 /// `vcvt animate track`'s arguments.
@@ -128,6 +138,7 @@ fn failure(e: AnimateError) -> Failure {
 pub(crate) fn animate(cmd: &AnimateCommand, log: &Log) -> Result<(), Failure> {
     match cmd {
         AnimateCommand::Track(args) => track(args, log),
+        AnimateCommand::Simulate(args) => super::simulate::simulate(args, log),
     }
 }
 
@@ -168,6 +179,12 @@ fn track(args: &TrackArgs, log: &Log) -> Result<(), Failure> {
     ));
     let template = pipeline::build_template(&skinned, &cfg).map_err(failure)?;
     write_template(&args.out.join("template.csv"), &template)?;
+    write_meta(
+        &args.out.join("track.json"),
+        &args.gltf,
+        skinned.animation(),
+        &cfg,
+    )?;
     let bar = bar(&cfg, log);
     let mut written: Result<(), Failure> = Ok(());
     let results = pipeline::track_frames(&skinned, &template, &cfg, |r| {
@@ -236,6 +253,14 @@ fn summary(
         boundary_cells: template.cvt.cells.iter().filter(|c| c.boundary).count(),
         seed: cfg.seed,
     }
+}
+
+/// `DIR/track.json`: the run's parameters, what `vcvt animate simulate` rebuilds from.
+fn write_meta(path: &Path, gltf: &Path, animation: &str, cfg: &TrackConfig) -> Result<(), Failure> {
+    let meta = super::simulate::TrackMeta::new(gltf, animation, cfg);
+    let text = serde_json::to_string_pretty(&meta)
+        .map_err(|e| Failure::Other(format!("cannot encode: {e}")))?;
+    std::fs::write(path, text + "\n").map_err(|e| crate::report::write_failure(path, &e))
 }
 
 fn write_failure(e: mesh_io::write::WriteError) -> Failure {

@@ -7,6 +7,7 @@ pub(crate) mod clip_outputs;
 pub(crate) mod delaunay;
 pub(crate) mod regularity;
 pub(crate) mod sample;
+pub(crate) mod simulate;
 pub(crate) mod sites;
 
 use crate::mesh_input;

@@ -1,0 +1,107 @@
+//! From a tracked template to a simulation (thesis 6.2.6): its cells as rigid bodies with
+//! their patches, their depths for the erosion, the top cells for the heat, the ground.
+
+use crate::simulate::{Acquired, CellBody, Scene};
+use crate::skin::Skinned;
+use crate::{AnimateError, Rigid};
+use geometry::surface::{Surface, TriSurface};
+use glam::DVec3;
+
+use super::{FrameResult, TemplateCvt, TrackConfig};
+
+/// The template's non-empty cells as bodies of density 1: the bodies, each one's template cell
+/// and patch.
+pub fn template_bodies(template: &TemplateCvt) -> (Vec<CellBody>, Vec<usize>, Vec<usize>) {
+    let mut bodies = Vec::new();
+    let (mut cell, mut patch) = (Vec::new(), Vec::new());
+    let cvt = &template.cvt;
+    for (i, (c, m)) in cvt.cells.iter().zip(&cvt.meshes).enumerate() {
+        if let Some(b) = CellBody::from_cell(c, m, 1.0) {
+            bodies.push(b);
+            cell.push(i);
+            patch.push(template.patches.of_cell[i] as usize);
+        }
+    }
+    (bodies, cell, patch)
+}
+
+/// The tracked poses of `results` as the acquired sequence (frame `k` at `k / fps`).
+pub fn acquired(cfg: &TrackConfig, frames: Vec<Vec<Rigid>>) -> Result<Acquired, AnimateError> {
+    Acquired::new(cfg.time(cfg.frames.0), cfg.fps, frames).ok_or_else(|| {
+        AnimateError::Config("the tracked poses are empty or of different patch counts".into())
+    })
+}
+
+/// The poses of tracked frames, in frame order.
+pub fn poses_of(results: &[FrameResult]) -> Vec<Vec<Rigid>> {
+    results.iter().map(|r| r.poses.clone()).collect()
+}
+
+/// The scene of a template's bodies driven by `acquired`.
+pub fn scene<'a>(template: &TemplateCvt, acquired: &'a Acquired) -> Scene<'a> {
+    let (bodies, _, patch) = template_bodies(template);
+    Scene {
+        bodies,
+        patch,
+        acquired,
+    }
+}
+
+/// Each body's depth: its centroid's distance to the template frame's surface (computed once,
+/// on the template; thesis 6.2.7.1.3).
+pub fn depths(
+    skinned: &Skinned,
+    cfg: &TrackConfig,
+    bodies: &[CellBody],
+) -> Result<Vec<f64>, AnimateError> {
+    let mesh = skinned.surface(cfg.time(cfg.frames.0));
+    let surface = TriSurface::new(mesh.vertices, mesh.triangles)?;
+    bodies
+        .iter()
+        .map(|b| Ok(surface.closest(b.centroid)?.point.distance(b.centroid)))
+        .collect()
+}
+
+/// The height of the ground along `up`: the lowest point of the true surface over the tracked
+/// frames (the shape stands on it).
+pub fn ground_height(skinned: &Skinned, cfg: &TrackConfig, up: DVec3) -> f64 {
+    (cfg.frames.0..=cfg.frames.1)
+        .flat_map(|k| skinned.surface(cfg.time(k)).vertices)
+        .map(|v| v.dot(up))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The initial temperatures of the heat effect: 1 for the `fraction` of bodies highest along
+/// `up` (at least one), 0 elsewhere (thesis Figure 6.7: the dancer's head top cells).
+pub fn top_cells(bodies: &[CellBody], up: DVec3, fraction: f64) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..bodies.len()).collect();
+    order.sort_by(|&a, &b| {
+        bodies[b]
+            .centroid
+            .dot(up)
+            .total_cmp(&bodies[a].centroid.dot(up))
+    });
+    let hot = ((bodies.len() as f64 * fraction).ceil() as usize).clamp(1, bodies.len().max(1));
+    let mut f = vec![0.0; bodies.len()];
+    for &i in order.iter().take(hot) {
+        f[i] = 1.0;
+    }
+    f
+}
+
+/// The template's cell adjacency over the bodies (`cell[b]`: body `b`'s template cell; empty
+/// cells, which have no body, drop out).
+pub fn body_adjacency(template: &TemplateCvt, cell: &[usize]) -> tessellation::Adjacency {
+    let mut body_of = vec![u32::MAX; template.cvt.cells.len()];
+    for (b, &c) in cell.iter().enumerate() {
+        body_of[c] = b as u32;
+    }
+    let adj = &template.cvt.adjacency;
+    tessellation::Adjacency::from_lists(cell.iter().map(|&c| {
+        adj.of(c as u32)
+            .iter()
+            .map(|&n| body_of[n as usize])
+            .filter(|&b| b != u32::MAX)
+            .collect()
+    }))
+}
