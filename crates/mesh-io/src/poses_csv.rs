@@ -117,7 +117,7 @@ mod tests {
 
     #[test]
     fn round_trip_and_errors_name_the_line() {
-        let rows = vec![
+        let rows = [
             PoseRow {
                 frame: 3,
                 patch: 1,
