@@ -163,3 +163,53 @@ fn erosion_drops_the_block_layer_by_layer_and_hold_keeps_it() {
         );
     }
 }
+
+#[test]
+fn a_pendulum_breaks_the_cells_it_hits_and_spares_the_others() {
+    use animate::simulate::{run, Acquired, Effect, Pendulum, Scene};
+    // a row of 6 cubes along x, 0.5 apart, held; a ball swings along z through the first two
+    // (touching cubes would pass the rupture on: a released cube pushes its held neighbour)
+    let mut bodies = Vec::new();
+    for i in 0..6 {
+        let corner = DVec3::new(1.5 * i as f64, 0.5, 0.0);
+        let mut b = cube(1.0);
+        b.centroid += corner;
+        for v in &mut b.hull {
+            *v += corner;
+        }
+        bodies.push(b);
+    }
+    let acquired = Acquired::new(0.0, 1.0, vec![vec![Rigid::IDENTITY]; 2]).unwrap();
+    let pendulum = Pendulum {
+        pivot: DVec3::new(1.0, 6.0, 0.5),
+        length: 5.0,
+        radius: 0.6,
+        swing: DVec3::Z,
+        amplitude: 1.0,
+        period: 2.0,
+    };
+    let dt = 1.0 / 240.0;
+    let opts = options(dt, DVec3::new(0.0, -9.81, 0.0), Some(0.0));
+    let scene = Scene {
+        patch: vec![0; 6],
+        bodies,
+        acquired: &acquired,
+    };
+    let effect = Effect::Rupture {
+        threshold: 3.0,
+        pendulum,
+    };
+    let rec = run(scene, opts, effect, 1.0, 30.0).unwrap();
+    let broken: Vec<usize> = (0..6).filter(|&i| rec.released_at[i].is_some()).collect();
+    assert!(!broken.is_empty(), "nothing ruptured");
+    assert!(
+        broken.iter().all(|&i| i <= 2),
+        "broken far from the ball: {broken:?}"
+    );
+    // the hit happens when the ball comes down, about a quarter period in
+    let first = broken
+        .iter()
+        .filter_map(|&i| rec.released_at[i])
+        .fold(f64::INFINITY, f64::min);
+    assert!(first > 0.3 && first < 0.7, "first rupture at {first} s");
+}

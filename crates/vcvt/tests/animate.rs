@@ -192,6 +192,22 @@ fn simulate_erodes_the_tracked_cells_into_an_animated_gltf_and_checks_its_input(
         doc.animations().next().unwrap().channels().count(),
         2 * cells
     );
+    // the pendulum breaks some cells, not all
+    let r = simulate(
+        &dir,
+        &[
+            "--effect",
+            "rupture",
+            "--duration",
+            "0.8",
+            "--out",
+            &glb_arg,
+        ],
+    );
+    assert!(r.status.success(), "stderr: {}", stderr(&r));
+    let json: serde_json::Value = serde_json::from_slice(&r.stdout).expect("one JSON line");
+    let released = json["released"].as_u64().unwrap() as usize;
+    assert!(released > 0 && released < cells, "{json}");
     // bad input: no track.json; a template that is not the tracked one; a broken pose line
     let empty = out_dir("sim-empty");
     std::fs::create_dir_all(&empty).unwrap();

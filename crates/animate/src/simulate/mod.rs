@@ -25,4 +25,4 @@ pub use body::{bodies, CellBody};
 pub use effects::{ruptured, Erosion, Heat};
 pub use recall::RecallGains;
 pub use run::{run, Effect, Recording, Scene};
-pub use world::{SimError, SimOptions, Simulation};
+pub use world::{Pendulum, SimError, SimOptions, Simulation};

@@ -4,7 +4,7 @@
 use super::acquired::{Acquired, CellTarget};
 use super::body::CellBody;
 use super::effects::{ruptured, Erosion, Heat};
-use super::world::{SimError, SimOptions, Simulation};
+use super::world::{Pendulum, SimError, SimOptions, Simulation};
 use crate::Rigid;
 use std::time::Instant;
 
@@ -14,10 +14,13 @@ pub enum Effect {
     Hold,
     /// Morphological erosion (by depth).
     Erosion(Erosion),
-    /// Rupture: released when the recall force exceeds `threshold` times the cell's weight.
+    /// Rupture under collisions: a pendulum swings through the shape; a cell is released when
+    /// its recall force exceeds `threshold` times its weight.
     Rupture {
         /// The threshold, in weights.
         threshold: f64,
+        /// The obstacle.
+        pendulum: Pendulum,
     },
     /// Heat diffusion: released when hotter than `threshold`.
     Heat {
@@ -87,6 +90,9 @@ pub fn run(
         .collect();
     let n = scene.bodies.len();
     let mut sim = Simulation::new(scene.bodies.clone(), &start, &targets, options)?;
+    if let Effect::Rupture { pendulum, .. } = &effect {
+        sim.add_pendulum(*pendulum)?;
+    }
     let steps = (duration / options.dt).round() as usize;
     let every = (1.0 / (record_fps * options.dt)).round().max(1.0) as usize;
     let mut rec = Recording {
@@ -122,7 +128,7 @@ fn releases(effect: &mut Effect, sim: &Simulation, t: f64, check_heat: bool) -> 
     match effect {
         Effect::Hold => Vec::new(),
         Effect::Erosion(e) => e.due(t, |i| !held(i)),
-        Effect::Rupture { threshold } => {
+        Effect::Rupture { threshold, .. } => {
             let g = sim.options().gravity.length();
             (0..sim.len())
                 .filter(|&i| held(i) && ruptured(sim.recall_force(i), sim.mass(i), g, *threshold))

@@ -99,6 +99,33 @@ const OBSTACLE: InteractionGroups = InteractionGroups::new(
     InteractionTestMode::And,
 );
 
+/// A heavy pendulum (thesis 6.2.7.1.1, Figure 6.8): a ball on a massless rod from `pivot`,
+/// swinging in the vertical plane of `swing` as `θ(t) = amplitude · cos(2π t / period)`.
+/// Moved kinematically: it is infinitely heavy, the cells it hits do not slow it.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct Pendulum {
+    /// The pivot.
+    pub pivot: DVec3,
+    /// The rod's length (pivot to the ball's centre).
+    pub length: f64,
+    /// The ball's radius.
+    pub radius: f64,
+    /// The horizontal direction of the swing (unit).
+    pub swing: DVec3,
+    /// The largest angle from the vertical (radians).
+    pub amplitude: f64,
+    /// Seconds of one swing there and back.
+    pub period: f64,
+}
+
+impl Pendulum {
+    /// The ball's centre at time `t` (`up`: unit, against gravity).
+    pub fn centre(&self, t: f64, up: DVec3) -> DVec3 {
+        let theta = self.amplitude * (std::f64::consts::TAU * t / self.period).cos();
+        self.pivot + self.length * (theta.sin() * self.swing - theta.cos() * up)
+    }
+}
+
 /// One simulated cell.
 #[derive(Clone, Debug)]
 struct SimCell {
@@ -117,6 +144,7 @@ pub struct Simulation {
     options: SimOptions,
     time: f64,
     _ground: Option<ColliderHandle>,
+    pendulum: Option<(Pendulum, RigidBodyHandle)>,
 }
 
 impl Simulation {
@@ -163,7 +191,47 @@ impl Simulation {
             options,
             time: 0.0,
             _ground: ground,
+            pendulum: None,
         })
+    }
+
+    /// Adds a pendulum (one; a second replaces the first's motion, not its body).
+    pub fn add_pendulum(&mut self, p: Pendulum) -> Result<(), SimError> {
+        let ok = [p.length, p.radius, p.period, p.amplitude]
+            .iter()
+            .all(|v| v.is_finite())
+            && p.length > 0.0
+            && p.radius > 0.0
+            && p.period > 0.0
+            && p.pivot.is_finite()
+            && p.swing.is_normalized();
+        if !ok {
+            return Err(SimError::Config(format!("a pendulum of bad shape: {p:?}")));
+        }
+        let up = self.up();
+        let body = RigidBodyBuilder::kinematic_position_based()
+            .translation(p.centre(self.time, up))
+            .build();
+        let handle = self.world.bodies.insert(body);
+        let collider = ColliderBuilder::ball(p.radius)
+            .collision_groups(OBSTACLE)
+            .build();
+        self.world
+            .colliders
+            .insert_with_parent(collider, handle, &mut self.world.bodies);
+        self.pendulum = Some((p, handle));
+        Ok(())
+    }
+
+    /// The pendulum's centre now.
+    pub fn pendulum_centre(&self) -> Option<DVec3> {
+        let (_, h) = self.pendulum.as_ref()?;
+        Some(self.world.bodies[*h].translation())
+    }
+
+    /// The unit vector against gravity (+Y without gravity).
+    fn up(&self) -> DVec3 {
+        (-self.options.gravity).try_normalize().unwrap_or(DVec3::Y)
     }
 
     /// Simulated seconds so far.
@@ -194,18 +262,28 @@ impl Simulation {
                 continue;
             }
             let rot = *rb.rotation();
-            let force =
-                self.options
-                    .gains
-                    .force(cell.body.mass, target, rb.center_of_mass(), rb.linvel());
+            // the centre of mass from the pose (the engine's world centre of mass is stale
+            // before its first step)
+            let centre = rb.translation() + rot * cell.body.centroid;
+            let gains = &self.options.gains;
+            let force = gains.force(cell.body.mass, target, centre, rb.linvel());
             let inertia = world_inertia(&cell.body.inertia, rot);
             let torque = self
                 .options
                 .gains
                 .torque(&inertia, target, rot, rb.angvel());
-            cell.recall = force.length();
+            // the spring's part: the damper's jumps at every tracked frame, where the
+            // piecewise-linear resampling changes the acquired velocity
+            let stiffness = cell.body.mass * gains.omega * gains.omega;
+            cell.recall = stiffness * (target.position - centre).length();
             rb.add_force(force, true);
             rb.add_torque(torque, true);
+        }
+        if let Some((p, h)) = &self.pendulum {
+            let next = p.centre(self.time + self.options.dt, self.up());
+            if let Some(rb) = self.world.bodies.get_mut(*h) {
+                rb.set_next_kinematic_translation(next);
+            }
         }
         self.world.step();
         self.time += self.options.dt;
@@ -228,7 +306,9 @@ impl Simulation {
         self.cells.get(i).is_some_and(|c| c.released)
     }
 
-    /// The magnitude of the recall force of the last step on cell `i` (0 once released).
+    /// The magnitude of the spring part `k |x^a - x|` of the last step's recall force on cell
+    /// `i` (0 once released): what a collision raises (the damper part also jumps where the
+    /// acquired velocity changes at a tracked frame).
     pub fn recall_force(&self, i: usize) -> f64 {
         self.cells.get(i).map_or(0.0, |c| c.recall)
     }
@@ -253,7 +333,7 @@ impl Simulation {
     /// The centre of mass of cell `i` and its velocity.
     pub fn motion(&self, i: usize) -> (DVec3, DVec3) {
         let rb = &self.world.bodies[self.cells[i].handle];
-        (rb.center_of_mass(), rb.linvel())
+        (self.pose(i).apply(self.cells[i].body.centroid), rb.linvel())
     }
 }
 

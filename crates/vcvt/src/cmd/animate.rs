@@ -35,7 +35,7 @@ pub(crate) enum AnimateCommand {
     /// towards its tracked pose by the recall force of eq. 6.10 until the effect releases it;
     /// gravity along -Y and a ground under the shape. Writes an animated glTF 2.0 binary (one
     /// node per cell) and prints one JSON line {"cells", "steps", "seconds_per_step",
-    /// "released", ...}. Effects built so far: erosion, heat, hold (rupture, persistence and
+    /// "released", ...}. Effects built so far: erosion, heat, rupture, hold (persistence and
     /// morph: not yet).
     Simulate(super::simulate::SimulateArgs),
 }

@@ -9,7 +9,9 @@
 
 use crate::report::{print_json, Failure, Log};
 use animate::pipeline::{self, scene, TemplateCvt, TrackConfig};
-use animate::simulate::{run, Effect, Erosion, Heat, RecallGains, Recording, SimOptions};
+use animate::simulate::{
+    run, CellBody, Effect, Erosion, Heat, Pendulum, RecallGains, Recording, SimOptions,
+};
 use animate::skin::Skinned;
 use animate::{AnimateError, Rigid};
 use clap::{Args, ValueEnum};
@@ -80,6 +82,9 @@ pub(crate) enum EffectName {
     Erosion,
     /// Heat diffusion from the top cells on the cell graph; cells released when hot.
     Heat,
+    /// Rupture: a heavy pendulum swings through the shape; a cell whose recall force exceeds
+    /// the threshold is released.
+    Rupture,
     /// No effect: every cell follows its tracked pose (a check of the recall).
     Hold,
 }
@@ -106,7 +111,10 @@ pub(crate) struct SimulateArgs {
     /// the duration).
     #[arg(long, value_name = "s")]
     erosion_rate: Option<f64>,
-    /// Heat: diffusivity (per second) and the release temperature.
+    /// Rupture: the release threshold of the recall force, in the cell's weights.
+    #[arg(long, default_value_t = 5.0)]
+    rupture_threshold: f64,
+    /// Heat: diffusivity (per second).
     #[arg(long, default_value_t = 20.0)]
     diffusivity: f64,
     /// Heat: the release temperature (the top 2 % of the cells start at 1).
@@ -284,7 +292,7 @@ fn effect(
     skinned: &Skinned,
     cfg: &TrackConfig,
     template: &TemplateCvt,
-    bodies: &[animate::simulate::CellBody],
+    bodies: &[CellBody],
     duration: f64,
 ) -> Result<Effect, Failure> {
     Ok(match args.effect {
@@ -299,6 +307,10 @@ fn effect(
             let rate = args.erosion_rate.unwrap_or(0.9 * duration / deepest);
             Effect::Erosion(Erosion::new(&depth, 0.0, rate))
         }
+        EffectName::Rupture => Effect::Rupture {
+            threshold: args.rupture_threshold,
+            pendulum: pendulum(bodies, DVec3::Y),
+        },
         EffectName::Heat => {
             let (_, cell, _) = scene::template_bodies(template);
             let adjacency = scene::body_adjacency(template, &cell);
@@ -311,6 +323,27 @@ fn effect(
             }
         }
     })
+}
+
+/// The rupture's pendulum for a shape of cells `bodies` (template coordinates): a ball whose
+/// diameter is the shape's least extent, on a rod twice the shape's height from above its
+/// centre, swinging along X through the centre a quarter period (0.5 s) in, 1 rad either side.
+fn pendulum(bodies: &[CellBody], up: DVec3) -> Pendulum {
+    let (lo, hi) = bodies.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), b| (lo.min(b.centroid), hi.max(b.centroid)),
+    );
+    let centre = (lo + hi) / 2.0;
+    let height = (hi - lo).dot(up).abs().max(f64::MIN_POSITIVE);
+    let least = (hi - lo).min_element().max(f64::MIN_POSITIVE);
+    Pendulum {
+        pivot: centre + up * 2.0 * height,
+        length: 2.0 * height,
+        radius: least / 2.0,
+        swing: DVec3::X,
+        amplitude: 1.0,
+        period: 2.0,
+    }
 }
 
 /// The recording as an animated glTF: one node per cell, its polyhedron in template
