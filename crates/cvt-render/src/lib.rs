@@ -18,6 +18,7 @@ pub mod bars;
 pub mod colormap;
 pub mod curves;
 pub mod histogram;
+pub mod sheet;
 pub mod surface;
 pub mod tessellation;
 

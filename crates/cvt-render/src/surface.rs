@@ -222,8 +222,10 @@ fn lambert(cam: &Camera, n: DVec3) -> Option<f64> {
     Some(AMBIENT + (1.0 - AMBIENT) * n.dot(cam.light()).max(0.0))
 }
 
-/// Draws the surface into the drawing area's `DRAWING_WIDTH x (HEIGHT - TITLE_BAND)` pixels.
-fn draw_surface(plot: &SurfacePlot<'_>, cam: &Camera) -> Vec<u8> {
+/// Draws the surface into the drawing area's `DRAWING_WIDTH x (HEIGHT - TITLE_BAND)` pixels,
+/// fitted to the vertices the triangles use and to the corners of `frame` (a world-space box),
+/// if given.
+fn draw_surface(plot: &SurfacePlot<'_>, cam: &Camera, frame: Option<(DVec3, DVec3)>) -> Vec<u8> {
     let ss = SUPERSAMPLE;
     let (w, h) = (
         (DRAWING_WIDTH as usize * ss) as f64,
@@ -235,6 +237,18 @@ fn draw_surface(plot: &SurfacePlot<'_>, cam: &Camera) -> Vec<u8> {
     for tri in plot.triangles {
         for &i in tri {
             let q = screen[i as usize].truncate();
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+    }
+    if let Some((a, b)) = frame {
+        for k in 0..8 {
+            let corner = DVec3::new(
+                if k & 1 == 0 { a.x } else { b.x },
+                if k & 2 == 0 { a.y } else { b.y },
+                if k & 4 == 0 { a.z } else { b.z },
+            );
+            let q = cam.screen(corner).truncate();
             lo = lo.min(q);
             hi = hi.max(q);
         }
@@ -265,12 +279,24 @@ fn draw_surface(plot: &SurfacePlot<'_>, cam: &Camera) -> Vec<u8> {
 /// vertex index out of range, a non-finite vertex, `values` not one per triangle, a bad
 /// colour range or a bad view.
 pub fn render_surface(plot: &SurfacePlot<'_>) -> Result<(Vec<u8>, u32, u32), RenderError> {
+    render_surface_framed(plot, None)
+}
+
+/// [`render_surface`] with the picture fitted to the box `frame` (its corners) as well as to
+/// the surface: the same framing for every frame of an animation.
+pub fn render_surface_framed(
+    plot: &SurfacePlot<'_>,
+    frame: Option<(DVec3, DVec3)>,
+) -> Result<(Vec<u8>, u32, u32), RenderError> {
+    if frame.is_some_and(|(a, b)| !(a.is_finite() && b.is_finite())) {
+        return Err(RenderError::Input("the frame box is not finite".into()));
+    }
     check(plot)?;
     let cam = Camera::new(&plot.view)?;
     register_font()?;
     let mut rgb = vec![255u8; (3 * WIDTH * HEIGHT) as usize];
     // the drawing, below the title band, left of the colour bar
-    let drawing = draw_surface(plot, &cam);
+    let drawing = draw_surface(plot, &cam, frame);
     let dw = DRAWING_WIDTH as usize;
     for (y, row) in drawing.chunks_exact(3 * dw).enumerate() {
         let k = 3 * (y + TITLE_BAND as usize) * WIDTH as usize;

@@ -167,6 +167,8 @@ fn simulate_erodes_the_tracked_cells_into_an_animated_gltf_and_checks_its_input(
     assert!(o.status.success(), "stderr: {}", stderr(&o));
     let glb = dir.join("eroded.glb");
     let glb_arg = glb.to_string_lossy().into_owned();
+    let pictures = dir.join("png");
+    let png_arg = pictures.to_string_lossy().into_owned();
     let args = [
         "--effect",
         "erosion",
@@ -174,6 +176,8 @@ fn simulate_erodes_the_tracked_cells_into_an_animated_gltf_and_checks_its_input(
         "0.4",
         "--out",
         &glb_arg,
+        "--frames-png",
+        &png_arg,
     ];
     let s = simulate(&dir, &args);
     assert!(s.status.success(), "stderr: {}", stderr(&s));
@@ -186,6 +190,7 @@ fn simulate_erodes_the_tracked_cells_into_an_animated_gltf_and_checks_its_input(
     assert_eq!(json["steps"], 48);
     // erosion releases every cell within 90 % of the duration
     assert_eq!(json["released"].as_u64().unwrap() as usize, cells, "{json}");
+    assert!(pictures.join("contact.png").is_file() && pictures.join("0000.png").is_file());
     let (doc, _, _) = gltf::import(&glb).expect("the glTF reads back");
     assert_eq!(doc.nodes().count(), cells);
     assert_eq!(

@@ -8,6 +8,7 @@ pub(crate) mod delaunay;
 pub(crate) mod regularity;
 pub(crate) mod sample;
 pub(crate) mod simulate;
+pub(crate) mod simulate_png;
 pub(crate) mod sites;
 
 use crate::mesh_input;

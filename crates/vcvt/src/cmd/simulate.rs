@@ -123,6 +123,10 @@ pub(crate) struct SimulateArgs {
     /// The animated glTF 2.0 binary (default: TRACKDIR/simulation.glb).
     #[arg(long, value_name = "F.glb")]
     out: Option<PathBuf>,
+    /// Also draw flat-shaded PNG frames (at most 24, evenly spaced; held cells blue, released
+    /// red) and a contact sheet of 8 (`contact.png`) into this directory.
+    #[arg(long, value_name = "DIR")]
+    frames_png: Option<PathBuf>,
     /// Recorded frames per second of the glTF's animation.
     #[arg(long, default_value_t = 30.0)]
     record_fps: f64,
@@ -274,6 +278,10 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
         .clone()
         .unwrap_or_else(|| args.dir.join("simulation.glb"));
     write_glb(&out, &template, &cell, &rec)?;
+    if let Some(dir) = &args.frames_png {
+        let name = format!("{:?}", args.effect).to_lowercase();
+        super::simulate_png::write_frames(dir, &name, &template, &cell, &rec)?;
+    }
     print_json(&SimulateSummary {
         cells,
         steps: rec.steps,
