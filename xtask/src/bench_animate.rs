@@ -52,6 +52,10 @@ const DECOMPOSE_THESIS_S: f64 = 6.27;
 const TRACK_TARGET_S: f64 = 1.0;
 /// Thesis 6.2.7: tracking seconds a frame.
 const TRACK_THESIS_S: f64 = 45.0;
+/// Issue 19's target: a simulation step of 5000 cells with contacts.
+const SIMULATE_TARGET_S: f64 = 0.035;
+/// Thesis 6.2.7.4: 350 ms a step (one thread).
+const SIMULATE_THESIS_S: f64 = 0.35;
 /// The Fox's animation of the benchmark.
 const ANIMATION: &str = "Run";
 
@@ -94,12 +98,21 @@ fn fox_frames(path: &Path, n: usize) -> Result<(Vec<geometry::TriMesh>, String)>
     Ok((frames, note))
 }
 
-/// The tracking row: `animate::pipeline` on the Fox's `Run` (frames `0..n`, 30 fps; the
-/// template frame 0 with `cells` cells and `cells / 25` patches, the thesis's ratio), median
-/// seconds a frame of `Tracker::track` (the frames' own CVTs and observations excluded; those
-/// are clipped with the winding number, decision 0016). `None` with the error printed when it fails.
-fn track_seconds_per_frame(fox: &Path, n: usize, cells: usize, threads: usize) -> Option<f64> {
-    let run = || -> std::result::Result<Vec<f64>, Box<dyn std::error::Error>> {
+/// The tracking and simulation rows: `animate::pipeline` on the Fox's `Run` (frames `0..n`,
+/// 30 fps; the template frame 0 with `cells` cells and `cells / 25` patches, the thesis's
+/// ratio): the median seconds a frame of `Tracker::track` (the frames' own CVTs and
+/// observations excluded; those are clipped with the winding number, decision 0016), and the
+/// median seconds a step of the erosion effect on the tracked cells (`SIM_SECONDS` simulated
+/// at 1/120 s, every cell released by 90 % of it, so that most steps have the released cells
+/// falling onto each other and the ground; gravity 981 units/s², the Fox's centimetres).
+/// `None`s with the error printed when it fails.
+fn track_and_simulate(
+    fox: &Path,
+    n: usize,
+    cells: usize,
+    threads: usize,
+) -> (Option<f64>, Option<f64>) {
+    let run = || -> std::result::Result<(Vec<f64>, Vec<f64>), Box<dyn std::error::Error>> {
         let skinned = animate::skin::Skinned::from_gltf(fox, Some(ANIMATION))?;
         let cfg = animate::pipeline::TrackConfig {
             frames: (0, n.saturating_sub(1)),
@@ -112,15 +125,50 @@ fn track_seconds_per_frame(fox: &Path, n: usize, cells: usize, threads: usize) -
         let frames = animate::pipeline::track_frames(&skinned, &template, &cfg, |r| {
             eprintln!("  track frame {}: {:.3} s", r.frame, r.track_seconds)
         })?;
-        Ok(frames.iter().map(|r| r.track_seconds).collect())
+        let steps = simulate_erosion(&skinned, &cfg, &template, &frames)?;
+        Ok((frames.iter().map(|r| r.track_seconds).collect(), steps))
     };
     match run() {
-        Ok(v) => harness::median(&v),
+        Ok((track, steps)) => (harness::median(&track), harness::median(&steps)),
         Err(e) => {
-            eprintln!("  track: {e}");
-            None
+            eprintln!("  track / simulate: {e}");
+            (None, None)
         }
     }
+}
+
+/// Simulated seconds of the erosion row.
+const SIM_SECONDS: f64 = 1.0;
+
+/// The erosion effect on the tracked template: the seconds of every step.
+fn simulate_erosion(
+    skinned: &animate::skin::Skinned,
+    cfg: &animate::pipeline::TrackConfig,
+    template: &animate::pipeline::TemplateCvt,
+    frames: &[animate::pipeline::FrameResult],
+) -> std::result::Result<Vec<f64>, Box<dyn std::error::Error>> {
+    use animate::pipeline::scene;
+    use animate::simulate::{run, Effect, Erosion, RecallGains, SimOptions};
+    let acquired = scene::acquired(cfg, scene::poses_of(frames))?;
+    let sc = scene::scene(template, &acquired);
+    let depth = scene::depths(skinned, cfg, &sc.bodies)?;
+    let deepest = depth.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
+    let dt = 1.0 / 120.0;
+    let up = glam::DVec3::Y;
+    let options = SimOptions {
+        dt,
+        gravity: -up * 981.0,
+        ground: Some(scene::ground_height(skinned, cfg, up)),
+        gains: RecallGains::for_step(dt),
+        friction: 0.5,
+    };
+    let effect = Effect::Erosion(Erosion::new(&depth, 0.0, 0.9 * SIM_SECONDS / deepest));
+    eprintln!(
+        "  simulate: {} cells, erosion over {SIM_SECONDS} s ...",
+        sc.bodies.len()
+    );
+    let rec = run(sc, options, effect, SIM_SECONDS, 30.0)?;
+    Ok(rec.step_times)
 }
 
 /// The median of `v`, or 0.
@@ -243,7 +291,7 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
     )?;
     template.note = "once per sequence, with the cells' meshes".into();
     eprintln!("track: {n_frames} frames, {cells} cells ...");
-    let track_s = track_seconds_per_frame(&fox, n_frames, cells, args.threads);
+    let (track_s, step_s) = track_and_simulate(&fox, n_frames, cells, args.threads);
     let track = RowOut {
         key: "track",
         frames: n_frames,
@@ -261,7 +309,24 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
             String::new()
         },
     };
-    let rows = [frame, template, track];
+    let simulate = RowOut {
+        key: "simulate-erosion",
+        frames: (SIM_SECONDS * 120.0) as usize,
+        cells,
+        iterations: 0,
+        seconds_per_frame: step_s,
+        runs_s: step_s.into_iter().collect(),
+        phases_s: [0.0; 3],
+        evaluations: 0,
+        target_s: Some(SIMULATE_TARGET_S),
+        thesis_s: Some(SIMULATE_THESIS_S),
+        note: if step_s.is_none() {
+            "not measured: the pipeline failed (its error is printed above)".into()
+        } else {
+            "seconds a simulation step (frames: steps), rapier3d-f64".into()
+        },
+    };
+    let rows = [frame, template, track, simulate];
     let targets: Vec<_> = rows
         .iter()
         .filter_map(|r| {

@@ -44,6 +44,8 @@ pub struct Recording {
     pub steps: usize,
     /// Wall seconds of the engine's steps, over all steps.
     pub step_seconds: f64,
+    /// Wall seconds of each step (the recall forces and the engine's step).
+    pub step_times: Vec<f64>,
 }
 
 /// The cells of one scene: bodies, patch of each, the acquired poses of the patches.
@@ -101,6 +103,7 @@ pub fn run(
         released_at: vec![None; n],
         steps,
         step_seconds: 0.0,
+        step_times: Vec::with_capacity(steps),
     };
     for step in 0..steps {
         let t = t0 + step as f64 * options.dt;
@@ -113,7 +116,9 @@ pub fn run(
         let targets = scene.targets(t);
         let clock = Instant::now();
         sim.step(&targets);
-        rec.step_seconds += clock.elapsed().as_secs_f64();
+        let seconds = clock.elapsed().as_secs_f64();
+        rec.step_seconds += seconds;
+        rec.step_times.push(seconds);
         if (step + 1) % every == 0 {
             rec.poses.push((0..n).map(|i| sim.pose(i)).collect());
         }

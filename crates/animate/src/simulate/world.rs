@@ -385,7 +385,7 @@ fn add_cell(
         .additional_mass_properties(props)
         .linvel(target.velocity)
         .angvel(target.angular_velocity)
-        .can_sleep(false)
+        .can_sleep(true)
         .build();
     let handle = world.bodies.insert(rb);
     let collider = world
