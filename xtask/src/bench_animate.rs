@@ -150,7 +150,7 @@ fn simulate_erosion(
     use animate::pipeline::scene;
     use animate::simulate::{run, Effect, Erosion, RecallGains, SimOptions};
     let acquired = scene::acquired(cfg, scene::poses_of(frames))?;
-    let sc = scene::scene(template, &acquired);
+    let (sc, _) = scene::scene(template, &acquired);
     let depth = scene::depths(skinned, cfg, &sc.bodies)?;
     let deepest = depth.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
     let dt = 1.0 / 120.0;

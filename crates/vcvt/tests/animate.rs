@@ -30,8 +30,12 @@ fn track(gltf: &str, extra: &[&str], out: &Path) -> Output {
         "--quiet".into(),
     ];
     args.extend(extra.iter().map(|s| s.to_string()));
+    vcvt(&args)
+}
+
+fn vcvt(args: &[String]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_vcvt"))
-        .args(&args)
+        .args(args)
         .output()
         .expect("run vcvt")
 }
@@ -154,10 +158,7 @@ fn simulate(dir: &Path, extra: &[&str]) -> Output {
         "--quiet".into(),
     ];
     args.extend(extra.iter().map(|s| s.to_string()));
-    Command::new(env!("CARGO_BIN_EXE_vcvt"))
-        .args(&args)
-        .output()
-        .expect("run vcvt")
+    vcvt(&args)
 }
 
 #[test]

@@ -37,14 +37,15 @@ pub fn poses_of(results: &[FrameResult]) -> Vec<Vec<Rigid>> {
     results.iter().map(|r| r.poses.clone()).collect()
 }
 
-/// The scene of a template's bodies driven by `acquired`.
-pub fn scene<'a>(template: &TemplateCvt, acquired: &'a Acquired) -> Scene<'a> {
-    let (bodies, _, patch) = template_bodies(template);
-    Scene {
+/// The scene of a template's bodies driven by `acquired`, and each body's template cell.
+pub fn scene<'a>(template: &TemplateCvt, acquired: &'a Acquired) -> (Scene<'a>, Vec<usize>) {
+    let (bodies, cell, patch) = template_bodies(template);
+    let scene = Scene {
         bodies,
         patch,
         acquired,
-    }
+    };
+    (scene, cell)
 }
 
 /// Each body's depth: its centroid's distance to the template frame's surface (computed once,

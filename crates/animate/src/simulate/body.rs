@@ -46,25 +46,10 @@ pub fn bodies(cells: &[Cell], meshes: &[CellMesh], density: f64) -> Vec<Option<C
         .collect()
 }
 
-/// Whether `points` span a volume (four of them not coplanar), decided exactly: the first
-/// point, one distinct from it, one off their line ([`geom_predicates::collinear3`]), one off
-/// their plane ([`geom_predicates::orient3d`]).
+/// Whether `points` span a volume (four of them not coplanar), decided exactly: whether
+/// [`geometry::hull::convex_hull`] (exact predicates) has a hull of them.
 pub fn spans_volume(points: &[DVec3]) -> bool {
-    let Some(&a) = points.first() else {
-        return false;
-    };
-    let Some(&b) = points.iter().find(|&&p| p != a) else {
-        return false;
-    };
-    let Some(&c) = points
-        .iter()
-        .find(|&&p| !geom_predicates::collinear3(a, b, p))
-    else {
-        return false;
-    };
-    points
-        .iter()
-        .any(|&d| geom_predicates::orient3d(a, b, c, d) != geom_predicates::Sign::Zero)
+    geometry::hull::convex_hull(points).is_ok()
 }
 
 #[cfg(test)]

@@ -42,8 +42,6 @@ pub struct Recording {
     pub released_at: Vec<Option<f64>>,
     /// Steps run.
     pub steps: usize,
-    /// Wall seconds of the engine's steps, over all steps.
-    pub step_seconds: f64,
     /// Wall seconds of each step (the recall forces and the engine's step).
     pub step_times: Vec<f64>,
 }
@@ -102,7 +100,6 @@ pub fn run(
         poses: vec![(0..n).map(|i| sim.pose(i)).collect()],
         released_at: vec![None; n],
         steps,
-        step_seconds: 0.0,
         step_times: Vec::with_capacity(steps),
     };
     for step in 0..steps {
@@ -116,9 +113,7 @@ pub fn run(
         let targets = scene.targets(t);
         let clock = Instant::now();
         sim.step(&targets);
-        let seconds = clock.elapsed().as_secs_f64();
-        rec.step_seconds += seconds;
-        rec.step_times.push(seconds);
+        rec.step_times.push(clock.elapsed().as_secs_f64());
         if (step + 1) % every == 0 {
             rec.poses.push((0..n).map(|i| sim.pose(i)).collect());
         }

@@ -143,7 +143,6 @@ pub struct Simulation {
     cells: Vec<SimCell>,
     options: SimOptions,
     time: f64,
-    _ground: Option<ColliderHandle>,
     pendulum: Option<(Pendulum, RigidBodyHandle)>,
 }
 
@@ -168,7 +167,9 @@ impl Simulation {
         let mut world = PhysicsWorld::new();
         world.gravity = options.gravity;
         world.integration_parameters.dt = options.dt;
-        let ground = options.ground.map(|h| add_ground(&mut world, &options, h));
+        if let Some(h) = options.ground {
+            add_ground(&mut world, &options, h);
+        }
         let mut cells = Vec::with_capacity(bodies.len());
         for (i, body) in bodies.into_iter().enumerate() {
             if !super::body::spans_volume(&body.hull) {
@@ -190,7 +191,6 @@ impl Simulation {
             cells,
             options,
             time: 0.0,
-            _ground: ground,
             pendulum: None,
         })
     }

@@ -126,7 +126,8 @@ struct TrackSummary {
     seed: u64,
 }
 
-fn failure(e: AnimateError) -> Failure {
+/// An animation error as a failure: exit 2 for the input's.
+pub(super) fn failure(e: AnimateError) -> Failure {
     if e.is_input() {
         Failure::Input(e.to_string())
     } else {
@@ -267,14 +268,19 @@ fn write_failure(e: mesh_io::write::WriteError) -> Failure {
     Failure::Other(e.to_string())
 }
 
-fn write_template(path: &Path, t: &TemplateCvt) -> Result<(), Failure> {
-    let rows = t
-        .cvt
+/// `template.csv`'s rows: each cell's row and patch (also what `vcvt animate simulate`
+/// compares its rebuilt template with).
+pub(super) fn template_rows(t: &TemplateCvt) -> impl Iterator<Item = (CellRow, u32)> + '_ {
+    t.cvt
         .cells
         .iter()
         .zip(&t.patches.of_cell)
-        .map(|(c, &p)| (CellRow::from(c), p));
-    write::write_file(path, |f| write::write_template_csv(f, rows)).map_err(write_failure)
+        .map(|(c, &p)| (CellRow::from(c), p))
+}
+
+fn write_template(path: &Path, t: &TemplateCvt) -> Result<(), Failure> {
+    write::write_file(path, |f| write::write_template_csv(f, template_rows(t)))
+        .map_err(write_failure)
 }
 
 fn write_frame(dir: &Path, t: &TemplateCvt, r: &FrameResult) -> Result<(), Failure> {

@@ -7,16 +7,17 @@
 //! rebuilt — the template's CVT is deterministic for its seed — and checked byte for byte
 //! against `template.csv`; `poses.csv` gives the tracked poses.
 
+use super::animate::failure;
 use crate::report::{print_json, Failure, Log};
 use animate::pipeline::{self, scene, TemplateCvt, TrackConfig};
 use animate::simulate::{
     run, CellBody, Effect, Erosion, Heat, Pendulum, RecallGains, Recording, SimOptions,
 };
 use animate::skin::Skinned;
-use animate::{AnimateError, Rigid};
+use animate::Rigid;
 use clap::{Args, ValueEnum};
 use glam::DVec3;
-use mesh_io::write::{self, CellRow, RigidAnimation, RigidNode};
+use mesh_io::write::{self, RigidAnimation, RigidNode};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -145,14 +146,6 @@ struct SimulateSummary {
     out: String,
 }
 
-fn failure(e: AnimateError) -> Failure {
-    if e.is_input() {
-        Failure::Input(e.to_string())
-    } else {
-        Failure::Other(e.to_string())
-    }
-}
-
 /// Reads `TRACKDIR/track.json`.
 fn read_meta(dir: &Path) -> Result<TrackMeta, Failure> {
     let path = dir.join("track.json");
@@ -172,14 +165,8 @@ fn check_template(dir: &Path, t: &TemplateCvt) -> Result<(), Failure> {
     let path = dir.join("template.csv");
     let file = std::fs::read(&path)
         .map_err(|e| Failure::Input(format!("{}: {}", path.display(), mesh_io::io_reason(&e))))?;
-    let rows = t
-        .cvt
-        .cells
-        .iter()
-        .zip(&t.patches.of_cell)
-        .map(|(c, &p)| (CellRow::from(c), p));
     let mut again = Vec::new();
-    write::write_template_csv(&mut again, rows)
+    write::write_template_csv(&mut again, super::animate::template_rows(t))
         .map_err(|e| Failure::Other(format!("template: {e}")))?;
     if again != file {
         return Err(Failure::Input(format!(
@@ -263,9 +250,8 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
     let span = acquired.end() - acquired.start();
     let duration = args.duration.unwrap_or(span);
     options.ground = Some(scene::ground_height(&skinned, &cfg, up));
-    let sc = scene::scene(&template, &acquired);
-    let effect = effect(args, &skinned, &cfg, &template, &sc.bodies, duration)?;
-    let (_, cell, _) = scene::template_bodies(&template);
+    let (sc, cell) = scene::scene(&template, &acquired);
+    let effect = effect(args, &skinned, &cfg, &template, &sc.bodies, &cell, duration)?;
     let cells = sc.bodies.len();
     log.info(&format!(
         "simulating {cells} cells for {duration} s at dt {} s",
@@ -285,7 +271,7 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
     print_json(&SimulateSummary {
         cells,
         steps: rec.steps,
-        seconds_per_step: rec.step_seconds / rec.steps.max(1) as f64,
+        seconds_per_step: rec.step_times.iter().sum::<f64>() / rec.steps.max(1) as f64,
         released: rec.released_at.iter().filter(|r| r.is_some()).count(),
         duration,
         dt: args.dt,
@@ -301,6 +287,7 @@ fn effect(
     cfg: &TrackConfig,
     template: &TemplateCvt,
     bodies: &[CellBody],
+    cell: &[usize],
     duration: f64,
 ) -> Result<Effect, Failure> {
     Ok(match args.effect {
@@ -320,8 +307,7 @@ fn effect(
             pendulum: pendulum(bodies, DVec3::Y),
         },
         EffectName::Heat => {
-            let (_, cell, _) = scene::template_bodies(template);
-            let adjacency = scene::body_adjacency(template, &cell);
+            let adjacency = scene::body_adjacency(template, cell);
             let initial = scene::top_cells(bodies, DVec3::Y, 0.02);
             let heat = Heat::new(&adjacency, &initial, args.diffusivity)
                 .ok_or_else(|| Failure::Other("heat: the eigensolver failed".into()))?;
