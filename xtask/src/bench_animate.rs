@@ -148,7 +148,7 @@ fn simulate_erosion(
     frames: &[animate::pipeline::FrameResult],
 ) -> std::result::Result<Vec<f64>, Box<dyn std::error::Error>> {
     use animate::pipeline::scene;
-    use animate::simulate::{run, Effect, Erosion, RecallGains, SimOptions};
+    use animate::simulate::{cell_scale, run, Effect, Erosion, SimOptions};
     let acquired = scene::acquired(cfg, scene::poses_of(frames))?;
     let (sc, _) = scene::scene(template, &acquired);
     let depth = scene::depths(skinned, cfg, &sc.bodies)?;
@@ -156,11 +156,8 @@ fn simulate_erosion(
     let dt = 1.0 / 120.0;
     let up = glam::DVec3::Y;
     let options = SimOptions {
-        dt,
-        gravity: -up * 981.0,
         ground: Some(scene::ground_height(skinned, cfg, up)),
-        gains: RecallGains::for_step(dt),
-        friction: 0.5,
+        ..SimOptions::new(dt, -up * 981.0, cell_scale(&sc.bodies))
     };
     let effect = Effect::Erosion(Erosion::new(&depth, 0.0, 0.9 * SIM_SECONDS / deepest));
     eprintln!(

@@ -2,20 +2,25 @@
 //! <= 35 ms a step): the CVT of a ball of radius 1 (built in), every cell held at its pose by
 //! the recall force under gravity above a ground, the ball resting on it.
 //!
-//! `cargo run --release -p animate --example sim_speed -- [CELLS] [STEPS] [EVERY]`: every
-//! `EVERY`-th cell released at the start (0: none), the released ones falling onto the ground
-//! and onto each other.
+//! `cargo run --release -p animate --example sim_speed -- [CELLS] [STEPS] [EVERY] [ITERATIONS]
+//! [--heat]`: every `EVERY`-th cell released at the start (0: none), the released ones falling
+//! onto the ground and onto each other; `ITERATIONS` solver substeps a step; `--heat` also
+//! times the heat diffusion's spectral decomposition of the cell graph.
 
 use animate::decompose::{decompose, DecomposeOptions};
-use animate::simulate::{bodies, CellTarget, Heat, RecallGains, SimOptions, Simulation};
+use animate::simulate::{
+    bodies, cell_scale, CellTarget, Heat, SimOptions, Simulation, SOLVER_ITERATIONS,
+};
 use animate::Rigid;
 use geometry::mesh::TriMesh;
 use glam::{DQuat, DVec3};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let heat_too = std::env::args().any(|a| a == "--heat");
     let args: Vec<usize> = std::env::args()
         .skip(1)
+        .filter(|a| a != "--heat")
         .map(|a| a.parse())
         .collect::<Result<_, _>>()?;
     let cells = args.first().copied().unwrap_or(5000);
@@ -45,12 +50,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         })
         .collect();
     let dt = 1.0 / 120.0;
+    let iterations = args.get(3).copied().unwrap_or(SOLVER_ITERATIONS);
     let sim_opts = SimOptions {
-        dt,
-        gravity: DVec3::new(0.0, -9.81, 0.0),
         ground: Some(-1.0),
-        gains: RecallGains::for_step(dt),
-        friction: 0.5,
+        solver_iterations: iterations,
+        ..SimOptions::new(dt, DVec3::new(0.0, -9.81, 0.0), cell_scale(&bodies))
     };
     let start = vec![Rigid::IDENTITY; bodies.len()];
     let n = bodies.len();
@@ -67,18 +71,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         times.push(t0.elapsed().as_secs_f64());
     }
     times.sort_by(f64::total_cmp);
-    let clock = Instant::now();
-    let mut hot = vec![0.0; cvt.cells.len()];
-    hot[0] = 1.0;
-    let heat = Heat::new(&cvt.adjacency, &hot, 1.0).ok_or("heat: eigensolver failed")?;
-    let setup = clock.elapsed().as_secs_f64();
-    let clock = Instant::now();
-    let _ = heat.at(0.5);
-    println!(
-        "heat of {} cells: decomposition {setup:.2} s, temperatures {:.1} ms",
-        cvt.cells.len(),
-        clock.elapsed().as_secs_f64() * 1e3
-    );
+    if heat_too {
+        let clock = Instant::now();
+        let mut hot = vec![0.0; cvt.cells.len()];
+        hot[0] = 1.0;
+        let heat = Heat::new(&cvt.adjacency, &hot, 1.0).ok_or("heat: eigensolver failed")?;
+        let setup = clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
+        let _ = heat.at(0.5);
+        println!(
+            "heat of {} cells: decomposition {setup:.2} s, temperatures {:.1} ms",
+            cvt.cells.len(),
+            clock.elapsed().as_secs_f64() * 1e3
+        );
+    }
     let median = times[times.len() / 2];
     println!(
         "{n} cells, every {release}-th released, {steps} steps: median {:.2} ms a step",

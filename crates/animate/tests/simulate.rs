@@ -27,11 +27,8 @@ fn still(p: DVec3) -> CellTarget {
 
 fn options(dt: f64, gravity: DVec3, ground: Option<f64>) -> SimOptions {
     SimOptions {
-        dt,
-        gravity,
         ground,
-        gains: RecallGains::for_step(dt),
-        friction: 0.5,
+        ..SimOptions::new(dt, gravity, 1.0)
     }
 }
 

@@ -12,7 +12,8 @@
 //!   ([`Moments3`], [`Moments2`], [`mesh_moments`], [`polygon_moments`]) and Neumaier's
 //!   [`CompensatedSum`]; [`solid_angle`].
 //! - [`implicit`]: the [`Implicit`] shape trait (negative inside) and [`Indicator`];
-//!   [`hull`]: an exact-predicate incremental 3D convex hull.
+//!   [`hull`]: an exact-predicate incremental 3D convex hull; [`minkowski`]: the exact
+//!   combinatorial structure of the Minkowski morph of two convex polyhedra.
 //! - [`rng`]: SplitMix64, the workspace's one seeded generator.
 //!
 //! It depends only on `geom-predicates` (exact predicates), `glam` and `rayon`; the crates
@@ -23,6 +24,7 @@ pub mod bvh;
 pub mod hull;
 pub mod implicit;
 pub mod mesh;
+pub mod minkowski;
 pub mod moments;
 pub mod polytopes;
 pub mod rng;

@@ -13,19 +13,28 @@ fn tet() -> (Vec<DVec3>, Vec<[u32; 3]>) {
     (v, t)
 }
 
-/// Two tetrahedra over three key times, the second hidden at the last.
+/// Two tetrahedra sharing one mesh over three key times, the second hidden at the last, and a
+/// third growing to twice its size by a morph target.
 fn glb_bytes() -> Vec<u8> {
     let (v, t) = tet();
-    let nodes = (0..2)
+    let big: Vec<DVec3> = v.iter().map(|p| *p * 2.0).collect();
+    let mut nodes: Vec<RigidNode<'_>> = (0..2)
         .map(|i| RigidNode {
             name: format!("cell_{i}"),
             vertices: &v,
             triangles: &t,
+            morph: None,
         })
         .collect();
+    nodes.push(RigidNode {
+        name: "cell_2".into(),
+        vertices: &v,
+        triangles: &t,
+        morph: Some(&big),
+    });
     let poses = (0..3)
         .map(|k| {
-            (0..2)
+            (0..3)
                 .map(|i| {
                     let q = DQuat::from_rotation_y(0.4 * k as f64);
                     (q, DVec3::new(2.0 * i as f64, -0.5 * k as f64, 0.0))
@@ -37,7 +46,12 @@ fn glb_bytes() -> Vec<u8> {
         nodes,
         times: vec![0.0, 0.5, 1.0],
         poses,
-        visible: Some(vec![vec![true, true], vec![true, true], vec![true, false]]),
+        visible: Some(vec![
+            vec![true, true, true],
+            vec![true, true, true],
+            vec![true, false, true],
+        ]),
+        weights: Some(vec![vec![0.0; 3], vec![0.0, 0.0, 0.5], vec![0.0, 0.0, 1.0]]),
     };
     let mut out = Vec::new();
     write_animated_glb(&mut out, &anim).unwrap();
@@ -48,10 +62,11 @@ fn glb_bytes() -> Vec<u8> {
 fn the_gltf_crate_reads_the_nodes_meshes_and_channels_back() {
     let bytes = glb_bytes();
     let (doc, buffers, _) = gltf::import_slice(&bytes).unwrap();
-    assert_eq!(doc.nodes().count(), 2);
+    assert_eq!(doc.nodes().count(), 3);
+    // the two rigid tetrahedra share a mesh; the morphing one has its own
     assert_eq!(doc.meshes().count(), 2);
     let anim = doc.animations().next().unwrap();
-    assert_eq!(anim.channels().count(), 6);
+    assert_eq!(anim.channels().count(), 10);
     for ch in anim.channels() {
         let reader = ch.reader(|b| Some(&buffers[b.index()]));
         let times: Vec<f32> = reader.read_inputs().unwrap().collect();
@@ -72,9 +87,13 @@ fn the_gltf_crate_reads_the_nodes_meshes_and_channels_back() {
             }
             gltf::animation::util::ReadOutputs::Scales(s) => {
                 let s: Vec<[f32; 3]> = s.collect();
-                assert_eq!(s[2], [(1 - node) as f32; 3]);
+                assert_eq!(s[2], [f32::from(node != 1); 3]);
             }
-            _ => panic!("unexpected channel"),
+            gltf::animation::util::ReadOutputs::MorphTargetWeights(w) => {
+                assert_eq!(node, 2);
+                let w: Vec<f32> = w.into_f32().collect();
+                assert_eq!(w, vec![0.0, 0.5, 1.0]);
+            }
         }
     }
     // flat shading: 4 triangles, 12 corners, unit normals
@@ -85,6 +104,13 @@ fn the_gltf_crate_reads_the_nodes_meshes_and_channels_back() {
     assert!(normals
         .iter()
         .all(|n| ((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) - 1.0).abs() < 1e-6));
+    // the morph target: every corner's displacement to twice its position
+    let morph = doc.meshes().nth(1).unwrap().primitives().next().unwrap();
+    let reader = morph.reader(|b| Some(&buffers[b.index()]));
+    let base: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    let (positions, _, _) = reader.read_morph_targets().next().unwrap();
+    let delta: Vec<[f32; 3]> = positions.unwrap().collect();
+    assert_eq!(delta, base);
 }
 
 #[test]
@@ -94,6 +120,7 @@ fn bad_animations_are_refused() {
         name: "c".into(),
         vertices: &v,
         triangles: &t,
+        morph: None,
     };
     let still = vec![(DQuat::IDENTITY, DVec3::ZERO)];
     let mut anim = RigidAnimation {
@@ -101,6 +128,7 @@ fn bad_animations_are_refused() {
         times: vec![0.0, 0.0],
         poses: vec![still.clone(), still.clone()],
         visible: None,
+        weights: None,
     };
     let e = write_animated_glb(Vec::new(), &anim).unwrap_err();
     assert!(e.to_string().contains("increase"), "{e}");
@@ -112,6 +140,15 @@ fn bad_animations_are_refused() {
     anim.nodes[0].triangles = &bad;
     let e = write_animated_glb(Vec::new(), &anim).unwrap_err();
     assert!(e.to_string().contains("missing vertex"), "{e}");
+    anim.nodes[0].triangles = &t;
+    let short = [DVec3::ZERO];
+    anim.nodes[0].morph = Some(&short);
+    let e = write_animated_glb(Vec::new(), &anim).unwrap_err();
+    assert!(e.to_string().contains("morph positions"), "{e}");
+    anim.nodes[0].morph = None;
+    anim.weights = Some(vec![vec![0.0], vec![1.5]]);
+    let e = write_animated_glb(Vec::new(), &anim).unwrap_err();
+    assert!(e.to_string().contains("outside [0, 1]"), "{e}");
 }
 
 /// Where `.ci/run` installs the validator: `$VCVT_GLTF_VALIDATOR`, else

@@ -10,12 +10,14 @@
 //!   stability at the time step.
 //! - [`effects`]: when a cell is released: erosion (by depth), rupture (by recall force),
 //!   heat diffusion on the cell graph.
+//! - [`ghosts`]: time persistence, slowing and eroding copies of the shape.
 //! - [`run`]: one effect's simulation from start to end, every cell's pose recorded.
 //! - [`world`]: the simulation: cells, ground plane, gravity, contacts, release.
 
 pub mod acquired;
 pub mod body;
 pub mod effects;
+pub mod ghosts;
 pub mod recall;
 pub mod run;
 pub mod world;
@@ -23,6 +25,7 @@ pub mod world;
 pub use acquired::{Acquired, CellTarget};
 pub use body::{bodies, CellBody};
 pub use effects::{ruptured, Erosion, Heat};
+pub use ghosts::{ghosts, Ghost, Persistence};
 pub use recall::RecallGains;
 pub use run::{run, Effect, Recording, Scene};
-pub use world::{Pendulum, SimError, SimOptions, Simulation};
+pub use world::{cell_scale, Pendulum, SimError, SimOptions, Simulation, SOLVER_ITERATIONS};

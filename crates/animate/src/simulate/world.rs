@@ -54,9 +54,53 @@ pub struct SimOptions {
     pub gains: RecallGains,
     /// Contact friction coefficient.
     pub friction: f64,
+    /// The scene's length scale, the typical cell size ([`cell_scale`]): the engine's
+    /// tolerances (contact slop, prediction distance, sleep thresholds) are fractions of it
+    /// (rapier's `length_unit`; its defaults are tuned for 1 m objects).
+    pub length_unit: f64,
+    /// The engine's solver substeps a step (rapier's `num_solver_iterations`).
+    pub solver_iterations: usize,
+}
+
+/// The default solver substeps a step: rapier's default, 4 (decision 0017 measures 1, 2
+/// and 4).
+pub const SOLVER_ITERATIONS: usize = 4;
+
+/// The typical size of `bodies`' cells: the mean over cells of the cube root of the volume
+/// of their hulls' bounding boxes (about 1.3 times `(V / N)^(1/3)` for CVT cells); 1 for no
+/// cells.
+pub fn cell_scale(bodies: &[CellBody]) -> f64 {
+    let sizes: Vec<f64> = bodies
+        .iter()
+        .filter_map(|b| {
+            let lo = b.hull.iter().copied().reduce(DVec3::min)?;
+            let hi = b.hull.iter().copied().reduce(DVec3::max)?;
+            Some((hi - lo).element_product().cbrt())
+        })
+        .filter(|s| s.is_finite() && *s > 0.0)
+        .collect();
+    if sizes.is_empty() {
+        1.0
+    } else {
+        sizes.iter().sum::<f64>() / sizes.len() as f64
+    }
 }
 
 impl SimOptions {
+    /// A step `dt` under `gravity` for cells of size `length_unit`: no ground, the default
+    /// recall gains at `dt`, friction 0.5, [`SOLVER_ITERATIONS`].
+    pub fn new(dt: f64, gravity: DVec3, length_unit: f64) -> SimOptions {
+        SimOptions {
+            dt,
+            gravity,
+            ground: None,
+            gains: RecallGains::for_step(dt),
+            friction: 0.5,
+            length_unit,
+            solver_iterations: SOLVER_ITERATIONS,
+        }
+    }
+
     /// Checks the numbers (bad input, named).
     pub fn check(&self) -> Result<(), SimError> {
         if !(self.dt.is_finite() && self.dt > 0.0) {
@@ -73,6 +117,17 @@ impl SimOptions {
                 "friction {} is negative",
                 self.friction
             )));
+        }
+        if !(self.length_unit.is_finite() && self.length_unit > 0.0) {
+            return Err(SimError::Config(format!(
+                "the length unit {} is not a positive number",
+                self.length_unit
+            )));
+        }
+        if self.solver_iterations == 0 {
+            return Err(SimError::Config(
+                "--solver-iterations must be at least 1".into(),
+            ));
         }
         self.gains.check(self.dt).map_err(SimError::Config)
     }
@@ -167,6 +222,8 @@ impl Simulation {
         let mut world = PhysicsWorld::new();
         world.gravity = options.gravity;
         world.integration_parameters.dt = options.dt;
+        world.integration_parameters.length_unit = options.length_unit;
+        world.integration_parameters.num_solver_iterations = options.solver_iterations;
         if let Some(h) = options.ground {
             add_ground(&mut world, &options, h);
         }
@@ -393,3 +450,4 @@ fn add_cell(
         .insert_with_parent(collider, handle, &mut world.bodies);
     Some((handle, collider))
 }
+

@@ -2,7 +2,11 @@
 //! piece, its mesh the piece's triangles in its own coordinates (flat shaded: every triangle
 //! its own three vertices and face normal), animated by translation and rotation channels
 //! (LINEAR: glTF viewers slerp the rotations) and, for pieces that appear or vanish, a scale
-//! channel of 1 / 0 (STEP). All floats are `f32`, as glTF's accessors are.
+//! channel of 1 / 0 (STEP). A piece whose shape morphs (thesis 6.2.7.3) carries one morph
+//! target, the displacement of its vertices to their end positions, and a `weights` channel
+//! (LINEAR): exact for morphs whose vertices move linearly, as the Minkowski morph's do. Pieces
+//! with the same vertex and triangle slices share one mesh (the ghosts of time persistence).
+//! All floats are `f32`, as glTF's accessors are.
 
 use glam::{DQuat, DVec3};
 use gltf::binary::{Glb, Header};
@@ -19,6 +23,9 @@ pub struct RigidNode<'a> {
     pub vertices: &'a [DVec3],
     /// Triangles (counter-clockwise seen from outside).
     pub triangles: &'a [[u32; 3]],
+    /// A morph: the vertices' positions at its end (as many as `vertices`), reached linearly
+    /// as the node's weight goes from 0 to 1. The flat normals are those halfway.
+    pub morph: Option<&'a [DVec3]>,
 }
 
 /// Rigid pieces and their poses over time.
@@ -32,6 +39,9 @@ pub struct RigidAnimation<'a> {
     pub poses: Vec<Vec<(DQuat, DVec3)>>,
     /// Per key time, per node: whether it is shown (`None`: always).
     pub visible: Option<Vec<Vec<bool>>>,
+    /// Per key time, per node: the morph's weight in [0, 1] (read for morphing nodes only;
+    /// `None`: 0 throughout).
+    pub weights: Option<Vec<Vec<f64>>>,
 }
 
 /// Why an animation cannot be written: the lengths disagree, a time does not increase, a
@@ -97,29 +107,65 @@ fn min_max(floats: &[f32], width: usize) -> (Vec<f32>, Vec<f32>) {
     (lo, hi)
 }
 
-/// A piece's flat-shaded corners: positions and unit face normals (a degenerate triangle gets
-/// `+z`).
-fn corners(node: &RigidNode<'_>) -> io::Result<(Vec<f32>, Vec<f32>)> {
-    let mut pos = Vec::with_capacity(node.triangles.len() * 9);
-    let mut nor = Vec::with_capacity(node.triangles.len() * 9);
+/// A piece's flat-shaded corners: positions, unit face normals (of the positions halfway
+/// through the morph, if any; a degenerate triangle gets `+z`) and the morph's displacements.
+fn corners(node: &RigidNode<'_>) -> io::Result<Corners> {
+    let end = node.morph.unwrap_or(node.vertices);
+    if end.len() != node.vertices.len() {
+        return Err(invalid(format!(
+            "{}: {} morph positions for {} vertices",
+            node.name,
+            end.len(),
+            node.vertices.len()
+        )));
+    }
+    let mut c = Corners::default();
     for t in node.triangles {
         let v = t.map(|i| node.vertices.get(i as usize).copied());
-        let [Some(a), Some(b), Some(c)] = v else {
+        let [Some(a), Some(b), Some(cc)] = v else {
             return Err(invalid(format!(
                 "{}: a triangle names a missing vertex",
                 node.name
             )));
         };
-        let n = (b - a).cross(c - a).try_normalize().unwrap_or(DVec3::Z);
-        for p in [a, b, c] {
-            if !p.is_finite() {
+        let e = t.map(|i| end[i as usize]);
+        let [ma, mb, mc] = [(a + e[0]) / 2.0, (b + e[1]) / 2.0, (cc + e[2]) / 2.0];
+        let n = (mb - ma).cross(mc - ma).try_normalize().unwrap_or(DVec3::Z);
+        for (p, q) in [a, b, cc].into_iter().zip(e) {
+            if !(p.is_finite() && q.is_finite()) {
                 return Err(invalid(format!("{}: a vertex is not finite", node.name)));
             }
-            pos.extend([p.x as f32, p.y as f32, p.z as f32]);
-            nor.extend([n.x as f32, n.y as f32, n.z as f32]);
+            let d = q - p;
+            c.pos.extend([p.x as f32, p.y as f32, p.z as f32]);
+            c.nor.extend([n.x as f32, n.y as f32, n.z as f32]);
+            c.delta.extend([d.x as f32, d.y as f32, d.z as f32]);
         }
     }
-    Ok((pos, nor))
+    Ok(c)
+}
+
+/// Flat-shaded corners: positions, normals, morph displacements (3 floats each a corner).
+#[derive(Default)]
+struct Corners {
+    pos: Vec<f32>,
+    nor: Vec<f32>,
+    delta: Vec<f32>,
+}
+
+/// The mesh of `node`, its corners into `b`: one primitive, and one morph target if it morphs.
+fn mesh(b: &mut Builder, node: &RigidNode<'_>) -> io::Result<Value> {
+    let c = corners(node)?;
+    let p = b.floats(&c.pos, "VEC3", 3, true, Some(34962));
+    let n = b.floats(&c.nor, "VEC3", 3, false, Some(34962));
+    let mut primitive = json!({"attributes": {"POSITION": p, "NORMAL": n}, "material": 0});
+    let mut mesh = json!({});
+    if node.morph.is_some() {
+        let d = b.floats(&c.delta, "VEC3", 3, true, Some(34962));
+        primitive["targets"] = json!([{"POSITION": d}]);
+        mesh["weights"] = json!([0.0]);
+    }
+    mesh["primitives"] = json!([primitive]);
+    Ok(mesh)
 }
 
 /// Checks the lengths and the times.
@@ -141,6 +187,17 @@ fn check(anim: &RigidAnimation<'_>) -> io::Result<()> {
     if let Some(v) = &anim.visible {
         if v.len() != anim.times.len() || v.iter().any(|f| f.len() != n) {
             return Err(invalid("visibility lengths differ from the poses'".into()));
+        }
+    }
+    if let Some(w) = &anim.weights {
+        let bad = w.len() != anim.times.len()
+            || w.iter().any(|f| f.len() != n)
+            || w.iter().flatten().any(|x| !(0.0..=1.0).contains(x));
+        if bad {
+            return Err(invalid(
+                "morph weights: lengths differ from the poses' or a weight is outside [0, 1]"
+                    .into(),
+            ));
         }
     }
     let increasing = anim.times.windows(2).all(|w| (w[0] as f32) < (w[1] as f32));
@@ -187,6 +244,10 @@ fn channels(
             .collect();
         list.push(("scale", b.floats(&s, "VEC3", 3, false, None), "STEP"));
     }
+    if let (Some(w), Some(_)) = (&anim.weights, anim.nodes[i].morph) {
+        let s: Vec<f32> = w.iter().map(|f| f[i] as f32).collect();
+        list.push(("weights", b.floats(&s, "SCALAR", 1, false, None), "LINEAR"));
+    }
     let mut chans = Vec::new();
     for (path, output, interpolation) in list {
         out.push(json!({"input": input, "output": output, "interpolation": interpolation}));
@@ -200,19 +261,34 @@ pub fn write_animated_glb(w: impl Write, anim: &RigidAnimation<'_>) -> io::Resul
     check(anim)?;
     let mut b = Builder::default();
     let (mut meshes, mut nodes) = (Vec::new(), Vec::new());
+    let mut shared = std::collections::HashMap::new();
     for (i, node) in anim.nodes.iter().enumerate() {
-        let (pos, nor) = corners(node)?;
-        let p = b.floats(&pos, "VEC3", 3, true, Some(34962));
-        let n = b.floats(&nor, "VEC3", 3, false, Some(34962));
-        meshes.push(
-            json!({"primitives": [{"attributes": {"POSITION": p, "NORMAL": n}, "material": 0}]}),
+        let key = (
+            node.vertices.as_ptr(),
+            node.vertices.len(),
+            node.triangles.as_ptr(),
+            node.triangles.len(),
+            node.morph.map(|m| m.as_ptr()),
         );
+        let mesh = match shared.get(&key) {
+            Some(&m) => m,
+            None => {
+                meshes.push(mesh(&mut b, node)?);
+                shared.insert(key, meshes.len() - 1);
+                meshes.len() - 1
+            }
+        };
         let (q, t) = anim.poses[0][i];
         let q = q.normalize();
-        nodes.push(json!({
-            "name": node.name, "mesh": i,
+        let mut json = json!({
+            "name": node.name, "mesh": mesh,
             "translation": [t.x, t.y, t.z], "rotation": [q.x, q.y, q.z, q.w],
-        }));
+        });
+        if node.morph.is_some() {
+            let w0 = anim.weights.as_ref().map_or(0.0, |w| w[0][i]);
+            json["weights"] = json!([w0]);
+        }
+        nodes.push(json);
     }
     let times: Vec<f32> = anim.times.iter().map(|&t| t as f32).collect();
     let input = b.floats(&times, "SCALAR", 1, true, None);

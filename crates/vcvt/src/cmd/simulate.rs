@@ -11,7 +11,7 @@ use super::animate::failure;
 use crate::report::{print_json, Failure, Log};
 use animate::pipeline::{self, scene, TemplateCvt, TrackConfig};
 use animate::simulate::{
-    run, CellBody, Effect, Erosion, Heat, Pendulum, RecallGains, Recording, SimOptions,
+    cell_scale, run, CellBody, Effect, Erosion, Heat, Pendulum, Recording, SimOptions,
 };
 use animate::skin::Skinned;
 use animate::Rigid;
@@ -131,6 +131,9 @@ pub(crate) struct SimulateArgs {
     /// Recorded frames per second of the glTF's animation.
     #[arg(long, default_value_t = 30.0)]
     record_fps: f64,
+    /// The physics engine's solver substeps a step (more: stiffer piles, slower steps).
+    #[arg(long, default_value_t = animate::simulate::SOLVER_ITERATIONS)]
+    solver_iterations: usize,
 }
 
 /// The JSON line.
@@ -228,11 +231,8 @@ fn read_poses(dir: &Path, cfg: &TrackConfig) -> Result<Vec<Vec<Rigid>>, Failure>
 pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
     let up = DVec3::Y;
     let mut options = SimOptions {
-        dt: args.dt,
-        gravity: -up * args.gravity,
-        ground: None,
-        gains: RecallGains::for_step(args.dt),
-        friction: 0.5,
+        solver_iterations: args.solver_iterations,
+        ..SimOptions::new(args.dt, -up * args.gravity, 1.0)
     };
     options.check().map_err(|e| Failure::Input(e.to_string()))?;
     let meta = read_meta(&args.dir)?;
@@ -251,6 +251,7 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
     let duration = args.duration.unwrap_or(span);
     options.ground = Some(scene::ground_height(&skinned, &cfg, up));
     let (sc, cell) = scene::scene(&template, &acquired);
+    options.length_unit = cell_scale(&sc.bodies);
     let effect = effect(args, &skinned, &cfg, &template, &sc.bodies, &cell, duration)?;
     let cells = sc.bodies.len();
     log.info(&format!(
@@ -349,6 +350,7 @@ fn write_glb(path: &Path, t: &TemplateCvt, cell: &[usize], rec: &Recording) -> R
             name: format!("cell_{c}"),
             vertices: &t.cvt.meshes[c].vertices,
             triangles: &t.cvt.meshes[c].triangles,
+            morph: None,
         })
         .collect();
     let anim = RigidAnimation {
@@ -360,6 +362,7 @@ fn write_glb(path: &Path, t: &TemplateCvt, cell: &[usize], rec: &Recording) -> R
             .map(|f| f.iter().map(|p| (p.rot, p.trans)).collect())
             .collect(),
         visible: None,
+        weights: None,
     };
     write::write_file(path, |f| write::write_animated_glb(f, &anim))
         .map_err(|e| Failure::Other(e.to_string()))

@@ -1,0 +1,924 @@
+//! The Minkowski morph of two convex polyhedra (Kaul & Rossignac 1991/92):
+//! `P(s) = (1 - s) hull(A) ⊕ s hull(B)`. For every `s` in `(0, 1)` its combinatorial type is
+//! the same, the common refinement of the normal fans of `hull(A)` and `hull(B)`, and each
+//! vertex is a pair `(i, j)` moving linearly from `a[i]` to `b[j]`.
+//!
+//! Construction, with no epsilon deciding any combinatorics:
+//! 1. the exact hulls of `A` and of `B` ([`crate::hull::HullBuilder`]: `orient3d` with
+//!    Simulation of Simplicity), their vertices, neighbours and triangle normals;
+//! 2. pruning of the `|A| · |B|` pairs: a pair `(i, j)` is a vertex of the sum iff the normal
+//!    cones `N_A(i)` and `N_B(j)` share an interior direction; a pair is dropped only when a
+//!    plane is *certain* to separate the two cones (an edge vector `e` of one hull at its
+//!    vertex with `e · m > 0` for every triangle normal `m` of the other hull at its vertex,
+//!    with a rigorous floating-point error bound, [`certainly_positive`]); a doubtful test
+//!    keeps the pair, so no vertex of the sum is ever dropped;
+//! 3. the exact hull of the surviving pair sums `a[i] + b[j]` (the shape of `P(1/2)`, scaled
+//!    by 2), whose vertices are mapped back to their pairs.
+//!
+//! Pairs that lie on a face or an edge of the sum without being a vertex (parallel faces of
+//! `A` and `B`, points on a face of an input hull) are *kept* when the hull's symbolic
+//! perturbation makes them vertices, and then carry zero-area triangles; the result is still
+//! a closed, outward-oriented 2-manifold of genus 0 whose positions at `s = 1/2` are exactly
+//! the hull of all pair sums (computed in `f64`), with no pair strictly inside.
+
+use crate::hull::{HullBuilder, HullError};
+use geom_predicates::{collinear3, lex_ranks, orient3d, orient3d_sos, Sign};
+use glam::DVec3;
+
+/// The morph `P(s) = (1 - s) hull(A) ⊕ s hull(B)` (Minkowski combination; Kaul & Rossignac
+/// 1991/92), whose combinatorial type is the same for every s in (0, 1): the common refinement
+/// of the two normal fans.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MinkowskiMorph {
+    /// Each vertex of P(s): the pair (i, j) of input indices, at position (1 - s) a[i] + s b[j].
+    pub pairs: Vec<[u32; 2]>,
+    /// Triangles over `pairs`, counter-clockwise seen from outside, a closed 2-manifold of
+    /// genus 0 (faces with more than 3 vertices triangulated).
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl MinkowskiMorph {
+    /// The vertex positions of `P(s)`: `(1 - s) a[i] + s b[j]` for each pair, `a` and `b` the
+    /// inputs of [`minkowski_morph`] (indices outside them give the origin instead of a panic).
+    pub fn positions(&self, a: &[DVec3], b: &[DVec3], s: f64) -> Vec<DVec3> {
+        self.pairs
+            .iter()
+            .map(|&[i, j]| {
+                let pa = a.get(i as usize).copied().unwrap_or(DVec3::ZERO);
+                let pb = b.get(j as usize).copied().unwrap_or(DVec3::ZERO);
+                (1.0 - s) * pa + s * pb
+            })
+            .collect()
+    }
+}
+
+/// The Minkowski morph of the convex hulls of `a` and `b` (see the module docs). Errors are
+/// the hull's ([`HullError`]) for either input without a 3D interior or with coordinates the
+/// exact predicates do not accept; never panics.
+pub fn minkowski_morph(a: &[DVec3], b: &[DVec3]) -> Result<MinkowskiMorph, HullError> {
+    MorphBuilder::default().build(a, b)
+}
+
+/// Reusable buffers for repeated morphs (one per worker thread).
+#[derive(Default)]
+pub struct MorphBuilder {
+    hull: HullBuilder,
+    tris: Vec<[u32; 3]>,
+    pa: Local,
+    pb: Local,
+    sums: Vec<DVec3>,
+    sum_pairs: Vec<[u32; 2]>,
+    /// Local `(i, j)` of each candidate.
+    cand: Vec<[u32; 2]>,
+    /// Candidate index of each local pair `i * |B| + j` (`NONE`: pruned).
+    slot: Vec<u32>,
+    /// Insertion order (distinct candidate points only) and each candidate's place in it.
+    order: Vec<u32>,
+    place: Vec<u32>,
+    walk: WalkHull,
+    remap: Vec<u32>,
+}
+
+impl MorphBuilder {
+    /// The Minkowski morph of the hulls of `a` and `b` ([`minkowski_morph`]), reusing this
+    /// builder's buffers.
+    pub fn build(&mut self, a: &[DVec3], b: &[DVec3]) -> Result<MinkowskiMorph, HullError> {
+        self.hull.build(a)?;
+        self.tris.clear();
+        self.tris.extend(self.hull.triangles());
+        self.pa.fill(a, &self.tris);
+        self.hull.build(b)?;
+        self.tris.clear();
+        self.tris.extend(self.hull.triangles());
+        self.pb.fill(b, &self.tris);
+        self.candidates(a, b);
+        self.insertion_order();
+        self.hull_of_candidates()?;
+        if self.drop_non_vertices() {
+            self.hull_of_candidates()?;
+        }
+        Ok(self.assemble())
+    }
+
+    /// How many pairs survived the pruning of the last [`MorphBuilder::build`] (the points the
+    /// last exact hull was built on).
+    pub fn candidates_len(&self) -> usize {
+        self.sums.len()
+    }
+
+    /// The pairs that may be vertices of the sum, and their sums, into `sums` / `sum_pairs`.
+    fn candidates(&mut self, a: &[DVec3], b: &[DVec3]) {
+        self.sums.clear();
+        self.sum_pairs.clear();
+        self.cand.clear();
+        self.slot.clear();
+        let nb = self.pb.verts.len();
+        self.slot.resize(self.pa.verts.len() * nb, NONE);
+        for i in 0..self.pa.verts.len() {
+            for j in 0..nb {
+                if separated(&self.pa, i, &self.pb, j) || separated(&self.pb, j, &self.pa, i) {
+                    continue;
+                }
+                let (ia, jb) = (self.pa.verts[i], self.pb.verts[j]);
+                self.slot[i * nb + j] = self.sums.len() as u32;
+                self.sums.push(a[ia as usize] + b[jb as usize]);
+                self.sum_pairs.push([ia, jb]);
+                self.cand.push([i as u32, j as u32]);
+            }
+        }
+    }
+
+    /// Breadth-first order of the candidates over the product of the two hulls' graphs (so
+    /// that a candidate usually follows one of its neighbours on the sum), coincident sums
+    /// left out but the first.
+    fn insertion_order(&mut self) {
+        let n = self.sums.len();
+        self.order.clear();
+        self.place.clear();
+        self.place.resize(n, NONE);
+        for root in 0..n {
+            if self.place[root] != NONE {
+                continue;
+            }
+            self.place[root] = self.order.len() as u32;
+            self.order.push(root as u32);
+            let mut next = self.order.len() - 1;
+            while next < self.order.len() {
+                let [i, j] = self.cand[self.order[next] as usize];
+                next += 1;
+                for c in product_neighbours(&self.pa, &self.pb, &self.slot, i, j, true) {
+                    if self.place[c as usize] == NONE {
+                        self.place[c as usize] = self.order.len() as u32;
+                        self.order.push(c);
+                    }
+                }
+            }
+        }
+        self.drop_coincident();
+    }
+
+    /// Removes from `order` every candidate whose sum equals that of a smaller candidate.
+    fn drop_coincident(&mut self) {
+        let sums = &self.sums;
+        let mut by_point: Vec<u32> = (0..sums.len() as u32).collect();
+        let key = |c: u32| sums[c as usize].to_array().map(f64::to_bits);
+        by_point.sort_unstable_by_key(|&c| (key(c), c));
+        let mut dup = false;
+        for w in by_point.windows(2) {
+            if sums[w[0] as usize] == sums[w[1] as usize] {
+                self.place[w[1] as usize] = NONE;
+                dup = true;
+            }
+        }
+        if dup {
+            let place = &self.place;
+            self.order.retain(|&c| place[c as usize] != NONE);
+            for (k, &c) in self.order.iter().enumerate() {
+                self.place[c as usize] = k as u32;
+            }
+        }
+    }
+
+    /// The exact hull of the distinct candidate sums, inserted in `order` with their already
+    /// inserted product-graph neighbours as hints.
+    fn hull_of_candidates(&mut self) -> Result<(), HullError> {
+        let (pa, pb, slot, cand, place) = (&self.pa, &self.pb, &self.slot, &self.cand, &self.place);
+        self.walk.build(&self.sums, &self.order, |q, out| {
+            let [i, j] = cand[q as usize];
+            let before = |c: &u32| place[*c as usize] < place[q as usize];
+            out.extend(product_neighbours(pa, pb, slot, i, j, false).filter(before));
+        })
+    }
+
+    /// Removes from `order` the candidates that are not vertices of the exact hull (points on
+    /// a face or an edge that the symbolic perturbation made hull vertices, and points inside);
+    /// true when there were such, so that the hull is to be built again without them.
+    fn drop_non_vertices(&mut self) -> bool {
+        let (walk, sums, place) = (&self.walk, &self.sums, &mut self.place);
+        let mut any = false;
+        for &c in &self.order {
+            if !walk.is_corner(sums, c) {
+                place[c as usize] = NONE;
+                any = true;
+            }
+        }
+        if any {
+            self.order.retain(|&c| place[c as usize] != NONE);
+            for (k, &c) in self.order.iter().enumerate() {
+                place[c as usize] = k as u32;
+            }
+        }
+        any
+    }
+
+    /// The hull of the sums as a morph over the pairs of its vertices.
+    fn assemble(&mut self) -> MinkowskiMorph {
+        self.remap.clear();
+        self.remap.resize(self.sums.len(), u32::MAX);
+        let mut pairs = Vec::new();
+        let mut triangles = Vec::new();
+        for t in self.walk.triangles() {
+            triangles.push(t.map(|k| {
+                let r = &mut self.remap[k as usize];
+                if *r == u32::MAX {
+                    *r = pairs.len() as u32;
+                    pairs.push(self.sum_pairs[k as usize]);
+                }
+                *r
+            }));
+        }
+        MinkowskiMorph { pairs, triangles }
+    }
+}
+
+/// One input hull, seen from its vertices: for the `k`-th vertex, its edge vectors to its hull
+/// neighbours and the normals of its hull triangles (`f64`, with the norms the error bound of
+/// [`certainly_positive`] needs), in flat arrays indexed by `start[k]..start[k + 1]`.
+#[derive(Default)]
+struct Local {
+    /// Input index of each hull vertex.
+    verts: Vec<u32>,
+    /// Local index of each input point (`u32::MAX` when not a hull vertex).
+    local: Vec<u32>,
+    start: Vec<u32>,
+    /// Local index of each neighbour.
+    nbrs: Vec<u32>,
+    /// `(e, |e|_1)`: edge vectors from the vertex to its neighbours.
+    edges: Vec<(DVec3, f64)>,
+    /// `(m, |u|_1 |v|_1)` for the normal `m = u × v` of each incident triangle.
+    normals: Vec<(DVec3, f64)>,
+}
+
+impl Local {
+    /// Fills from the hull triangles `tris` of `points`.
+    fn fill(&mut self, points: &[DVec3], tris: &[[u32; 3]]) {
+        self.local.clear();
+        self.local.resize(points.len(), u32::MAX);
+        self.verts.clear();
+        for &t in tris {
+            for v in t {
+                if self.local[v as usize] == u32::MAX {
+                    self.local[v as usize] = self.verts.len() as u32;
+                    self.verts.push(v);
+                }
+            }
+        }
+        // counting sort of the triangle corners by vertex: each corner gives one neighbour
+        // (the next corner: every undirected edge is directed once from each end) and one
+        // normal
+        let n = self.verts.len();
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        for &t in tris {
+            for v in t {
+                self.start[self.local[v as usize] as usize + 1] += 1;
+            }
+        }
+        for k in 0..n {
+            self.start[k + 1] += self.start[k];
+        }
+        let total = self.start[n] as usize;
+        self.edges.clear();
+        self.edges.resize(total, (DVec3::ZERO, 0.0));
+        self.normals.clear();
+        self.normals.resize(total, (DVec3::ZERO, 0.0));
+        self.nbrs.clear();
+        self.nbrs.resize(total, NONE);
+        let mut fill = self.start.clone();
+        for &t in tris {
+            let [p, q, r] = t.map(|v| points[v as usize]);
+            let (u, w) = (q - p, r - p);
+            let normal = (u.cross(w), l1(u) * l1(w));
+            for c in 0..3 {
+                let k = self.local[t[c] as usize] as usize;
+                let slot = fill[k] as usize;
+                fill[k] += 1;
+                let next = t[(c + 1) % 3];
+                let e = points[next as usize] - points[t[c] as usize];
+                self.edges[slot] = (e, l1(e));
+                self.nbrs[slot] = self.local[next as usize];
+                self.normals[slot] = normal;
+            }
+        }
+    }
+
+    fn range(&self, k: usize) -> std::ops::Range<usize> {
+        self.start[k] as usize..self.start[k + 1] as usize
+    }
+}
+
+/// The candidates among the pairs next to the local pair `(i, j)`: `(k, j)` and `(i, l)` for
+/// neighbours `k` of `i` and `l` of `j`, and with `diagonal` also `(k, l)`.
+fn product_neighbours<'a>(
+    pa: &'a Local,
+    pb: &'a Local,
+    slot: &'a [u32],
+    i: u32,
+    j: u32,
+    diagonal: bool,
+) -> impl Iterator<Item = u32> + 'a {
+    let nb = pb.verts.len();
+    let (ra, rb) = (pa.range(i as usize), pb.range(j as usize));
+    let (na, nbr) = (&pa.nbrs[ra], &pb.nbrs[rb]);
+    let at = move |k: u32, l: u32| slot[k as usize * nb + l as usize];
+    let steps_a = na.iter().map(move |&k| at(k, j));
+    let steps_b = nbr.iter().map(move |&l| at(i, l));
+    let diag = na
+        .iter()
+        .filter(move |_| diagonal)
+        .flat_map(move |&k| nbr.iter().map(move |&l| at(k, l)));
+    steps_a.chain(steps_b).chain(diag).filter(|&c| c != NONE)
+}
+
+fn l1(v: DVec3) -> f64 {
+    v.x.abs() + v.y.abs() + v.z.abs()
+}
+
+/// True when some edge vector `e` of `p` at its vertex `i` is certain to have `e · m > 0` for
+/// every triangle normal `m` of `q` at its vertex `j`. Then every direction of `N_Q(j)` (the
+/// cone of those normals) makes a positive product with `e`, every direction of `N_P(i)` a
+/// non-positive one (`e` points into `P` from its vertex), so the cones share no interior
+/// direction and the pair is not a vertex of the sum.
+fn separated(p: &Local, i: usize, q: &Local, j: usize) -> bool {
+    let normals = &q.normals[q.range(j)];
+    p.edges[p.range(i)].iter().any(|&(e, en)| {
+        normals
+            .iter()
+            .all(|&(m, mn)| certainly_positive(e.dot(m), en * mn))
+    })
+}
+
+/// `x = e · (u × v)` computed in `f64` from rounded differences `e`, `u`, `v` of input points
+/// is certainly positive for the exact differences when it exceeds its error bound. Each of
+/// the six monomials of the triple product carries a relative error below `8 · 2^-53` (three
+/// rounded differences, two products, the cross-product difference and the two sums of the
+/// dot product), and their absolute values sum to at most `|e|_1 |u|_1 |v|_1 = norms`, so the
+/// error is below `1e-15 · norms`; `1e-14` leaves a factor 10. Admissible coordinates
+/// ([`geom_predicates::check_coord`]: zero or in `[2^-120, 2^120]`) keep every product far from
+/// underflow and overflow. A degenerate (zero-area) triangle has `m ≈ 0` and never passes, so
+/// such a doubtful pair is kept.
+#[inline(always)]
+fn certainly_positive(x: f64, norms: f64) -> bool {
+    x > 1e-14 * norms + 1e-300
+}
+
+/// No face / no point.
+const NONE: u32 = u32::MAX;
+
+/// A triangle of [`WalkHull`]: `n[k]` is the face across the edge `(v[k], v[k + 1])`.
+#[derive(Clone, Copy, Debug)]
+struct Face {
+    v: [u32; 3],
+    n: [u32; 3],
+    alive: bool,
+}
+
+/// An incremental convex hull with face adjacency, for points inserted in an order where each
+/// new point usually has an already inserted hull neighbour (`hints`): a visible face is then
+/// found among the faces around a hint, and the visible region is grown over the adjacency,
+/// so an insertion costs the size of its visible region instead of a scan of all faces (the
+/// scan remains the fallback, so the hint only affects the speed). The decisions are those
+/// of [`crate::hull`] (exact `orient3d`, Simulation of Simplicity by lexicographic rank): the
+/// perturbation depends only on the points, so the hull is that of the perturbed points,
+/// whatever the insertion order. Points must be pairwise distinct.
+#[derive(Default)]
+struct WalkHull {
+    faces: Vec<Face>,
+    free: Vec<u32>,
+    /// A face incident to each point (possibly dead).
+    corner: Vec<u32>,
+    /// Per face: `2 * stamp` visible, `2 * stamp + 1` not visible from the current point.
+    mark: Vec<u32>,
+    stamp: u32,
+    visible: Vec<u32>,
+    horizon: Vec<[u32; 3]>,
+    /// Per point: the new face whose horizon edge starts there.
+    start_at: Vec<u32>,
+}
+
+/// Exact orientation with the hull's symbolic perturbation (see [`crate::hull`]).
+#[inline]
+fn sos(p: &[DVec3], a: u32, b: u32, c: u32, d: u32) -> bool {
+    let q = [p[a as usize], p[b as usize], p[c as usize], p[d as usize]];
+    match orient3d(q[0], q[1], q[2], q[3]) {
+        Sign::Zero => orient3d_sos(q, lex_ranks(&q)).is_positive(),
+        s => s.is_positive(),
+    }
+}
+
+impl WalkHull {
+    /// The hull of the distinct points `p`, inserted in `order`; `hints(q, out)` lists points
+    /// inserted before `q` that are likely its neighbours on the hull.
+    fn build(
+        &mut self,
+        p: &[DVec3],
+        order: &[u32],
+        mut hints: impl FnMut(u32, &mut Vec<u32>),
+    ) -> Result<(), HullError> {
+        self.faces.clear();
+        self.free.clear();
+        self.corner.clear();
+        self.corner.resize(p.len(), NONE);
+        self.start_at.clear();
+        self.start_at.resize(p.len(), NONE);
+        self.mark.clear();
+        self.stamp = 0;
+        let first = self.tetrahedron(p, order)?;
+        let mut h = Vec::new();
+        for &q in order {
+            if first.contains(&q) {
+                continue;
+            }
+            h.clear();
+            hints(q, &mut h);
+            self.insert(p, q, &h);
+        }
+        Ok(())
+    }
+
+    /// The live triangles.
+    fn triangles(&self) -> impl Iterator<Item = [u32; 3]> + '_ {
+        self.faces.iter().filter(|f| f.alive).map(|f| f.v)
+    }
+
+    /// The first exactly non-degenerate tetrahedron of `order`, as four outward faces.
+    fn tetrahedron(&mut self, p: &[DVec3], order: &[u32]) -> Result<[u32; 4], HullError> {
+        let pt = |k: usize| p[order[k] as usize];
+        if order.len() < 4 {
+            return Err(HullError::TooFewDistinct {
+                distinct: order.len(),
+            });
+        }
+        let k2 = (2..order.len())
+            .find(|&k| !collinear3(pt(0), pt(1), pt(k)))
+            .ok_or(HullError::Collinear)?;
+        let k3 = (k2 + 1..order.len())
+            .find(|&k| !orient3d(pt(0), pt(1), pt(k2), pt(k)).is_zero())
+            .ok_or(HullError::Coplanar)?;
+        let (i0, i1, i2, d) = (order[0], order[1], order[k2], order[k3]);
+        let (a, b, c) = if orient3d(pt(0), pt(1), pt(k2), pt(k3)).is_positive() {
+            (i0, i2, i1)
+        } else {
+            (i0, i1, i2)
+        };
+        for v in [[a, b, c], [a, d, b], [b, d, c], [c, d, a]] {
+            self.push(v, [NONE; 3]);
+        }
+        // link the four faces by their shared edges
+        for f in 0..4 {
+            for k in 0..3 {
+                let (u, v) = (self.faces[f].v[k], self.faces[f].v[(k + 1) % 3]);
+                self.faces[f].n[k] = (0..4)
+                    .find(|&g| g != f && edge_index(&self.faces[g].v, v, u).is_some())
+                    .map_or(NONE, |g| g as u32);
+            }
+        }
+        Ok([i0, i1, i2, d])
+    }
+
+    /// Adds a live face (reusing a dead slot) and returns its index.
+    fn push(&mut self, v: [u32; 3], n: [u32; 3]) -> u32 {
+        let face = Face { v, n, alive: true };
+        let f = match self.free.pop() {
+            Some(f) => {
+                self.faces[f as usize] = face;
+                f
+            }
+            None => {
+                self.faces.push(face);
+                self.mark.push(0);
+                self.faces.len() as u32 - 1
+            }
+        };
+        for x in v {
+            self.corner[x as usize] = f;
+        }
+        f
+    }
+
+    /// Whether face `f` is visible from point `q`, memoised for the current insertion.
+    fn sees(&mut self, p: &[DVec3], f: u32, q: u32) -> bool {
+        let m = self.mark[f as usize];
+        if m == 2 * self.stamp {
+            return true;
+        }
+        if m == 2 * self.stamp + 1 {
+            return false;
+        }
+        let [a, b, c] = self.faces[f as usize].v;
+        let s = sos(p, a, b, c, q);
+        self.mark[f as usize] = 2 * self.stamp + u32::from(!s);
+        s
+    }
+
+    /// Inserts `q` (nothing when it is inside the current hull).
+    fn insert(&mut self, p: &[DVec3], q: u32, hints: &[u32]) {
+        self.stamp += 1;
+        if self.stamp >= u32::MAX / 2 - 1 {
+            self.mark.iter_mut().for_each(|m| *m = 0);
+            self.stamp = 1;
+        }
+        let Some(f0) = self.visible_face(p, q, hints) else {
+            return;
+        };
+        self.grow_visible(p, q, f0);
+        self.cone(q);
+    }
+
+    /// A face visible from `q`: around a hint first, then by a scan of all faces.
+    fn visible_face(&mut self, p: &[DVec3], q: u32, hints: &[u32]) -> Option<u32> {
+        for &h in hints {
+            if let Some(f) = self.visible_around(p, q, h) {
+                return Some(f);
+            }
+        }
+        (0..self.faces.len() as u32).find(|&f| self.faces[f as usize].alive && self.sees(p, f, q))
+    }
+
+    /// A face around point `h` visible from `q`, if `h` is still a hull vertex.
+    fn visible_around(&mut self, p: &[DVec3], q: u32, h: u32) -> Option<u32> {
+        let start = *self.corner.get(h as usize)?;
+        if start == NONE || !self.faces[start as usize].alive {
+            return None;
+        }
+        let mut f = start;
+        for _ in 0..self.faces.len() {
+            if self.sees(p, f, q) {
+                return Some(f);
+            }
+            let face = self.faces[f as usize];
+            let k = edge_index(&face.v, h, NONE)?;
+            // the edge (v[k + 2], h) leads to the next face around h
+            f = face.n[(k + 2) % 3];
+            if f == start || f == NONE {
+                return None;
+            }
+        }
+        None
+    }
+
+    /// Whether point `v` is a vertex of the exact (unperturbed) hull: its non-degenerate
+    /// triangles lie in at least three distinct planes (one for a point inside a face, two on
+    /// an edge; every face through a vertex has a triangle at it). Exact `orient3d`.
+    fn is_corner(&self, p: &[DVec3], v: u32) -> bool {
+        let Some(&start) = self.corner.get(v as usize) else {
+            return false;
+        };
+        if start == NONE || !self.faces[start as usize].alive {
+            return false;
+        }
+        let mut planes = [[NONE; 3]; 2];
+        let mut count = 0;
+        let mut f = start;
+        for _ in 0..self.faces.len() {
+            let face = self.faces[f as usize];
+            if planes[..count].iter().all(|&q| !coplanar(p, q, face.v)) && !flat(p, face.v) {
+                if count == 2 {
+                    return true;
+                }
+                planes[count] = face.v;
+                count += 1;
+            }
+            let Some(k) = edge_index(&face.v, v, NONE) else {
+                return false;
+            };
+            f = face.n[(k + 2) % 3];
+            if f == start || f == NONE {
+                return false;
+            }
+        }
+        false
+    }
+
+    /// The faces visible from `q` (connected, containing `f0`) into `visible`, and the
+    /// horizon edges `(u, v, outside face)` into `horizon`.
+    fn grow_visible(&mut self, p: &[DVec3], q: u32, f0: u32) {
+        self.visible.clear();
+        self.horizon.clear();
+        self.visible.push(f0);
+        let mut next = 0;
+        while next < self.visible.len() {
+            let f = self.visible[next];
+            next += 1;
+            let face = self.faces[f as usize];
+            for k in 0..3 {
+                let g = face.n[k];
+                if g == NONE {
+                    continue;
+                }
+                let seen_before = self.mark[g as usize] == 2 * self.stamp;
+                if self.sees(p, g, q) {
+                    if !seen_before {
+                        self.visible.push(g);
+                    }
+                } else {
+                    self.horizon.push([face.v[k], face.v[(k + 1) % 3], g]);
+                }
+            }
+        }
+    }
+
+    /// Replaces the visible faces by the cone from `q` over the horizon.
+    fn cone(&mut self, q: u32) {
+        for &f in &self.visible {
+            self.faces[f as usize].alive = false;
+        }
+        // the dead slots are reused only after the new faces are linked
+        let dead = self.visible.len();
+        let horizon = std::mem::take(&mut self.horizon);
+        for &[u, v, g] in &horizon {
+            let f = self.push([u, v, q], [g, NONE, NONE]);
+            self.start_at[u as usize] = f;
+            if let Some(k) = edge_index(&self.faces[g as usize].v, v, u) {
+                self.faces[g as usize].n[k] = f;
+            }
+        }
+        for &[u, v, _] in &horizon {
+            let (f, g) = (self.start_at[u as usize], self.start_at[v as usize]);
+            self.faces[f as usize].n[1] = g;
+            self.faces[g as usize].n[2] = f;
+        }
+        self.horizon = horizon;
+        self.free.extend(self.visible.drain(..dead));
+    }
+}
+
+/// Whether the triangle `t` lies in the plane of the (non-degenerate) triangle `q`; exact.
+fn coplanar(p: &[DVec3], q: [u32; 3], t: [u32; 3]) -> bool {
+    let [a, b, c] = q.map(|k| p[k as usize]);
+    t.iter()
+        .all(|&x| q.contains(&x) || orient3d(a, b, c, p[x as usize]).is_zero())
+}
+
+/// Whether the triangle `t` has zero area; exact.
+fn flat(p: &[DVec3], t: [u32; 3]) -> bool {
+    let [a, b, c] = t.map(|k| p[k as usize]);
+    collinear3(a, b, c)
+}
+
+/// The `k` with `(v[k], v[k + 1]) = (a, b)`; with `b = NONE`, the `k` with `v[k] = a`.
+#[inline]
+fn edge_index(v: &[u32; 3], a: u32, b: u32) -> Option<usize> {
+    (0..3).find(|&k| v[k] == a && (b == NONE || v[(k + 1) % 3] == b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hull::convex_hull;
+    use crate::rng::SplitMix64;
+    use proptest::prelude::*;
+    use std::collections::{HashMap, HashSet};
+
+    /// `n` points near a sphere of radius about 1 around `centre`: a cell-like polytope.
+    fn cell(rng: &mut SplitMix64, n: usize, centre: DVec3) -> Vec<DVec3> {
+        (0..n)
+            .map(|_| centre + rng.direction() * rng.range(0.8, 1.2))
+            .collect()
+    }
+
+    fn cube(lo: DVec3, size: DVec3) -> Vec<DVec3> {
+        (0..8)
+            .map(|k| {
+                let c = DVec3::new((k & 1) as f64, ((k >> 1) & 1) as f64, (k >> 2) as f64);
+                lo + c * size
+            })
+            .collect()
+    }
+
+    /// Every directed edge once and its reverse once, Euler characteristic 2, every pair used.
+    fn check_manifold(m: &MinkowskiMorph) {
+        let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+        for t in &m.triangles {
+            for k in 0..3 {
+                let (u, v) = (t[k], t[(k + 1) % 3]);
+                assert_ne!(u, v, "repeated vertex in {t:?}");
+                *edges.entry((u, v)).or_default() += 1;
+            }
+        }
+        for (&(u, v), &c) in &edges {
+            assert_eq!(c, 1, "directed edge {u}->{v} used {c} times");
+            assert_eq!(edges.get(&(v, u)), Some(&1), "edge {u}-{v} not closed");
+        }
+        let used: HashSet<u32> = m.triangles.iter().flatten().copied().collect();
+        assert_eq!(used.len(), m.pairs.len(), "unused pairs");
+        let (v, e, f) = (
+            m.pairs.len() as i64,
+            edges.len() as i64 / 2,
+            m.triangles.len() as i64,
+        );
+        assert_eq!(v - e + f, 2, "Euler characteristic");
+    }
+
+    fn volume(points: &[DVec3], triangles: &[[u32; 3]]) -> f64 {
+        let o = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+        crate::mesh_moments(points, triangles, o).volume
+    }
+
+    /// Whether `q` lies on the boundary of the closed convex mesh `(points, triangles)`.
+    fn on_boundary(points: &[DVec3], triangles: &[[u32; 3]], q: DVec3) -> bool {
+        triangles.iter().any(|t| {
+            let [a, b, c] = t.map(|k| points[k as usize]);
+            !collinear3(a, b, c) && orient3d(a, b, c, q).is_zero()
+        })
+    }
+
+    /// Every pair point `(1 - s) a[i] + s b[j]` inside or on `P(s)`, up to rounding of the
+    /// positions (`tol` relative to the size).
+    fn check_contains(m: &MinkowskiMorph, a: &[DVec3], b: &[DVec3], s: f64, tol: f64) {
+        let pos = m.positions(a, b, s);
+        let size = pos
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(1e-300, f64::max);
+        for t in &m.triangles {
+            let [p, q, r] = t.map(|k| pos[k as usize]);
+            let n = (q - p).cross(r - p);
+            for &x in a {
+                for &y in b {
+                    let z = (1.0 - s) * x + s * y;
+                    let d = n.dot(z - p);
+                    assert!(
+                        d <= tol * size * size * size,
+                        "pair point outside P({s}): {d}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// The morph against the reference (the exact hull of all pair sums), and its other
+    /// properties; `tol` as in [`check_contains`].
+    fn check(a: &[DVec3], b: &[DVec3], tol: f64) -> MinkowskiMorph {
+        let m = minkowski_morph(a, b).expect("morph");
+        check_manifold(&m);
+        let sums: Vec<DVec3> = a
+            .iter()
+            .flat_map(|&x| b.iter().map(move |&y| x + y))
+            .collect();
+        let r = convex_hull(&sums).expect("reference");
+        let pair = |k: u32| [k / b.len() as u32, k % b.len() as u32];
+        let sum = |[i, j]: [u32; 2]| a[i as usize] + b[j as usize];
+        let ours: HashSet<[u32; 2]> = m.pairs.iter().copied().collect();
+        let theirs: HashSet<[u32; 2]> = r.vertices.iter().map(|&k| pair(k)).collect();
+        let our_sums: Vec<DVec3> = m.pairs.iter().map(|&p| sum(p)).collect();
+        for &p in ours.difference(&theirs) {
+            assert!(on_boundary(&sums, &r.triangles, sum(p)), "extra pair {p:?}");
+        }
+        for &p in theirs.difference(&ours) {
+            assert!(
+                on_boundary(&our_sums, &m.triangles, sum(p)),
+                "missing pair {p:?}"
+            );
+        }
+        let (v, w) = (volume(&our_sums, &m.triangles), volume(&sums, &r.triangles));
+        assert!(v > 0.0, "orientation");
+        assert!((v - w).abs() <= 1e-12 * w, "volume {v} vs {w}");
+        for s in [0.25, 0.5, 0.75] {
+            check_contains(&m, a, b, s, tol);
+        }
+        check_ends(&m, a, b);
+        m
+    }
+
+    /// At `s = 0` each position is a point on hull(A) (a vertex of it, or on its boundary),
+    /// at `s = 1` on hull(B).
+    fn check_ends(m: &MinkowskiMorph, a: &[DVec3], b: &[DVec3]) {
+        for (pts, side) in [(a, 0), (b, 1)] {
+            let h = convex_hull(pts).expect("input hull");
+            for p in &m.pairs {
+                let k = p[side];
+                let q = pts[k as usize];
+                let vertex =
+                    h.vertices.contains(&k) || h.vertices.iter().any(|&v| pts[v as usize] == q);
+                assert!(
+                    vertex || on_boundary(pts, &h.triangles, q),
+                    "pair {p:?} not on hull"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn random_cells_match_the_reference() {
+        let mut rng = SplitMix64::new(3);
+        for _ in 0..20 {
+            let a = cell(&mut rng, 27, DVec3::ZERO);
+            let b = cell(&mut rng, 27, DVec3::new(0.3, -0.2, 0.1));
+            check(&a, &b, 1e-12);
+        }
+    }
+
+    #[test]
+    fn two_axis_aligned_boxes() {
+        let a = cube(DVec3::ZERO, DVec3::ONE);
+        let b = cube(DVec3::new(3.0, -1.0, 0.5), DVec3::new(2.0, 1.0, 0.25));
+        let m = check(&a, &b, 0.0);
+        // the sum of two boxes is a box: its 8 corners, pairs of equal corners
+        let corners: HashSet<[u32; 2]> = (0..8).map(|k| [k, k]).collect();
+        let ours: HashSet<[u32; 2]> = m.pairs.iter().copied().collect();
+        assert!(corners.is_subset(&ours), "{ours:?}");
+        let v = volume(&m.positions(&a, &b, 0.5), &m.triangles);
+        assert!((v - 1.5 * 1.0 * 0.625).abs() < 1e-12, "{v}");
+    }
+
+    #[test]
+    fn the_same_cell_twice() {
+        let mut rng = SplitMix64::new(5);
+        let a = cell(&mut rng, 27, DVec3::ZERO);
+        let m = check(&a, &a, 1e-12);
+        // P(s) is the cell itself for every s: each true vertex i as the pair (i, i)
+        let h = convex_hull(&a).expect("hull");
+        let ours: HashSet<[u32; 2]> = m.pairs.iter().copied().collect();
+        for &i in &h.vertices {
+            assert!(ours.contains(&[i, i]), "vertex {i} missing");
+        }
+        let v = volume(&m.positions(&a, &a, 0.5), &m.triangles);
+        let w = volume(&a, &h.triangles);
+        assert!((v - w).abs() < 1e-12 * w);
+    }
+
+    #[test]
+    fn a_cube_and_the_same_cube_translated() {
+        let a = cube(DVec3::ZERO, DVec3::ONE);
+        let b = cube(DVec3::new(0.5, 0.25, -2.0), DVec3::ONE);
+        check(&a, &b, 0.0);
+        check(&b, &a, 0.0);
+    }
+
+    #[test]
+    fn coplanar_duplicate_and_inside_points() {
+        // the 27 points of a 3x3x3 grid (face centres, edge midpoints, the centre), doubled
+        let mut grid: Vec<DVec3> = (0..27)
+            .map(|k| DVec3::new((k % 3) as f64, ((k / 3) % 3) as f64, (k / 9) as f64) * 0.5)
+            .collect();
+        grid.extend_from_slice(&grid.clone());
+        let oct = vec![
+            DVec3::X,
+            -DVec3::X,
+            DVec3::Y,
+            -DVec3::Y,
+            DVec3::Z,
+            -DVec3::Z,
+            DVec3::ZERO,
+            DVec3::new(0.5, 0.0, 0.0),
+        ];
+        check(&grid, &oct, 0.0);
+        check(&oct, &grid, 0.0);
+        check(&grid, &grid, 0.0);
+        let mut rng = SplitMix64::new(9);
+        let c = cell(&mut rng, 20, DVec3::ZERO);
+        check(&grid, &c, 1e-12);
+    }
+
+    #[test]
+    fn inputs_without_interior_are_the_hull_errors() {
+        let a = cube(DVec3::ZERO, DVec3::ONE);
+        let flat: Vec<DVec3> = (0..9)
+            .map(|i| DVec3::new((i % 3) as f64, (i / 3) as f64, 0.0))
+            .collect();
+        assert_eq!(minkowski_morph(&a, &flat), Err(HullError::Coplanar));
+        assert_eq!(minkowski_morph(&flat, &a), Err(HullError::Coplanar));
+        let line: Vec<DVec3> = (0..5).map(|i| DVec3::splat(i as f64)).collect();
+        assert_eq!(minkowski_morph(&line, &a), Err(HullError::Collinear));
+        assert_eq!(
+            minkowski_morph(&a, &[DVec3::ZERO; 3]),
+            Err(HullError::TooFewDistinct { distinct: 1 })
+        );
+        assert!(minkowski_morph(&[], &a).is_err());
+        let mut bad = a.clone();
+        bad[2].y = f64::NAN;
+        assert!(matches!(
+            minkowski_morph(&a, &bad),
+            Err(HullError::InvalidPoint {
+                index: 2,
+                axis: 1,
+                ..
+            })
+        ));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn random_convex_sets(seed in any::<u64>(), na in 4usize..40, nb in 4usize..40, off in -2.0f64..2.0) {
+            let mut rng = SplitMix64::new(seed);
+            let a = cell(&mut rng, na, DVec3::ZERO);
+            let b = cell(&mut rng, nb, DVec3::new(off, 0.5 * off, 0.0));
+            check(&a, &b, 1e-12);
+        }
+
+        #[test]
+        fn lattice_sets(a in prop::collection::vec((0i32..3, 0i32..3, 0i32..3), 4..30),
+                        b in prop::collection::vec((0i32..3, 0i32..3, 0i32..3), 4..30)) {
+            let to = |v: Vec<(i32, i32, i32)>| -> Vec<DVec3> {
+                v.into_iter().map(|(x, y, z)| DVec3::new(x as f64, y as f64, z as f64) * 0.5).collect()
+            };
+            let (a, b) = (to(a), to(b));
+            match (convex_hull(&a), convex_hull(&b)) {
+                (Ok(_), Ok(_)) => { check(&a, &b, 0.0); }
+                (Err(e), _) | (Ok(_), Err(e)) => prop_assert_eq!(minkowski_morph(&a, &b).err(), Some(e)),
+            }
+        }
+    }
+}
