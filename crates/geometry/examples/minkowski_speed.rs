@@ -18,21 +18,47 @@ fn cell(rng: &mut SplitMix64) -> Vec<DVec3> {
         .collect()
 }
 
-fn median(mut t: Vec<f64>) -> f64 {
+fn median(t: &[f64]) -> f64 {
+    let mut t = t.to_vec();
     t.sort_by(f64::total_cmp);
     t[t.len() / 2]
 }
 
-fn main() {
-    let mut rng = SplitMix64::new(7);
-    let inputs: Vec<(Vec<DVec3>, Vec<DVec3>)> = (0..5000)
-        .map(|_| (cell(&mut rng), cell(&mut rng)))
-        .collect();
+/// A Voronoi cell of a random point set: the cell of the origin among 40 random sites in a
+/// ball, as the polar dual of the hull of the sites' inverted points `2 x / |x|^2` (one
+/// vertex `n / h` per hull triangle `n · x = h`): faces with many, rounded, nearly coplanar
+/// vertices, as the clippers give them.
+fn voronoi_cell(rng: &mut SplitMix64) -> Vec<DVec3> {
+    loop {
+        let q: Vec<DVec3> = (0..40)
+            .map(|_| {
+                let x = rng.direction() * rng.range(0.6, 2.5);
+                2.0 * x / x.length_squared()
+            })
+            .collect();
+        let Ok(h) = convex_hull(&q) else { continue };
+        let verts: Vec<DVec3> = h
+            .triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|k| q[k as usize]);
+                let n = (b - a).cross(c - a);
+                n / n.dot(a)
+            })
+            .collect();
+        if verts.iter().all(|v| v.is_finite() && v.length() < 10.0) {
+            return verts;
+        }
+    }
+}
+
+/// Times the morphs of `inputs`; prints the median and the sizes.
+fn time_morphs(name: &str, inputs: &[(Vec<DVec3>, Vec<DVec3>)]) {
     let mut builder = MorphBuilder::default();
     let mut times = Vec::with_capacity(inputs.len());
     let (mut verts, mut tris, mut cands) = (0usize, 0usize, 0usize);
     let all = Instant::now();
-    for (a, b) in &inputs {
+    for (a, b) in inputs {
         let t = Instant::now();
         match builder.build(a, b) {
             Ok(m) => {
@@ -46,24 +72,22 @@ fn main() {
     }
     let total = all.elapsed().as_secs_f64();
     let n = inputs.len() as f64;
+    let nin = inputs.iter().map(|(a, b)| a.len() + b.len()).sum::<usize>() as f64 / (2.0 * n);
     println!(
-        "minkowski_morph: {} morphs in {total:.3} s, median {:.1} µs, mean {:.1} vertices, {:.1} triangles, {:.1} candidates after pruning",
+        "{name}: {} morphs ({nin:.1} input points each) in {total:.3} s, median {:.1} µs; \
+         mean {:.1} vertices, {:.1} triangles, {:.1} candidates after pruning",
         inputs.len(),
-        median(times),
+        median(&times),
         verts as f64 / n,
         tris as f64 / n,
         cands as f64 / n
     );
+}
+
+/// Times the reference on the first `k` of `inputs`: the exact hull of all pair sums.
+fn time_reference(name: &str, inputs: &[(Vec<DVec3>, Vec<DVec3>)], k: usize) {
     let mut times = Vec::new();
-    for (a, b) in inputs.iter().take(1000) {
-        let t = Instant::now();
-        let h = (convex_hull(a).ok(), convex_hull(b).ok());
-        times.push(t.elapsed().as_secs_f64() * 1e6);
-        std::hint::black_box(h);
-    }
-    println!("the two input hulls alone: median {:.1} µs", median(times));
-    let mut times = Vec::new();
-    for (a, b) in inputs.iter().take(200) {
+    for (a, b) in inputs.iter().take(k) {
         let t = Instant::now();
         let sums: Vec<DVec3> = a
             .iter()
@@ -74,8 +98,22 @@ fn main() {
         std::hint::black_box(h.ok());
     }
     println!(
-        "reference (hull of all pair sums): median {:.1} µs over {} morphs",
-        median(times),
+        "{name}: reference (hull of all pair sums): median {:.1} µs over {} morphs",
+        median(&times),
         times.len()
     );
+}
+
+fn main() {
+    let mut rng = SplitMix64::new(7);
+    let sphere: Vec<(Vec<DVec3>, Vec<DVec3>)> = (0..5000)
+        .map(|_| (cell(&mut rng), cell(&mut rng)))
+        .collect();
+    time_morphs("sphere cells", &sphere);
+    time_reference("sphere cells", &sphere, 200);
+    let voronoi: Vec<(Vec<DVec3>, Vec<DVec3>)> = (0..5000)
+        .map(|_| (voronoi_cell(&mut rng), voronoi_cell(&mut rng)))
+        .collect();
+    time_morphs("Voronoi cells", &voronoi);
+    time_reference("Voronoi cells", &voronoi, 200);
 }

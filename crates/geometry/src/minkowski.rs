@@ -1,28 +1,47 @@
 //! The Minkowski morph of two convex polyhedra (Kaul & Rossignac 1991/92):
 //! `P(s) = (1 - s) hull(A) ⊕ s hull(B)`. For every `s` in `(0, 1)` its combinatorial type is
 //! the same, the common refinement of the normal fans of `hull(A)` and `hull(B)`, and each
-//! vertex is a pair `(i, j)` moving linearly from `a[i]` to `b[j]`.
+//! vertex is a pair `(i, j)` moving linearly from `a[i]` to `b[j]`; so one triangulation,
+//! computed once, serves every `s` (a glTF mesh with one morph target).
 //!
-//! Construction, with no epsilon deciding any combinatorics:
-//! 1. the exact hulls of `A` and of `B` ([`crate::hull::HullBuilder`]: `orient3d` with
-//!    Simulation of Simplicity), their vertices, neighbours and triangle normals;
-//! 2. pruning of the `|A| · |B|` pairs: a pair `(i, j)` is a vertex of the sum iff the normal
-//!    cones `N_A(i)` and `N_B(j)` share an interior direction; a pair is dropped only when a
-//!    plane is *certain* to separate the two cones (an edge vector `e` of one hull at its
-//!    vertex with `e · m > 0` for every triangle normal `m` of the other hull at its vertex,
-//!    with a rigorous floating-point error bound, [`certainly_positive`]); a doubtful test
-//!    keeps the pair, so no vertex of the sum is ever dropped;
-//! 3. the exact hull of the surviving pair sums `a[i] + b[j]` (the shape of `P(1/2)`, scaled
-//!    by 2), whose vertices are mapped back to their pairs.
+//! Construction ([`MorphBuilder::build`]), with no epsilon deciding any combinatorics:
+//! 1. the exact hulls of `A` and of `B` (the triangles [`crate::hull::convex_hull`] gives:
+//!    `orient3d` with Simulation of Simplicity, built by `WalkHull`), their vertices,
+//!    neighbours and triangle normals;
+//! 2. the candidate pairs: a pair `(i, j)` is a vertex of the sum iff the normal cones
+//!    `N_A(i)` and `N_B(j)` share an interior direction. A breadth-first walk over the product
+//!    of the two hull graphs from the pair of lexicographic maxima (a vertex) tests the pairs
+//!    next to surviving ones; a pair is dropped only when a plane *certainly* separates the
+//!    two cones (`separated`: an edge vector of one hull with a positive product, beyond a
+//!    rigorous floating-point error bound, with every triangle normal of the other), so no
+//!    vertex is ever dropped (a doubtful test keeps the pair) and, for cell-like inputs, about
+//!    `|P| + 1` of the `|A| · |B|` pairs survive;
+//! 3. the exact hull of the surviving pair sums `a[i] + b[j]` (`P(1/2)` scaled by 2), by
+//!    `WalkHull`, each pair inserted after a neighbour on the product graph, whose faces
+//!    around it give a visible face at once;
+//! 4. the pairs that are not vertices of that hull (on a face or an edge, kept by the
+//!    symbolic perturbation: parallel faces of `A` and `B`, points on a face of an input hull)
+//!    are found exactly (`WalkHull::is_corner`) and *dropped*, and the hull is built again
+//!    without them (inputs without such points skip this).
 //!
-//! Pairs that lie on a face or an edge of the sum without being a vertex (parallel faces of
-//! `A` and `B`, points on a face of an input hull) are *kept* when the hull's symbolic
-//! perturbation makes them vertices, and then carry zero-area triangles; the result is still
-//! a closed, outward-oriented 2-manifold of genus 0 whose positions at `s = 1/2` are exactly
-//! the hull of all pair sums (computed in `f64`), with no pair strictly inside.
+//! So every pair of the result is a vertex of `P(1/2)`, every triangle lies in one face of it
+//! (faces with more than three vertices are triangulated by diagonals, valid for every `s`
+//! since the faces keep their combinatorial type), and the result is a closed,
+//! outward-oriented 2-manifold of genus 0 whose positions at `s = 1/2` are the hull of all
+//! pair sums. The decisions are exact on the `f64` sums `a[i] + b[j]` (the points of the
+//! reference, the hull of all pair sums); these are exact when representable (lattice and
+//! dyadic inputs, boxes, a cell with itself for the diagonal pairs), otherwise rounded once,
+//! which can at most make a pair within rounding of a face of the exact sum count as a
+//! vertex (a sliver of size `~1e-16` relative).
+//!
+//! Cost: the hulls of `A` and `B`, the walk over the pairs (a table of `|A| · |B|` entries)
+//! and a hull of the output's size, each point located at once; measured by the example
+//! `minkowski_speed`.
 
-use crate::hull::{HullBuilder, HullError};
-use geom_predicates::{collinear3, lex_ranks, orient3d, orient3d_sos, Sign};
+use crate::hull::HullError;
+use geom_predicates::{
+    check_point3, collinear3, lex_ranks, orient3d, orient3d_filtered, orient3d_sos, Sign,
+};
 use glam::DVec3;
 
 /// The morph `P(s) = (1 - s) hull(A) ⊕ s hull(B)` (Minkowski combination; Kaul & Rossignac
@@ -59,20 +78,23 @@ pub fn minkowski_morph(a: &[DVec3], b: &[DVec3]) -> Result<MinkowskiMorph, HullE
     MorphBuilder::default().build(a, b)
 }
 
-/// Reusable buffers for repeated morphs (one per worker thread).
+/// Reusable buffers for repeated morphs (one per worker thread): [`MorphBuilder::build`] is
+/// [`minkowski_morph`] without its allocations.
 #[derive(Default)]
 pub struct MorphBuilder {
-    hull: HullBuilder,
     tris: Vec<[u32; 3]>,
+    ids: Vec<u32>,
+    keys: Vec<(i32, f64, u32)>,
     pa: Local,
     pb: Local,
     sums: Vec<DVec3>,
     sum_pairs: Vec<[u32; 2]>,
     /// Local `(i, j)` of each candidate.
     cand: Vec<[u32; 2]>,
-    /// Candidate index of each local pair `i * |B| + j` (`NONE`: pruned).
+    /// Candidate index of each local pair `i * |B| + j` (`NONE`: untested, `PRUNED`).
     slot: Vec<u32>,
-    /// Insertion order (distinct candidate points only) and each candidate's place in it.
+    /// Insertion order (distinct candidate points only) and each candidate's place in it (the
+    /// same buffer gives the input hulls' places).
     order: Vec<u32>,
     place: Vec<u32>,
     walk: WalkHull,
@@ -83,21 +105,53 @@ impl MorphBuilder {
     /// The Minkowski morph of the hulls of `a` and `b` ([`minkowski_morph`]), reusing this
     /// builder's buffers.
     pub fn build(&mut self, a: &[DVec3], b: &[DVec3]) -> Result<MinkowskiMorph, HullError> {
-        self.hull.build(a)?;
-        self.tris.clear();
-        self.tris.extend(self.hull.triangles());
+        self.input_hull(a)?;
         self.pa.fill(a, &self.tris);
-        self.hull.build(b)?;
-        self.tris.clear();
-        self.tris.extend(self.hull.triangles());
+        self.input_hull(b)?;
         self.pb.fill(b, &self.tris);
         self.candidates(a, b);
-        self.insertion_order();
         self.hull_of_candidates()?;
         if self.drop_non_vertices() {
             self.hull_of_candidates()?;
         }
         Ok(self.assemble())
+    }
+
+    /// The hull of one input into `tris`: what [`crate::hull::convex_hull`] computes (the same
+    /// errors, the same triangles), by [`WalkHull`] with the distinct points in an order
+    /// around their centroid (latitude bands, longitude back and forth), each point hinted
+    /// by the one before it.
+    fn input_hull(&mut self, points: &[DVec3]) -> Result<(), HullError> {
+        for (index, &p) in points.iter().enumerate() {
+            check_point3(p).map_err(|(axis, error)| HullError::InvalidPoint {
+                index,
+                axis,
+                error,
+            })?;
+        }
+        if points.len() > (PRUNED - 1) as usize {
+            return Err(HullError::TooFewDistinct { distinct: 0 });
+        }
+        distinct_points(points, &mut self.ids);
+        if self.ids.len() < 4 {
+            return Err(HullError::TooFewDistinct {
+                distinct: self.ids.len(),
+            });
+        }
+        spatial_order(points, &mut self.ids, &mut self.keys);
+        self.place.clear();
+        self.place.resize(points.len(), NONE);
+        for (k, &q) in self.ids.iter().enumerate() {
+            self.place[q as usize] = k as u32;
+        }
+        let (ids, place) = (&self.ids, &self.place);
+        self.walk.build(points, ids, |q, out| {
+            let k = place[q as usize] as usize;
+            out.extend(k.checked_sub(1).map(|k| ids[k]));
+        })?;
+        self.tris.clear();
+        self.tris.extend(self.walk.triangles());
+        Ok(())
     }
 
     /// How many pairs survived the pruning of the last [`MorphBuilder::build`] (the points the
@@ -106,62 +160,71 @@ impl MorphBuilder {
         self.sums.len()
     }
 
-    /// The pairs that may be vertices of the sum, and their sums, into `sums` / `sum_pairs`.
+    /// The pairs that may be vertices of the sum, their sums and an insertion order: a
+    /// breadth-first walk over the product of the two hulls' graphs (steps `(k, j)`, `(i, l)`
+    /// and `(k, l)` for neighbours `k` of `i`, `l` of `j`) from the pair of the
+    /// lexicographically largest points, a vertex of the sum, expanding only pairs that survive
+    /// [`separated`]. It reaches every vertex: along each edge of the sum, the pairs at
+    /// consecutive hull points of the two input edges have a common normal direction (that of
+    /// the sum's edge), so no certain separation drops them. A candidate follows one of its
+    /// neighbours on the sum, which [`WalkHull`] uses as its hint.
     fn candidates(&mut self, a: &[DVec3], b: &[DVec3]) {
         self.sums.clear();
         self.sum_pairs.clear();
         self.cand.clear();
+        self.order.clear();
         self.slot.clear();
-        let nb = self.pb.verts.len();
-        self.slot.resize(self.pa.verts.len() * nb, NONE);
-        for i in 0..self.pa.verts.len() {
-            for j in 0..nb {
-                if separated(&self.pa, i, &self.pb, j) || separated(&self.pb, j, &self.pa, i) {
-                    continue;
+        self.slot
+            .resize(self.pa.verts.len() * self.pb.verts.len(), NONE);
+        let root = [self.pa.lex_max(a), self.pb.lex_max(b)];
+        self.visit(a, b, root);
+        let mut next = 0;
+        while next < self.order.len() {
+            let [i, j] = self.cand[self.order[next] as usize];
+            next += 1;
+            let (ra, rb) = (self.pa.range(i as usize), self.pb.range(j as usize));
+            for x in ra.clone() {
+                let k = self.pa.nbrs[x];
+                self.visit(a, b, [k, j]);
+                for y in rb.clone() {
+                    self.visit(a, b, [k, self.pb.nbrs[y]]);
                 }
-                let (ia, jb) = (self.pa.verts[i], self.pb.verts[j]);
-                self.slot[i * nb + j] = self.sums.len() as u32;
-                self.sums.push(a[ia as usize] + b[jb as usize]);
-                self.sum_pairs.push([ia, jb]);
-                self.cand.push([i as u32, j as u32]);
+            }
+            for y in rb {
+                self.visit(a, b, [i, self.pb.nbrs[y]]);
             }
         }
+        self.place.clear();
+        self.place.extend(0..self.order.len() as u32);
+        self.drop_coincident();
     }
 
-    /// Breadth-first order of the candidates over the product of the two hulls' graphs (so
-    /// that a candidate usually follows one of its neighbours on the sum), coincident sums
-    /// left out but the first.
-    fn insertion_order(&mut self) {
-        let n = self.sums.len();
-        self.order.clear();
-        self.place.clear();
-        self.place.resize(n, NONE);
-        for root in 0..n {
-            if self.place[root] != NONE {
-                continue;
-            }
-            self.place[root] = self.order.len() as u32;
-            self.order.push(root as u32);
-            let mut next = self.order.len() - 1;
-            while next < self.order.len() {
-                let [i, j] = self.cand[self.order[next] as usize];
-                next += 1;
-                for c in product_neighbours(&self.pa, &self.pb, &self.slot, i, j, true) {
-                    if self.place[c as usize] == NONE {
-                        self.place[c as usize] = self.order.len() as u32;
-                        self.order.push(c);
-                    }
-                }
-            }
+    /// Tests the local pair `[i, j]` once: a survivor of [`separated`] becomes a candidate.
+    fn visit(&mut self, a: &[DVec3], b: &[DVec3], [i, j]: [u32; 2]) {
+        let s = i as usize * self.pb.verts.len() + j as usize;
+        if self.slot[s] != NONE {
+            return;
         }
-        self.drop_coincident();
+        let (iu, ju) = (i as usize, j as usize);
+        if separated(&self.pa, iu, &self.pb, ju) || separated(&self.pb, ju, &self.pa, iu) {
+            self.slot[s] = PRUNED;
+            return;
+        }
+        let c = self.sums.len() as u32;
+        self.slot[s] = c;
+        let (ia, jb) = (self.pa.verts[iu], self.pb.verts[ju]);
+        self.sums.push(a[ia as usize] + b[jb as usize]);
+        self.sum_pairs.push([ia, jb]);
+        self.cand.push([i, j]);
+        self.order.push(c);
     }
 
     /// Removes from `order` every candidate whose sum equals that of a smaller candidate.
     fn drop_coincident(&mut self) {
         let sums = &self.sums;
         let mut by_point: Vec<u32> = (0..sums.len() as u32).collect();
-        let key = |c: u32| sums[c as usize].to_array().map(f64::to_bits);
+        // `+ 0.0` makes -0 and +0 one key
+        let key = |c: u32| sums[c as usize].to_array().map(|x| (x + 0.0).to_bits());
         by_point.sort_unstable_by_key(|&c| (key(c), c));
         let mut dup = false;
         for w in by_point.windows(2) {
@@ -186,7 +249,7 @@ impl MorphBuilder {
         self.walk.build(&self.sums, &self.order, |q, out| {
             let [i, j] = cand[q as usize];
             let before = |c: &u32| place[*c as usize] < place[q as usize];
-            out.extend(product_neighbours(pa, pb, slot, i, j, false).filter(before));
+            out.extend(product_neighbours(pa, pb, slot, i, j).filter(before));
         })
     }
 
@@ -302,32 +365,36 @@ impl Local {
         }
     }
 
+    /// The local index of the lexicographically largest hull vertex (a vertex of the hull).
+    fn lex_max(&self, points: &[DVec3]) -> u32 {
+        let mut best = 0;
+        for (k, &v) in self.verts.iter().enumerate() {
+            if geom_predicates::lex_less(points[self.verts[best] as usize], points[v as usize]) {
+                best = k;
+            }
+        }
+        best as u32
+    }
+
     fn range(&self, k: usize) -> std::ops::Range<usize> {
         self.start[k] as usize..self.start[k + 1] as usize
     }
 }
 
 /// The candidates among the pairs next to the local pair `(i, j)`: `(k, j)` and `(i, l)` for
-/// neighbours `k` of `i` and `l` of `j`, and with `diagonal` also `(k, l)`.
+/// neighbours `k` of `i` and `l` of `j`.
 fn product_neighbours<'a>(
     pa: &'a Local,
     pb: &'a Local,
     slot: &'a [u32],
     i: u32,
     j: u32,
-    diagonal: bool,
 ) -> impl Iterator<Item = u32> + 'a {
     let nb = pb.verts.len();
-    let (ra, rb) = (pa.range(i as usize), pb.range(j as usize));
-    let (na, nbr) = (&pa.nbrs[ra], &pb.nbrs[rb]);
     let at = move |k: u32, l: u32| slot[k as usize * nb + l as usize];
-    let steps_a = na.iter().map(move |&k| at(k, j));
-    let steps_b = nbr.iter().map(move |&l| at(i, l));
-    let diag = na
-        .iter()
-        .filter(move |_| diagonal)
-        .flat_map(move |&k| nbr.iter().map(move |&l| at(k, l)));
-    steps_a.chain(steps_b).chain(diag).filter(|&c| c != NONE)
+    let steps_a = pa.nbrs[pa.range(i as usize)].iter().map(move |&k| at(k, j));
+    let steps_b = pb.nbrs[pb.range(j as usize)].iter().map(move |&l| at(i, l));
+    steps_a.chain(steps_b).filter(|&c| c != NONE && c != PRUNED)
 }
 
 fn l1(v: DVec3) -> f64 {
@@ -362,8 +429,38 @@ fn certainly_positive(x: f64, norms: f64) -> bool {
     x > 1e-14 * norms + 1e-300
 }
 
-/// No face / no point.
+/// The indices of the distinct points of `points` (the smallest index of each) into `ids`.
+fn distinct_points(points: &[DVec3], ids: &mut Vec<u32>) {
+    ids.clear();
+    ids.extend(0..points.len() as u32);
+    // `+ 0.0` makes -0 and +0 one key
+    let key = |c: u32| points[c as usize].to_array().map(|x| (x + 0.0).to_bits());
+    ids.sort_unstable_by_key(|&c| (key(c), c));
+    ids.dedup_by(|later, first| points[*later as usize] == points[*first as usize]);
+}
+
+/// Sorts `ids` by the direction of their points from the centroid: five bands of latitude,
+/// each by longitude, alternately up and down, so that consecutive points are close (`keys`
+/// a buffer).
+fn spatial_order(points: &[DVec3], ids: &mut [u32], keys: &mut Vec<(i32, f64, u32)>) {
+    let c = ids.iter().map(|&k| points[k as usize]).sum::<DVec3>() / ids.len() as f64;
+    keys.clear();
+    keys.extend(ids.iter().map(|&k| {
+        let d = points[k as usize] - c;
+        let band = ((d.z / d.length() + 1.0) * 2.5).clamp(0.0, 4.0) as i32;
+        let lon = d.y.atan2(d.x);
+        (band, if band % 2 == 0 { lon } else { -lon }, k)
+    }));
+    keys.sort_unstable_by(|p, q| p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)).then(p.2.cmp(&q.2)));
+    for (id, key) in ids.iter_mut().zip(keys.iter()) {
+        *id = key.2;
+    }
+}
+
+/// No face / no point / an untested pair.
 const NONE: u32 = u32::MAX;
+/// A pair tested and pruned.
+const PRUNED: u32 = u32::MAX - 1;
 
 /// A triangle of [`WalkHull`]: `n[k]` is the face across the edge `(v[k], v[k + 1])`.
 #[derive(Clone, Copy, Debug)]
@@ -559,35 +656,45 @@ impl WalkHull {
 
     /// Whether point `v` is a vertex of the exact (unperturbed) hull: its non-degenerate
     /// triangles lie in at least three distinct planes (one for a point inside a face, two on
-    /// an edge; every face through a vertex has a triangle at it). Exact `orient3d`.
+    /// an edge; every face through a vertex has a triangle at it). Exact `orient3d`, tried
+    /// first with its floating-point filter alone (which can only undercount the planes).
     fn is_corner(&self, p: &[DVec3], v: u32) -> bool {
+        self.planes_at(p, v, false) >= 3 || self.planes_at(p, v, true) >= 3
+    }
+
+    /// The number of distinct planes (up to 3) of the non-degenerate triangles at `v`; with
+    /// `exact` false, planes the filter cannot tell apart count as one.
+    fn planes_at(&self, p: &[DVec3], v: u32, exact: bool) -> usize {
         let Some(&start) = self.corner.get(v as usize) else {
-            return false;
+            return 0;
         };
         if start == NONE || !self.faces[start as usize].alive {
-            return false;
+            return 0;
         }
         let mut planes = [[NONE; 3]; 2];
         let mut count = 0;
         let mut f = start;
         for _ in 0..self.faces.len() {
             let face = self.faces[f as usize];
-            if planes[..count].iter().all(|&q| !coplanar(p, q, face.v)) && !flat(p, face.v) {
+            let new = planes[..count]
+                .iter()
+                .all(|&q| !coplanar(p, q, face.v, exact));
+            if new && !flat(p, face.v) {
                 if count == 2 {
-                    return true;
+                    return 3;
                 }
                 planes[count] = face.v;
                 count += 1;
             }
             let Some(k) = edge_index(&face.v, v, NONE) else {
-                return false;
+                break;
             };
             f = face.n[(k + 2) % 3];
             if f == start || f == NONE {
-                return false;
+                break;
             }
         }
-        false
+        count
     }
 
     /// The faces visible from `q` (connected, containing `f0`) into `visible`, and the
@@ -635,19 +742,31 @@ impl WalkHull {
         }
         for &[u, v, _] in &horizon {
             let (f, g) = (self.start_at[u as usize], self.start_at[v as usize]);
-            self.faces[f as usize].n[1] = g;
-            self.faces[g as usize].n[2] = f;
+            // the horizon is a simple cycle, so `g` exists; the test only keeps a broken
+            // invariant from panicking
+            if g != NONE {
+                self.faces[f as usize].n[1] = g;
+                self.faces[g as usize].n[2] = f;
+            }
         }
         self.horizon = horizon;
         self.free.extend(self.visible.drain(..dead));
     }
 }
 
-/// Whether the triangle `t` lies in the plane of the (non-degenerate) triangle `q`; exact.
-fn coplanar(p: &[DVec3], q: [u32; 3], t: [u32; 3]) -> bool {
+/// Whether the triangle `t` lies in the plane of the (non-degenerate) triangle `q`: exactly,
+/// or with `exact` false, unless the filter of `orient3d` certifies a point off it.
+fn coplanar(p: &[DVec3], q: [u32; 3], t: [u32; 3], exact: bool) -> bool {
     let [a, b, c] = q.map(|k| p[k as usize]);
-    t.iter()
-        .all(|&x| q.contains(&x) || orient3d(a, b, c, p[x as usize]).is_zero())
+    t.iter().all(|&x| {
+        let d = p[x as usize];
+        q.contains(&x)
+            || if exact {
+                orient3d(a, b, c, d).is_zero()
+            } else {
+                orient3d_filtered(a, b, c, d).is_none_or(Sign::is_zero)
+            }
+    })
 }
 
 /// Whether the triangle `t` has zero area; exact.
@@ -806,6 +925,47 @@ mod tests {
             let a = cell(&mut rng, 27, DVec3::ZERO);
             let b = cell(&mut rng, 27, DVec3::new(0.3, -0.2, 0.1));
             check(&a, &b, 1e-12);
+        }
+    }
+
+    /// A Voronoi cell: the cell of the origin among 40 random sites, as the polar dual of the
+    /// hull of the inverted sites `2 x / |x|^2` (one vertex `n / h` per hull triangle
+    /// `n · x = h`): faces with many rounded, nearly coplanar vertices, as the clippers give.
+    fn voronoi_cell(rng: &mut SplitMix64, centre: DVec3) -> Vec<DVec3> {
+        loop {
+            let q: Vec<DVec3> = (0..40)
+                .map(|_| {
+                    let x = rng.direction() * rng.range(0.6, 2.5);
+                    2.0 * x / x.length_squared()
+                })
+                .collect();
+            let Ok(h) = convex_hull(&q) else { continue };
+            let cell: Vec<DVec3> = h
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|k| q[k as usize]);
+                    let n = (b - a).cross(c - a);
+                    centre + n / n.dot(a)
+                })
+                .collect();
+            if cell
+                .iter()
+                .all(|v| v.is_finite() && (*v - centre).length() < 10.0)
+            {
+                return cell;
+            }
+        }
+    }
+
+    #[test]
+    fn voronoi_cells_match_the_reference() {
+        let mut rng = SplitMix64::new(11);
+        for _ in 0..10 {
+            let a = voronoi_cell(&mut rng, DVec3::ZERO);
+            let b = voronoi_cell(&mut rng, DVec3::new(0.5, 0.25, -0.5));
+            check(&a, &b, 1e-12);
+            check(&a, &a, 1e-12);
         }
     }
 

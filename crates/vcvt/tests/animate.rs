@@ -150,6 +150,51 @@ fn a_short_sequence_writes_the_contract_and_is_deterministic() {
     }
 }
 
+/// Ghosts of the tracked cells, and the tracked cells morphed into themselves (outer cells
+/// to inner ones): both written as glTF the `gltf` crate reads back.
+fn persistence_and_morph(dir: &Path, cells: usize) {
+    let glb = dir.join("ghosts.glb");
+    let glb_arg = glb.to_string_lossy().into_owned();
+    let args = [
+        "--effect",
+        "persistence",
+        "--duration",
+        "0.4",
+        "--out",
+        &glb_arg,
+    ];
+    let p = simulate(dir, &args);
+    assert!(p.status.success(), "stderr: {}", stderr(&p));
+    let json: serde_json::Value = serde_json::from_slice(&p.stdout).expect("one JSON line");
+    // a ghost every 0.1 s before the end: at 0.1, 0.2, 0.3 s
+    assert_eq!(json["ghosts"], 3, "{json}");
+    assert_eq!(json["released"], 0, "{json}");
+    let (doc, _, _) = gltf::import(&glb).expect("the glTF reads back");
+    assert_eq!(doc.nodes().count(), 4 * cells);
+    assert_eq!(
+        doc.meshes().count(),
+        cells,
+        "the ghosts share the cells' meshes"
+    );
+    let glb = dir.join("morph.glb");
+    let glb_arg = glb.to_string_lossy().into_owned();
+    let target = dir.to_string_lossy().into_owned();
+    let args = ["--effect", "morph", "--target", &target, "--out", &glb_arg];
+    let m = simulate(dir, &args);
+    assert!(m.status.success(), "stderr: {}", stderr(&m));
+    let json: serde_json::Value = serde_json::from_slice(&m.stdout).expect("one JSON line");
+    assert_eq!(json["cells"].as_u64().unwrap() as usize, cells, "{json}");
+    assert!(json["morph_seconds"].as_f64().unwrap() > 0.0, "{json}");
+    let (doc, _, _) = gltf::import(&glb).expect("the glTF reads back");
+    assert_eq!(doc.nodes().count(), cells);
+    let mesh = doc.meshes().next().unwrap();
+    assert_eq!(mesh.primitives().next().unwrap().morph_targets().count(), 1);
+    // translation, rotation and the morph's weight of every cell
+    let channels = doc.animations().next().unwrap().channels().count();
+    assert_eq!(channels, 3 * cells);
+    refused(&simulate(dir, &["--effect", "morph"]), &["--target"]);
+}
+
 fn simulate(dir: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "animate".to_string(),
@@ -214,6 +259,7 @@ fn simulate_erodes_the_tracked_cells_into_an_animated_gltf_and_checks_its_input(
     let json: serde_json::Value = serde_json::from_slice(&r.stdout).expect("one JSON line");
     let released = json["released"].as_u64().unwrap() as usize;
     assert!(released > 0 && released < cells, "{json}");
+    persistence_and_morph(&dir, cells);
     // bad input: no track.json; a template that is not the tracked one; a broken pose line
     let empty = out_dir("sim-empty");
     std::fs::create_dir_all(&empty).unwrap();

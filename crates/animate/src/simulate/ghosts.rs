@@ -55,15 +55,16 @@ pub struct Ghost {
     pub visible: Vec<Vec<bool>>,
 }
 
-/// The ghosts of cells `bodies` (patch `patch[i]`, depth `depth[i]`) driven by `acquired` over
-/// `duration` seconds, recorded at frames `k / fps` since the acquired start.
+/// The ghosts of cells `bodies` (patch `patch[i]`, depth `depth[i]`) driven by `acquired`,
+/// recorded at the `frames` times `k / fps` since the acquired start (spawned before the
+/// last).
 pub fn ghosts(
     bodies: &[CellBody],
     patch: &[usize],
     depth: &[f64],
     acquired: &Acquired,
     p: &Persistence,
-    duration: f64,
+    frames: usize,
     fps: f64,
 ) -> Result<Vec<Ghost>, String> {
     p.check()?;
@@ -76,7 +77,10 @@ pub fn ghosts(
         ));
     }
     let deepest = depth.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
-    let frames = (duration * fps).round() as usize + 1;
+    if !(fps.is_finite() && fps > 0.0) {
+        return Err(format!("persistence: {fps} frames a second"));
+    }
+    let duration = frames.saturating_sub(1) as f64 / fps;
     let spawns = (1..).map(|k| k as f64 * p.interval);
     Ok(spawns
         .take_while(|&s| s < duration)
@@ -110,7 +114,10 @@ fn poses_at(bodies: &[CellBody], patch: &[usize], acquired: &Acquired, t: f64) -
         .zip(patch)
         .map(|(b, &p)| {
             let target = acquired.target(p, b.centroid, t);
-            Rigid::new(target.rotation, target.position - target.rotation * b.centroid)
+            Rigid::new(
+                target.rotation,
+                target.position - target.rotation * b.centroid,
+            )
         })
         .collect()
 }
@@ -146,7 +153,7 @@ mod tests {
             lifetime: 1.0,
             slowdown: 0.3,
         };
-        let g = ghosts(&bodies, &[0, 0], &depth, &moving(), &p, 2.0, 10.0).unwrap();
+        let g = ghosts(&bodies, &[0, 0], &depth, &moving(), &p, 21, 10.0).unwrap();
         // spawned at 0.5, 1.0, 1.5 (not at 2.0: the end)
         let spawned: Vec<f64> = g.iter().map(|g| g.spawned).collect();
         assert_eq!(spawned, vec![0.5, 1.0, 1.5]);
@@ -157,7 +164,11 @@ mod tests {
         let steps: Vec<f64> = (5..15).map(|k| x(k + 1) - x(k)).collect();
         assert!(steps.windows(2).all(|w| w[1] < w[0]), "{steps:?}");
         assert!(steps[0] < 0.1, "slower than the shape's 0.1 a frame");
-        assert!(x(20) < 0.5 + 0.3 + 1e-12, "comes to rest within T: {}", x(20));
+        assert!(
+            x(20) < 0.5 + 0.3 + 1e-12,
+            "comes to rest within T: {}",
+            x(20)
+        );
         // hidden before its spawn, the outer cell vanishes first (0.5 + 0.05), the inner at 1.5
         assert_eq!(first.visible[4], vec![false, false]);
         assert_eq!(first.visible[5], vec![true, true]);
@@ -173,7 +184,7 @@ mod tests {
             lifetime: 1.0,
             slowdown: 1.0,
         };
-        let e = ghosts(&[], &[], &[], &moving(), &p, 1.0, 10.0).unwrap_err();
+        let e = ghosts(&[], &[], &[], &moving(), &p, 11, 10.0).unwrap_err();
         assert!(e.contains("interval 0"), "{e}");
     }
 }

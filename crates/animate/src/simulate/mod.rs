@@ -11,6 +11,7 @@
 //! - [`effects`]: when a cell is released: erosion (by depth), rupture (by recall force),
 //!   heat diffusion on the cell graph.
 //! - [`ghosts`]: time persistence, slowing and eroding copies of the shape.
+//! - [`morph`]: cells of one sequence morphing into another's.
 //! - [`run`]: one effect's simulation from start to end, every cell's pose recorded.
 //! - [`world`]: the simulation: cells, ground plane, gravity, contacts, release.
 
@@ -18,6 +19,7 @@ pub mod acquired;
 pub mod body;
 pub mod effects;
 pub mod ghosts;
+pub mod morph;
 pub mod recall;
 pub mod run;
 pub mod world;
@@ -26,6 +28,9 @@ pub use acquired::{Acquired, CellTarget};
 pub use body::{bodies, CellBody};
 pub use effects::{ruptured, Erosion, Heat};
 pub use ghosts::{ghosts, Ghost, Persistence};
+pub use morph::{
+    match_cells, morph_frames, morph_shapes, MorphError, MorphSchedule, MorphShape, MorphSide,
+};
 pub use recall::RecallGains;
 pub use run::{run, Effect, Recording, Scene};
 pub use world::{cell_scale, Pendulum, SimError, SimOptions, Simulation, SOLVER_ITERATIONS};

@@ -450,4 +450,3 @@ fn add_cell(
         .insert_with_parent(collider, handle, &mut world.bodies);
     Some((handle, collider))
 }
-

@@ -159,10 +159,10 @@ fn mesh(b: &mut Builder, node: &RigidNode<'_>) -> io::Result<Value> {
     let n = b.floats(&c.nor, "VEC3", 3, false, Some(34962));
     let mut primitive = json!({"attributes": {"POSITION": p, "NORMAL": n}, "material": 0});
     let mut mesh = json!({});
+    // (the node carries the morph's initial weight: a mesh's would be overridden)
     if node.morph.is_some() {
         let d = b.floats(&c.delta, "VEC3", 3, true, Some(34962));
         primitive["targets"] = json!([{"POSITION": d}]);
-        mesh["weights"] = json!([0.0]);
     }
     mesh["primitives"] = json!([primitive]);
     Ok(mesh)

@@ -5,6 +5,7 @@ pub(crate) mod animate;
 pub(crate) mod clip;
 pub(crate) mod clip_outputs;
 pub(crate) mod delaunay;
+pub(crate) mod morph;
 pub(crate) mod regularity;
 pub(crate) mod sample;
 pub(crate) mod simulate;

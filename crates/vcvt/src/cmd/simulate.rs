@@ -11,7 +11,8 @@ use super::animate::failure;
 use crate::report::{print_json, Failure, Log};
 use animate::pipeline::{self, scene, TemplateCvt, TrackConfig};
 use animate::simulate::{
-    cell_scale, run, CellBody, Effect, Erosion, Heat, Pendulum, Recording, SimOptions,
+    cell_scale, ghosts, run, Acquired, CellBody, Effect, Erosion, Ghost, Heat, Pendulum,
+    Persistence, Recording, SimOptions,
 };
 use animate::skin::Skinned;
 use animate::Rigid;
@@ -88,6 +89,10 @@ pub(crate) enum EffectName {
     Rupture,
     /// No effect: every cell follows its tracked pose (a check of the recall).
     Hold,
+    /// Time persistence: slowing, eroding ghost copies of the shape spawned at intervals.
+    Persistence,
+    /// Morphing: every cell turns into a cell of the `--target` sequence, outer cells first.
+    Morph,
 }
 
 /// `vcvt animate simulate`'s arguments.
@@ -95,45 +100,66 @@ pub(crate) enum EffectName {
 pub(crate) struct SimulateArgs {
     /// The directory `vcvt animate track --out` wrote.
     #[arg(value_name = "TRACKDIR")]
-    dir: PathBuf,
+    pub(crate) dir: PathBuf,
     /// The effect.
     #[arg(long, value_enum)]
-    effect: EffectName,
+    pub(crate) effect: EffectName,
     /// Simulated seconds (default: the tracked frames' span).
     #[arg(long, value_name = "s")]
-    duration: Option<f64>,
+    pub(crate) duration: Option<f64>,
     /// The time step in seconds.
     #[arg(long, value_name = "s", default_value_t = 1.0 / 120.0)]
-    dt: f64,
+    pub(crate) dt: f64,
     /// Gravity in the glTF's length units per second² (along -Y, glTF's up).
     #[arg(long, default_value_t = 9.81)]
-    gravity: f64,
+    pub(crate) gravity: f64,
     /// Seconds of delay per length unit of depth (erosion; default: the whole body eroded over
     /// the duration).
     #[arg(long, value_name = "s")]
-    erosion_rate: Option<f64>,
+    pub(crate) erosion_rate: Option<f64>,
     /// Rupture: the release threshold of the recall force, in the cell's weights.
     #[arg(long, default_value_t = 5.0)]
-    rupture_threshold: f64,
+    pub(crate) rupture_threshold: f64,
     /// Heat: diffusivity (per second).
     #[arg(long, default_value_t = 20.0)]
-    diffusivity: f64,
+    pub(crate) diffusivity: f64,
     /// Heat: the release temperature (the top 2 % of the cells start at 1).
     #[arg(long, default_value_t = 1e-3)]
-    heat_threshold: f64,
+    pub(crate) heat_threshold: f64,
     /// The animated glTF 2.0 binary (default: TRACKDIR/simulation.glb).
     #[arg(long, value_name = "F.glb")]
-    out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Also draw flat-shaded PNG frames (at most 24, evenly spaced; held cells blue, released
     /// red) and a contact sheet of 8 (`contact.png`) into this directory.
     #[arg(long, value_name = "DIR")]
-    frames_png: Option<PathBuf>,
+    pub(crate) frames_png: Option<PathBuf>,
     /// Recorded frames per second of the glTF's animation.
     #[arg(long, default_value_t = 30.0)]
-    record_fps: f64,
+    pub(crate) record_fps: f64,
+    /// Persistence: seconds between the ghosts' spawns (default: a quarter of the duration).
+    #[arg(long, value_name = "s")]
+    pub(crate) interval: Option<f64>,
+    /// Persistence: seconds from a ghost's spawn until its last cell vanishes, outer cells
+    /// first (default: half the duration).
+    #[arg(long, value_name = "s")]
+    pub(crate) lifetime: Option<f64>,
+    /// Persistence: the time constant of a ghost's slowdown in seconds (default: a quarter of
+    /// the duration).
+    #[arg(long, value_name = "s")]
+    pub(crate) slowdown: Option<f64>,
+    /// Morph: the target sequence's TRACKDIR (`vcvt animate track --out`).
+    #[arg(long, value_name = "TRACKDIR2")]
+    pub(crate) target: Option<PathBuf>,
+    /// Morph: seconds over which the cells' morphs begin, one after the other (default: half
+    /// the duration).
+    #[arg(long, value_name = "s")]
+    pub(crate) morph_spread: Option<f64>,
+    /// Morph: seconds one cell's morph takes (default: half the duration).
+    #[arg(long, value_name = "s")]
+    pub(crate) morph_duration: Option<f64>,
     /// The physics engine's solver substeps a step (more: stiffer piles, slower steps).
     #[arg(long, default_value_t = animate::simulate::SOLVER_ITERATIONS)]
-    solver_iterations: usize,
+    pub(crate) solver_iterations: usize,
 }
 
 /// The JSON line.
@@ -147,6 +173,12 @@ struct SimulateSummary {
     dt: f64,
     effect: String,
     out: String,
+    /// Persistence: the ghosts spawned.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    ghosts: Option<usize>,
+    /// Morph: seconds matching the cells and building their morphs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    morph_seconds: Option<f64>,
 }
 
 /// Reads `TRACKDIR/track.json`.
@@ -227,6 +259,44 @@ fn read_poses(dir: &Path, cfg: &TrackConfig) -> Result<Vec<Vec<Rigid>>, Failure>
         .collect()
 }
 
+/// A tracked sequence read back from its TRACKDIR: the parameters, the glTF, the rebuilt
+/// template (checked against `template.csv`) and the acquired poses.
+pub(crate) struct Tracked {
+    pub(crate) cfg: TrackConfig,
+    pub(crate) skinned: Skinned,
+    pub(crate) template: TemplateCvt,
+    pub(crate) acquired: Acquired,
+}
+
+impl Tracked {
+    /// Reads `dir` (see the module docs).
+    pub(crate) fn load(dir: &Path, log: &Log) -> Result<Tracked, Failure> {
+        let meta = read_meta(dir)?;
+        let cfg = meta.config();
+        let skinned =
+            Skinned::from_gltf(&meta.gltf, Some(&meta.animation)).map_err(|e| failure(e.into()))?;
+        log.info(&format!(
+            "rebuilding the template of {} cells from {}",
+            cfg.cells,
+            meta.gltf.display()
+        ));
+        let template = pipeline::build_template(&skinned, &cfg).map_err(failure)?;
+        check_template(dir, &template)?;
+        let acquired = scene::acquired(&cfg, read_poses(dir, &cfg)?).map_err(failure)?;
+        Ok(Tracked {
+            cfg,
+            skinned,
+            template,
+            acquired,
+        })
+    }
+
+    /// Seconds of the tracked frames.
+    pub(crate) fn span(&self) -> f64 {
+        self.acquired.end() - self.acquired.start()
+    }
+}
+
 /// Runs `vcvt animate simulate`.
 pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
     let up = DVec3::Y;
@@ -235,24 +305,17 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
         ..SimOptions::new(args.dt, -up * args.gravity, 1.0)
     };
     options.check().map_err(|e| Failure::Input(e.to_string()))?;
-    let meta = read_meta(&args.dir)?;
-    let cfg = meta.config();
-    let skinned =
-        Skinned::from_gltf(&meta.gltf, Some(&meta.animation)).map_err(|e| failure(e.into()))?;
-    log.info(&format!(
-        "rebuilding the template of {} cells from {}",
-        cfg.cells,
-        meta.gltf.display()
-    ));
-    let template = pipeline::build_template(&skinned, &cfg).map_err(failure)?;
-    check_template(&args.dir, &template)?;
-    let acquired = scene::acquired(&cfg, read_poses(&args.dir, &cfg)?).map_err(failure)?;
-    let span = acquired.end() - acquired.start();
-    let duration = args.duration.unwrap_or(span);
-    options.ground = Some(scene::ground_height(&skinned, &cfg, up));
-    let (sc, cell) = scene::scene(&template, &acquired);
+    if args.effect == EffectName::Morph {
+        return super::morph::morph(args, log);
+    }
+    let tracked = Tracked::load(&args.dir, log)?;
+    let duration = args.duration.unwrap_or(tracked.span());
+    options.ground = Some(scene::ground_height(&tracked.skinned, &tracked.cfg, up));
+    let (sc, cell) = scene::scene(&tracked.template, &tracked.acquired);
     options.length_unit = cell_scale(&sc.bodies);
-    let effect = effect(args, &skinned, &cfg, &template, &sc.bodies, &cell, duration)?;
+    let effect = effect(args, &tracked, &sc.bodies, &cell, duration)?;
+    let ghost_input =
+        (args.effect == EffectName::Persistence).then(|| (sc.bodies.clone(), sc.patch.clone()));
     let cells = sc.bodies.len();
     log.info(&format!(
         "simulating {cells} cells for {duration} s at dt {} s",
@@ -260,14 +323,23 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
     ));
     let rec = run(sc, options, effect, duration, args.record_fps)
         .map_err(|e| Failure::Input(e.to_string()))?;
+    let ghosts = match ghost_input {
+        Some((bodies, patch)) => persistence(args, &tracked, &bodies, &patch, &rec)?,
+        None => Vec::new(),
+    };
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| args.dir.join("simulation.glb"));
-    write_glb(&out, &template, &cell, &rec)?;
+    let (anim, values) = animation(&tracked.template, &cell, &rec, &ghosts);
+    write_glb(&out, &anim)?;
+    let name = format!("{:?}", args.effect).to_lowercase();
     if let Some(dir) = &args.frames_png {
-        let name = format!("{:?}", args.effect).to_lowercase();
-        super::simulate_png::write_frames(dir, &name, &template, &cell, &rec)?;
+        let legend = super::simulate_png::Legend {
+            effect: &name,
+            label: "released",
+        };
+        super::simulate_png::write_frames(dir, &legend, &anim, &values)?;
     }
     print_json(&SimulateSummary {
         cells,
@@ -276,25 +348,52 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
         released: rec.released_at.iter().filter(|r| r.is_some()).count(),
         duration,
         dt: args.dt,
-        effect: format!("{:?}", args.effect).to_lowercase(),
+        effect: name,
         out: out.display().to_string(),
+        ghosts: (!ghosts.is_empty()).then_some(ghosts.len()),
+        morph_seconds: None,
     })
+}
+
+/// The ghosts of time persistence over the recorded frames of `rec`.
+fn persistence(
+    args: &SimulateArgs,
+    tracked: &Tracked,
+    bodies: &[CellBody],
+    patch: &[usize],
+    rec: &Recording,
+) -> Result<Vec<Ghost>, Failure> {
+    let depth = scene::depths(&tracked.skinned, &tracked.cfg, bodies).map_err(failure)?;
+    let duration = rec.poses.len().saturating_sub(1) as f64 / rec.fps;
+    let p = Persistence {
+        interval: args.interval.unwrap_or(duration / 4.0),
+        lifetime: args.lifetime.unwrap_or(duration / 2.0),
+        slowdown: args.slowdown.unwrap_or(duration / 4.0),
+    };
+    ghosts(
+        bodies,
+        patch,
+        &depth,
+        &tracked.acquired,
+        &p,
+        rec.poses.len(),
+        rec.fps,
+    )
+    .map_err(Failure::Input)
 }
 
 /// The effect of `args`.
 fn effect(
     args: &SimulateArgs,
-    skinned: &Skinned,
-    cfg: &TrackConfig,
-    template: &TemplateCvt,
+    tracked: &Tracked,
     bodies: &[CellBody],
     cell: &[usize],
     duration: f64,
 ) -> Result<Effect, Failure> {
     Ok(match args.effect {
-        EffectName::Hold => Effect::Hold,
+        EffectName::Hold | EffectName::Persistence | EffectName::Morph => Effect::Hold,
         EffectName::Erosion => {
-            let depth = scene::depths(skinned, cfg, bodies).map_err(failure)?;
+            let depth = scene::depths(&tracked.skinned, &tracked.cfg, bodies).map_err(failure)?;
             let deepest = depth
                 .iter()
                 .copied()
@@ -308,7 +407,7 @@ fn effect(
             pendulum: pendulum(bodies, DVec3::Y),
         },
         EffectName::Heat => {
-            let adjacency = scene::body_adjacency(template, cell);
+            let adjacency = scene::body_adjacency(&tracked.template, cell);
             let initial = scene::top_cells(bodies, DVec3::Y, 0.02);
             let heat = Heat::new(&adjacency, &initial, args.diffusivity)
                 .ok_or_else(|| Failure::Other("heat: the eigensolver failed".into()))?;
@@ -341,29 +440,68 @@ fn pendulum(bodies: &[CellBody], up: DVec3) -> Pendulum {
     }
 }
 
-/// The recording as an animated glTF: one node per cell, its polyhedron in template
-/// coordinates, its recorded poses.
-fn write_glb(path: &Path, t: &TemplateCvt, cell: &[usize], rec: &Recording) -> Result<(), Failure> {
-    let nodes = cell
-        .iter()
-        .map(|&c| RigidNode {
-            name: format!("cell_{c}"),
-            vertices: &t.cvt.meshes[c].vertices,
-            triangles: &t.cvt.meshes[c].triangles,
-            morph: None,
+/// The recording (and its ghosts) as an animation: one node per cell, its polyhedron in
+/// template coordinates, its recorded poses; then one node per cell of every ghost, sharing
+/// the cell's mesh, shown from its spawn until its erosion. With the colour values of the
+/// pictures: 1 released, 0 held, 0.5 a ghost.
+fn animation<'a>(
+    t: &'a TemplateCvt,
+    cell: &[usize],
+    rec: &Recording,
+    ghosts: &[Ghost],
+) -> (RigidAnimation<'a>, Vec<Vec<f64>>) {
+    let node = |c: usize, name: String| RigidNode {
+        name,
+        vertices: &t.cvt.meshes[c].vertices,
+        triangles: &t.cvt.meshes[c].triangles,
+        morph: None,
+    };
+    let mut nodes: Vec<RigidNode<'a>> =
+        cell.iter().map(|&c| node(c, format!("cell_{c}"))).collect();
+    for (g, _) in ghosts.iter().enumerate() {
+        nodes.extend(cell.iter().map(|&c| node(c, format!("ghost_{g}_cell_{c}"))));
+    }
+    let frames = rec.poses.len();
+    let pose = |p: &Rigid| (p.rot, p.trans);
+    let poses = (0..frames)
+        .map(|k| {
+            let main = rec.poses[k].iter().map(pose);
+            main.chain(ghosts.iter().flat_map(|g| g.poses[k].iter().map(pose)))
+                .collect()
+        })
+        .collect();
+    let visible = (!ghosts.is_empty()).then(|| {
+        (0..frames)
+            .map(|k| {
+                let main = std::iter::repeat_n(true, cell.len());
+                main.chain(ghosts.iter().flat_map(|g| g.visible[k].iter().copied()))
+                    .collect()
+            })
+            .collect()
+    });
+    let values = (0..frames)
+        .map(|k| {
+            let time = k as f64 / rec.fps;
+            let released = rec.released_at.iter().map(|r| match r {
+                Some(r) if *r <= time => 1.0,
+                _ => 0.0,
+            });
+            let ghost = std::iter::repeat_n(0.5, ghosts.len() * cell.len());
+            released.chain(ghost).collect()
         })
         .collect();
     let anim = RigidAnimation {
         nodes,
-        times: (0..rec.poses.len()).map(|k| k as f64 / rec.fps).collect(),
-        poses: rec
-            .poses
-            .iter()
-            .map(|f| f.iter().map(|p| (p.rot, p.trans)).collect())
-            .collect(),
-        visible: None,
+        times: (0..frames).map(|k| k as f64 / rec.fps).collect(),
+        poses,
+        visible,
         weights: None,
     };
-    write::write_file(path, |f| write::write_animated_glb(f, &anim))
+    (anim, values)
+}
+
+/// Writes `anim` to `path` as a `.glb`.
+pub(crate) fn write_glb(path: &Path, anim: &RigidAnimation<'_>) -> Result<(), Failure> {
+    write::write_file(path, |f| write::write_animated_glb(f, anim))
         .map_err(|e| Failure::Other(e.to_string()))
 }

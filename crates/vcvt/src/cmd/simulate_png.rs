@@ -1,12 +1,12 @@
-//! `vcvt animate simulate --frames-png DIR`: flat-shaded pictures of the simulated cells
-//! (`cvt-render`, no GPU), every picture framed alike, and a contact sheet.
+//! `vcvt animate simulate --frames-png DIR`: flat-shaded pictures of the animation written to
+//! the glTF (`cvt-render`, no GPU): its visible nodes at their poses and morph weights, every
+//! picture framed alike, coloured by one value a node and frame; and a contact sheet.
 
 use crate::report::Failure;
-use animate::pipeline::TemplateCvt;
-use animate::simulate::Recording;
 use cvt_render::sheet::{contact_sheet, Picture};
 use cvt_render::surface::{render_surface_framed, SurfacePlot, View};
 use glam::DVec3;
+use mesh_io::write::RigidAnimation;
 use std::path::Path;
 
 /// Pictures drawn at most, and in the contact sheet.
@@ -26,54 +26,68 @@ fn spaced(n: usize, count: usize) -> Vec<usize> {
     (0..count).map(|k| k * (n - 1) / (count - 1)).collect()
 }
 
-/// Every cell of recorded frame `k` moved by its pose, as one triangle soup with one value
-/// per triangle (1 released by then, 0 held).
+/// Every visible node of key `k` at its pose (and morph weight), as one triangle soup with
+/// `values[k][node]` on each of its triangles.
 fn soup(
-    t: &TemplateCvt,
-    cell: &[usize],
-    rec: &Recording,
+    anim: &RigidAnimation<'_>,
+    values: &[Vec<f64>],
     k: usize,
 ) -> (Vec<DVec3>, Vec<[u32; 3]>, Vec<f64>) {
-    let time = k as f64 / rec.fps;
     let (mut v, mut tri, mut val) = (Vec::new(), Vec::new(), Vec::new());
-    for (b, &c) in cell.iter().enumerate() {
-        let pose = rec.poses[k][b];
-        let mesh = &t.cvt.meshes[c];
+    for (i, node) in anim.nodes.iter().enumerate() {
+        if anim.visible.as_ref().is_some_and(|vis| !vis[k][i]) {
+            continue;
+        }
+        let (rot, trans) = anim.poses[k][i];
+        let w = anim.weights.as_ref().map_or(0.0, |w| w[k][i]);
+        let end = node.morph.unwrap_or(node.vertices);
         let base = v.len() as u32;
-        v.extend(mesh.vertices.iter().map(|&p| up(pose.apply(p))));
-        let released = rec.released_at[b].is_some_and(|r| r <= time);
-        for tr in &mesh.triangles {
+        v.extend(
+            node.vertices
+                .iter()
+                .zip(end)
+                .map(|(&p, &q)| up(rot * p.lerp(q, w) + trans)),
+        );
+        for tr in node.triangles {
             tri.push(tr.map(|i| base + i));
-            val.push(if released { 1.0 } else { 0.0 });
+            val.push(values[k][i]);
         }
     }
     (v, tri, val)
 }
 
-/// Draws the pictures and the contact sheet of `rec` into `dir`.
+/// What the pictures show: the title's effect and the colour's meaning.
+pub(crate) struct Legend<'a> {
+    /// The effect's name.
+    pub(crate) effect: &'a str,
+    /// What the colour's value (0 to 1) means.
+    pub(crate) label: &'a str,
+}
+
+/// Draws the pictures and the contact sheet of `anim` into `dir`, each node of key `k`
+/// coloured by `values[k][node]` in [0, 1].
 pub(crate) fn write_frames(
     dir: &Path,
-    effect: &str,
-    t: &TemplateCvt,
-    cell: &[usize],
-    rec: &Recording,
+    legend: &Legend<'_>,
+    anim: &RigidAnimation<'_>,
+    values: &[Vec<f64>],
 ) -> Result<(), Failure> {
     std::fs::create_dir_all(dir).map_err(|e| crate::report::write_failure(dir, &e))?;
-    let frames = spaced(rec.poses.len(), PICTURES);
-    let soups: Vec<_> = frames.iter().map(|&k| soup(t, cell, rec, k)).collect();
+    let frames = spaced(anim.poses.len(), PICTURES);
+    let soups: Vec<_> = frames.iter().map(|&k| soup(anim, values, k)).collect();
     let (lo, hi) = soups.iter().flat_map(|s| s.0.iter()).fold(
         (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
         |(lo, hi), &p| (lo.min(p), hi.max(p)),
     );
     let mut pictures: Vec<Picture> = Vec::new();
     for (&k, (v, tri, val)) in frames.iter().zip(&soups) {
-        let title = format!("{effect}: t = {:.2} s", k as f64 / rec.fps);
+        let title = format!("{}: t = {:.2} s", legend.effect, anim.times[k]);
         let plot = SurfacePlot {
             vertices: v,
             triangles: tri,
             values: val,
             range: (0.0, 1.0),
-            label: "released",
+            label: legend.label,
             title: &title,
             view: View::default(),
         };
