@@ -22,6 +22,8 @@ mod reproduce_ch3;
 mod reproduce_ch4;
 mod reproduce_ch5;
 mod reproduce_ch6;
+mod reproduce_ch6_clip;
+mod reproduce_ch6_sim;
 mod tidy;
 
 use std::process::ExitCode;

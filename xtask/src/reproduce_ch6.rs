@@ -1,4 +1,6 @@
-//! `cargo xtask reproduce ch6 [--quick] [--only NAME]`: thesis 6.2.3-6.2.5 (issue 18) from
+//! `cargo xtask reproduce ch6 [--quick] [--only NAME]`: thesis 6.1's Table 6.1 and clipped
+//! cells (`--only clip`, [`crate::reproduce_ch6_clip`]), 6.2.6-6.2.7's simulation and effects
+//! (`--only sim`, [`crate::reproduce_ch6_sim`]) and 6.2.3-6.2.5 (issue 18) from
 //! `xtask/configs/ch6.ron`: each sequence's frames decomposed into their own CVTs, a template
 //! tracked through them (`animate::pipeline`), the tracking measured against the truth the
 //! skinning knows, written to `docs/results/ch6.md` and `docs/results/ch6/` (`--quick`:
@@ -108,6 +110,12 @@ pub fn ch6(quick: bool, only: &[String]) -> Result<()> {
                 outcomes.push(o);
             }
         }
+    }
+    if selected(only, "clip") {
+        md.push_str(&crate::reproduce_ch6_clip::clip_section(quick, &fig_dir)?);
+    }
+    if selected(only, "sim") {
+        md.push_str(&crate::reproduce_ch6_sim::sim_section(quick, &fig_dir)?);
     }
     let page = page(&cfg, &cfg_path, quick, &outcomes, &notes, &md);
     let name = if only.is_empty() {

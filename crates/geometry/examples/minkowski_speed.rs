@@ -19,9 +19,15 @@ fn cell(rng: &mut SplitMix64) -> Vec<DVec3> {
 }
 
 fn median(t: &[f64]) -> f64 {
+    quantile(t, 0.5)
+}
+
+fn quantile(t: &[f64], q: f64) -> f64 {
     let mut t = t.to_vec();
     t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+    t.get(((t.len() as f64 * q) as usize).min(t.len().saturating_sub(1)))
+        .copied()
+        .unwrap_or(f64::NAN)
 }
 
 /// A Voronoi cell of a random point set: the cell of the origin among 40 random sites in a
@@ -74,10 +80,11 @@ fn time_morphs(name: &str, inputs: &[(Vec<DVec3>, Vec<DVec3>)]) {
     let n = inputs.len() as f64;
     let nin = inputs.iter().map(|(a, b)| a.len() + b.len()).sum::<usize>() as f64 / (2.0 * n);
     println!(
-        "{name}: {} morphs ({nin:.1} input points each) in {total:.3} s, median {:.1} µs; \
-         mean {:.1} vertices, {:.1} triangles, {:.1} candidates after pruning",
+        "{name}: {} morphs ({nin:.1} input points each) in {total:.3} s, median {:.1} µs, \
+         90 % {:.1} µs; mean {:.1} vertices, {:.1} triangles, {:.1} candidates after pruning",
         inputs.len(),
         median(&times),
+        quantile(&times, 0.9),
         verts as f64 / n,
         tris as f64 / n,
         cands as f64 / n

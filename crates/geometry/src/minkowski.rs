@@ -6,41 +6,48 @@
 //!
 //! Construction ([`MorphBuilder::build`]), with no epsilon deciding any combinatorics:
 //! 1. the exact hulls of `A` and of `B` (the triangles [`crate::hull::convex_hull`] gives:
-//!    `orient3d` with Simulation of Simplicity, built by `WalkHull`), their vertices,
-//!    neighbours and triangle normals;
+//!    `orient3d` with Simulation of Simplicity, built by `WalkHull` from a spatial order),
+//!    their vertices, neighbours and triangle normals;
 //! 2. the candidate pairs: a pair `(i, j)` is a vertex of the sum iff the normal cones
 //!    `N_A(i)` and `N_B(j)` share an interior direction. A breadth-first walk over the product
 //!    of the two hull graphs from the pair of lexicographic maxima (a vertex) tests the pairs
 //!    next to surviving ones; a pair is dropped only when a plane *certainly* separates the
 //!    two cones (`separated`: an edge vector of one hull with a positive product, beyond a
 //!    rigorous floating-point error bound, with every triangle normal of the other), so no
-//!    vertex is ever dropped (a doubtful test keeps the pair) and, for cell-like inputs, about
-//!    `|P| + 1` of the `|A| · |B|` pairs survive;
-//! 3. the exact hull of the surviving pair sums `a[i] + b[j]` (`P(1/2)` scaled by 2), by
-//!    `WalkHull`, each pair inserted after a neighbour on the product graph, whose faces
-//!    around it give a visible face at once;
-//! 4. the pairs that are not vertices of that hull (on a face or an edge, kept by the
-//!    symbolic perturbation: parallel faces of `A` and `B`, points on a face of an input hull)
-//!    are found exactly (`WalkHull::is_corner`) and *dropped*, and the hull is built again
-//!    without them (inputs without such points skip this).
+//!    vertex is ever dropped (a doubtful test keeps the pair); for cell-like inputs about as
+//!    many pairs survive as the sum has vertices (101 of 729 for 27-point cells);
+//! 3. the exact hull of the surviving pair sums `a[i] + b[j]` (`P(1/2)` scaled by 2) by
+//!    `WalkHull`, each pair inserted after a neighbour on the product graph, whose faces give
+//!    a visible face at once. Its predicates are exact on the *exact* sums, not on their
+//!    rounded `f64` values (`SumGeom`: the structure of the pairs, a filter whose error bound
+//!    includes the rounding of the sums, then integers), and visibility is strict: a pair on
+//!    the current hull (inside a face or an edge, or coincident with a vertex) is never
+//!    inserted, so no perturbation is needed and no face is ever degenerate;
+//! 4. the hull vertices that lie on an edge of the exact hull (made collinear by a later
+//!    point) are found exactly (`WalkHull::is_corner`: fewer than three distinct planes
+//!    among their triangles) and dropped, and the hull is built again without them (inputs
+//!    without such points skip this).
 //!
-//! So every pair of the result is a vertex of `P(1/2)`, every triangle lies in one face of it
-//! (faces with more than three vertices are triangulated by diagonals, valid for every `s`
-//! since the faces keep their combinatorial type), and the result is a closed,
-//! outward-oriented 2-manifold of genus 0 whose positions at `s = 1/2` are the hull of all
-//! pair sums. The decisions are exact on the `f64` sums `a[i] + b[j]` (the points of the
-//! reference, the hull of all pair sums); these are exact when representable (lattice and
-//! dyadic inputs, boxes, a cell with itself for the diagonal pairs), otherwise rounded once,
-//! which can at most make a pair within rounding of a face of the exact sum count as a
-//! vertex (a sliver of size `~1e-16` relative).
+//! So the pairs of the result are exactly the vertices of `P(s)` (pairs on a face or an edge
+//! that are not vertices are *dropped*), every triangle lies in one face and has positive
+//! area at `s = 1/2`, faces with more than three vertices are triangulated by diagonals
+//! (valid for every `s` in `(0, 1)`, since the faces keep their combinatorial type), and the
+//! result is a closed, outward-oriented 2-manifold of genus 0 whose positions at `s = 1/2`
+//! are exactly the hull of all pair sums. Exactly parallel faces of `A` and `B` (two boxes,
+//! a cube and its translate, a cell with itself) give the sum of the two faces, one face;
+//! faces parallel only up to rounding (a cell and its rounded translate) give what the exact
+//! sum has there: slivers of the size of the rounding, which move linearly like the rest. The
+//! reference of the tests, the hull of the rounded sums, can differ from the result in pairs
+//! within rounding of a face.
 //!
 //! Cost: the hulls of `A` and `B`, the walk over the pairs (a table of `|A| · |B|` entries)
-//! and a hull of the output's size, each point located at once; measured by the example
-//! `minkowski_speed`.
+//! and a hull of the output's size, each point located at once; the example
+//! `minkowski_speed` measures it against the reference.
 
 use crate::hull::HullError;
+use geom_predicates::surface_clip::Ap;
 use geom_predicates::{
-    check_point3, collinear3, lex_ranks, orient3d, orient3d_filtered, orient3d_sos, Sign,
+    check_point3, collinear3, lex_ranks, orient3d, orient3d_filtered, orient3d_sos, IntScale, Sign,
 };
 use glam::DVec3;
 
@@ -49,7 +56,8 @@ use glam::DVec3;
 /// of the two normal fans.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MinkowskiMorph {
-    /// Each vertex of P(s): the pair (i, j) of input indices, at position (1 - s) a[i] + s b[j].
+    /// Each vertex of P(s): the pair (i, j) of input indices, at position
+    /// `(1 - s) a[i] + s b[j]`.
     pub pairs: Vec<[u32; 2]>,
     /// Triangles over `pairs`, counter-clockwise seen from outside, a closed 2-manifold of
     /// genus 0 (faces with more than 3 vertices triangulated).
@@ -110,10 +118,22 @@ impl MorphBuilder {
         self.input_hull(b)?;
         self.pb.fill(b, &self.tris);
         self.candidates(a, b);
-        self.hull_of_candidates()?;
-        if self.drop_non_vertices() {
-            self.hull_of_candidates()?;
+        let sums = std::mem::take(&mut self.sums);
+        let pairs = std::mem::take(&mut self.sum_pairs);
+        let g = SumGeom {
+            a,
+            b,
+            pairs: &pairs,
+            sums: &sums,
+            scale: IntScale::new(a.iter().chain(b).copied()),
+        };
+        let mut built = self.hull_of_candidates(&g);
+        if built.is_ok() && self.drop_non_vertices(&g) {
+            built = self.hull_of_candidates(&g);
         }
+        self.sums = sums;
+        self.sum_pairs = pairs;
+        built?;
         Ok(self.assemble())
     }
 
@@ -145,10 +165,11 @@ impl MorphBuilder {
             self.place[q as usize] = k as u32;
         }
         let (ids, place) = (&self.ids, &self.place);
-        self.walk.build(points, ids, |q, out| {
-            let k = place[q as usize] as usize;
-            out.extend(k.checked_sub(1).map(|k| ids[k]));
-        })?;
+        self.walk
+            .build(&PointGeom(points), points.len(), ids, |q, out| {
+                let k = place[q as usize] as usize;
+                out.extend(k.checked_sub(1).map(|k| ids[k]));
+            })?;
         self.tris.clear();
         self.tris.extend(self.walk.triangles());
         Ok(())
@@ -196,7 +217,6 @@ impl MorphBuilder {
         }
         self.place.clear();
         self.place.extend(0..self.order.len() as u32);
-        self.drop_coincident();
     }
 
     /// Tests the local pair `[i, j]` once: a survivor of [`separated`] becomes a candidate.
@@ -219,59 +239,37 @@ impl MorphBuilder {
         self.order.push(c);
     }
 
-    /// Removes from `order` every candidate whose sum equals that of a smaller candidate.
-    fn drop_coincident(&mut self) {
-        let sums = &self.sums;
-        let mut by_point: Vec<u32> = (0..sums.len() as u32).collect();
-        // `+ 0.0` makes -0 and +0 one key
-        let key = |c: u32| sums[c as usize].to_array().map(|x| (x + 0.0).to_bits());
-        by_point.sort_unstable_by_key(|&c| (key(c), c));
-        let mut dup = false;
-        for w in by_point.windows(2) {
-            if sums[w[0] as usize] == sums[w[1] as usize] {
-                self.place[w[1] as usize] = NONE;
-                dup = true;
-            }
-        }
-        if dup {
-            let place = &self.place;
-            self.order.retain(|&c| place[c as usize] != NONE);
-            for (k, &c) in self.order.iter().enumerate() {
-                self.place[c as usize] = k as u32;
-            }
-        }
-    }
-
-    /// The exact hull of the distinct candidate sums, inserted in `order` with their already
-    /// inserted product-graph neighbours as hints.
-    fn hull_of_candidates(&mut self) -> Result<(), HullError> {
+    /// The exact hull of the candidate sums, inserted in `order` with their already inserted
+    /// product-graph neighbours as hints.
+    fn hull_of_candidates(&mut self, g: &SumGeom<'_>) -> Result<(), HullError> {
         let (pa, pb, slot, cand, place) = (&self.pa, &self.pb, &self.slot, &self.cand, &self.place);
-        self.walk.build(&self.sums, &self.order, |q, out| {
+        self.walk.build(g, g.sums.len(), &self.order, |q, out| {
             let [i, j] = cand[q as usize];
             let before = |c: &u32| place[*c as usize] < place[q as usize];
             out.extend(product_neighbours(pa, pb, slot, i, j).filter(before));
         })
     }
 
-    /// Removes from `order` the candidates that are not vertices of the exact hull (points on
-    /// a face or an edge that the symbolic perturbation made hull vertices, and points inside);
-    /// true when there were such, so that the hull is to be built again without them.
-    fn drop_non_vertices(&mut self) -> bool {
-        let (walk, sums, place) = (&self.walk, &self.sums, &mut self.place);
-        let mut any = false;
+    /// Removes from `order` the candidates that are not vertices of the exact hull: those
+    /// the hull left out (inside or on it) and those it keeps on an edge of the exact hull
+    /// (made collinear by a later point, [`WalkHull::is_corner`]); true when there were the
+    /// latter, so that the hull is to be built again without them.
+    fn drop_non_vertices(&mut self, g: &SumGeom<'_>) -> bool {
+        let (walk, place) = (&self.walk, &mut self.place);
+        let mut rebuild = false;
         for &c in &self.order {
-            if !walk.is_corner(sums, c) {
+            if !walk.on_hull(c) {
                 place[c as usize] = NONE;
-                any = true;
+            } else if !walk.is_corner(g, c) {
+                place[c as usize] = NONE;
+                rebuild = true;
             }
         }
-        if any {
-            self.order.retain(|&c| place[c as usize] != NONE);
-            for (k, &c) in self.order.iter().enumerate() {
-                place[c as usize] = k as u32;
-            }
+        self.order.retain(|&c| place[c as usize] != NONE);
+        for (k, &c) in self.order.iter().enumerate() {
+            place[c as usize] = k as u32;
         }
-        any
+        rebuild
     }
 
     /// The hull of the sums as a morph over the pairs of its vertices.
@@ -474,10 +472,9 @@ struct Face {
 /// new point usually has an already inserted hull neighbour (`hints`): a visible face is then
 /// found among the faces around a hint, and the visible region is grown over the adjacency,
 /// so an insertion costs the size of its visible region instead of a scan of all faces (the
-/// scan remains the fallback, so the hint only affects the speed). The decisions are those
-/// of [`crate::hull`] (exact `orient3d`, Simulation of Simplicity by lexicographic rank): the
-/// perturbation depends only on the points, so the hull is that of the perturbed points,
-/// whatever the insertion order. Points must be pairwise distinct.
+/// scan remains the fallback, so the hint only affects the speed). The decisions are its
+/// [`Geom`]'s: [`PointGeom`] (those of [`crate::hull`], whatever the insertion order) or
+/// [`SumGeom`] (exact on the exact pair sums, strict visibility).
 #[derive(Default)]
 struct WalkHull {
     faces: Vec<Face>,
@@ -493,34 +490,232 @@ struct WalkHull {
     start_at: Vec<u32>,
 }
 
-/// Exact orientation with the hull's symbolic perturbation (see [`crate::hull`]).
-#[inline]
-fn sos(p: &[DVec3], a: u32, b: u32, c: u32, d: u32) -> bool {
-    let q = [p[a as usize], p[b as usize], p[c as usize], p[d as usize]];
-    match orient3d(q[0], q[1], q[2], q[3]) {
-        Sign::Zero => orient3d_sos(q, lex_ranks(&q)).is_positive(),
-        s => s.is_positive(),
+/// The predicates [`WalkHull`] decides with, on points named by index.
+trait Geom {
+    /// Exact sign of `orient3d(t[0], t[1], t[2], d)`.
+    fn orient(&self, t: [u32; 3], d: u32) -> Sign;
+    /// The sign of [`Geom::orient`] where a floating-point filter certifies it, else `None`.
+    fn orient_filtered(&self, t: [u32; 3], d: u32) -> Option<Sign>;
+    /// Whether the face `t` is visible from `d` (the hull's decision).
+    fn visible(&self, t: [u32; 3], d: u32) -> bool;
+    /// Whether the three points are collinear (or two coincide); exact.
+    fn collinear(&self, a: u32, b: u32, c: u32) -> bool;
+    /// Whether two points differ; exact.
+    fn distinct(&self, a: u32, b: u32) -> bool;
+}
+
+/// Input points, decided as [`crate::hull`] does: exact `orient3d`, and for an exact zero the
+/// symbolic perturbation by lexicographic rank (which depends on the points only, so the hull
+/// is that of the perturbed points whatever the insertion order). Points must be distinct.
+struct PointGeom<'a>(&'a [DVec3]);
+
+impl PointGeom<'_> {
+    fn quad(&self, t: [u32; 3], d: u32) -> [DVec3; 4] {
+        let p = |k: u32| self.0[k as usize];
+        [p(t[0]), p(t[1]), p(t[2]), p(d)]
+    }
+}
+
+impl Geom for PointGeom<'_> {
+    fn orient(&self, t: [u32; 3], d: u32) -> Sign {
+        let q = self.quad(t, d);
+        orient3d(q[0], q[1], q[2], q[3])
+    }
+    fn orient_filtered(&self, t: [u32; 3], d: u32) -> Option<Sign> {
+        let q = self.quad(t, d);
+        orient3d_filtered(q[0], q[1], q[2], q[3])
+    }
+    fn visible(&self, t: [u32; 3], d: u32) -> bool {
+        let q = self.quad(t, d);
+        match orient3d(q[0], q[1], q[2], q[3]) {
+            Sign::Zero => orient3d_sos(q, lex_ranks(&q)).is_positive(),
+            s => s.is_positive(),
+        }
+    }
+    fn collinear(&self, a: u32, b: u32, c: u32) -> bool {
+        let p = |k: u32| self.0[k as usize];
+        collinear3(p(a), p(b), p(c))
+    }
+    fn distinct(&self, a: u32, b: u32) -> bool {
+        self.0[a as usize] != self.0[b as usize]
+    }
+}
+
+/// The pair sums `a[i] + b[j]` of the candidates, decided *exactly* (not on their rounded
+/// `f64` values), with strict visibility and no perturbation: a point on the current hull is
+/// not inserted (the faces visible from a point outside a convex polytope form a disk, so
+/// the horizon stays one cycle), so only vertices of the exact sum become hull vertices,
+/// except points on an edge that a later point makes collinear, which
+/// [`WalkHull::is_corner`] finds; no face is ever degenerate (a new face `(u, v, q)` with `q`
+/// on the line `uv` would need a horizon edge `uv` whose two faces both contain `q`, so that
+/// neither is visible). Exact signs come from the structure where it
+/// decides them (four sums sharing `i` or `j` are a translate of four input points; the four
+/// sums of `{i, k} × {j, l}` are a parallelogram), else from a floating-point filter with a
+/// rigorous error bound (including the rounding of the sums), else from integers at
+/// one power-of-two scale ([`IntScale`]).
+struct SumGeom<'a> {
+    a: &'a [DVec3],
+    b: &'a [DVec3],
+    /// Input indices of each point.
+    pairs: &'a [[u32; 2]],
+    /// The rounded sums.
+    sums: &'a [DVec3],
+    scale: IntScale,
+}
+
+impl SumGeom<'_> {
+    /// The sign the pair structure alone decides exactly.
+    fn structural(&self, q: [u32; 4]) -> Option<Sign> {
+        let pr = q.map(|k| self.pairs[k as usize]);
+        let pa = |k: usize| self.a[pr[k][0] as usize];
+        let pb = |k: usize| self.b[pr[k][1] as usize];
+        if pr.iter().all(|p| p[0] == pr[0][0]) {
+            return Some(orient3d(pb(0), pb(1), pb(2), pb(3)));
+        }
+        if pr.iter().all(|p| p[1] == pr[0][1]) {
+            return Some(orient3d(pa(0), pa(1), pa(2), pa(3)));
+        }
+        let other = |side: usize| pr.iter().map(|p| p[side]).find(|&x| x != pr[0][side]);
+        let (i2, j2) = (other(0)?, other(1)?);
+        let is_grid = pr
+            .iter()
+            .all(|p| (p[0] == pr[0][0] || p[0] == i2) && (p[1] == pr[0][1] || p[1] == j2));
+        // four distinct pairs of {i, k} x {j, l}: all four, a parallelogram
+        is_grid.then_some(Sign::Zero)
+    }
+
+    /// The sum `k` with its rounding bound.
+    fn ap(&self, k: u32) -> [Ap; 3] {
+        let s = self.sums[k as usize];
+        [s.x, s.y, s.z].map(|v| Ap {
+            v,
+            e: 1.2e-16 * v.abs(),
+        })
+    }
+
+    /// The sign of the determinant of the exact differences from `q[0]` where the `f64`
+    /// evaluation on the rounded sums certifies it. The rounded sums `s` are within
+    /// `2^-53 |s|` of the exact ones, so each rounded difference `d` is within
+    /// `2^-53 (Δ + 2 S)` of the exact one (`Δ`, `S`: the largest `|d|`, `|s|`), which moves
+    /// the determinant by at most `6 · 2^-53 (Δ + 2 S) Δ^2` (three columns, cofactors below
+    /// `2 Δ^2`), below `1.4e-15 (Δ + S) Δ^2`; the evaluation itself errs by less than
+    /// `5.2e-15 Δ^3` (the bound of [`orient3d_filtered`] with every axis at `Δ`). The bound
+    /// used, `1e-14 (Δ + S) Δ^2`, covers both with room; outside the ranges where no product
+    /// underflows or overflows, `None`.
+    fn filtered(&self, q: [u32; 4]) -> Option<Sign> {
+        let p = q.map(|k| self.sums[k as usize]);
+        let (d1, d2, d3) = (p[1] - p[0], p[2] - p[0], p[3] - p[0]);
+        let delta = d1.abs().max(d2.abs()).max(d3.abs()).max_element();
+        let big = p.iter().map(|x| x.abs().max_element()).fold(0.0, f64::max);
+        if !(1e-90..=1e90).contains(&delta) || big > 1e90 {
+            return None;
+        }
+        let det = d1.dot(d2.cross(d3));
+        let bound = 1e-14 * (delta + big) * delta * delta;
+        if det > bound {
+            Some(Sign::Positive)
+        } else if det < -bound {
+            Some(Sign::Negative)
+        } else {
+            None
+        }
+    }
+
+    /// Exact sign of the determinant, over integers at one power-of-two scale (the integer
+    /// type is `IntScale`'s, used through inference only).
+    fn exact_orient(&self, q: [u32; 4]) -> Sign {
+        let e = |k: u32, c: usize| {
+            let [i, j] = self.pairs[k as usize];
+            self.scale.int(self.a[i as usize][c]) + self.scale.int(self.b[j as usize][c])
+        };
+        let d = |k: usize, c: usize| e(q[k], c) - e(q[0], c);
+        let m =
+            |r: usize, s: usize, c0: usize, c1: usize| d(r, c0) * d(s, c1) - d(r, c1) * d(s, c0);
+        let det = d(1, 0) * m(2, 3, 1, 2) - d(1, 1) * m(2, 3, 0, 2) + d(1, 2) * m(2, 3, 0, 1);
+        let zero = self.scale.int(0.0);
+        match det.cmp(&zero) {
+            std::cmp::Ordering::Greater => Sign::Positive,
+            std::cmp::Ordering::Less => Sign::Negative,
+            std::cmp::Ordering::Equal => Sign::Zero,
+        }
+    }
+
+    /// Whether sums `a` and `b` are equal, exactly.
+    fn exact_equal(&self, a: u32, b: u32) -> bool {
+        let [ia, ja] = self.pairs[a as usize];
+        let [ib, jb] = self.pairs[b as usize];
+        let int = |x: f64| self.scale.int(x);
+        (0..3).all(|x| {
+            let (pa, pb) = (self.a[ia as usize][x], self.b[ja as usize][x]);
+            let (qa, qb) = (self.a[ib as usize][x], self.b[jb as usize][x]);
+            int(pa) + int(pb) == int(qa) + int(qb)
+        })
+    }
+
+    /// Whether sums `a`, `b`, `c` are collinear (or two coincide), exactly.
+    fn exact_collinear(&self, a: u32, b: u32, c: u32) -> bool {
+        let e = |k: u32, x: usize| {
+            let [i, j] = self.pairs[k as usize];
+            self.scale.int(self.a[i as usize][x]) + self.scale.int(self.b[j as usize][x])
+        };
+        let d = |k: u32, x: usize| e(k, x) - e(a, x);
+        let zero = self.scale.int(0.0);
+        (0..3).all(|x| {
+            let (y, z) = ((x + 1) % 3, (x + 2) % 3);
+            d(b, y) * d(c, z) - d(b, z) * d(c, y) == zero
+        })
+    }
+}
+
+impl Geom for SumGeom<'_> {
+    fn orient(&self, t: [u32; 3], d: u32) -> Sign {
+        let q = [t[0], t[1], t[2], d];
+        self.filtered(q)
+            .or_else(|| self.structural(q))
+            .unwrap_or_else(|| self.exact_orient(q))
+    }
+    fn orient_filtered(&self, t: [u32; 3], d: u32) -> Option<Sign> {
+        let q = [t[0], t[1], t[2], d];
+        self.filtered(q).or_else(|| self.structural(q))
+    }
+    fn visible(&self, t: [u32; 3], d: u32) -> bool {
+        self.orient(t, d).is_positive()
+    }
+    fn collinear(&self, a: u32, b: u32, c: u32) -> bool {
+        let (pa, pb, pc) = (self.ap(a), self.ap(b), self.ap(c));
+        let d = |p: &[Ap; 3], x: usize| p[x].minus(pa[x]);
+        let certainly_not = (0..3).any(|x| {
+            let (y, z) = ((x + 1) % 3, (x + 2) % 3);
+            let cross = d(&pb, y).times(d(&pc, z)).minus(d(&pb, z).times(d(&pc, y)));
+            cross.sign().is_some()
+        });
+        !certainly_not && self.exact_collinear(a, b, c)
+    }
+    fn distinct(&self, a: u32, b: u32) -> bool {
+        // equal exact sums round alike; different rounded sums are different points
+        self.sums[a as usize] != self.sums[b as usize] || !self.exact_equal(a, b)
     }
 }
 
 impl WalkHull {
-    /// The hull of the distinct points `p`, inserted in `order`; `hints(q, out)` lists points
+    /// The hull of the points `0..n` of `g` named in `order`, inserted in that order; `hints(q, out)` lists points
     /// inserted before `q` that are likely its neighbours on the hull.
-    fn build(
+    fn build<G: Geom>(
         &mut self,
-        p: &[DVec3],
+        g: &G,
+        n: usize,
         order: &[u32],
         mut hints: impl FnMut(u32, &mut Vec<u32>),
     ) -> Result<(), HullError> {
         self.faces.clear();
         self.free.clear();
         self.corner.clear();
-        self.corner.resize(p.len(), NONE);
+        self.corner.resize(n, NONE);
         self.start_at.clear();
-        self.start_at.resize(p.len(), NONE);
+        self.start_at.resize(n, NONE);
         self.mark.clear();
         self.stamp = 0;
-        let first = self.tetrahedron(p, order)?;
+        let first = self.tetrahedron(g, order)?;
         let mut h = Vec::new();
         for &q in order {
             if first.contains(&q) {
@@ -528,7 +723,7 @@ impl WalkHull {
             }
             h.clear();
             hints(q, &mut h);
-            self.insert(p, q, &h);
+            self.insert(g, q, &h);
         }
         Ok(())
     }
@@ -539,21 +734,29 @@ impl WalkHull {
     }
 
     /// The first exactly non-degenerate tetrahedron of `order`, as four outward faces.
-    fn tetrahedron(&mut self, p: &[DVec3], order: &[u32]) -> Result<[u32; 4], HullError> {
-        let pt = |k: usize| p[order[k] as usize];
+    fn tetrahedron<G: Geom>(&mut self, g: &G, order: &[u32]) -> Result<[u32; 4], HullError> {
         if order.len() < 4 {
             return Err(HullError::TooFewDistinct {
                 distinct: order.len(),
             });
         }
-        let k2 = (2..order.len())
-            .find(|&k| !collinear3(pt(0), pt(1), pt(k)))
+        let i0 = order[0];
+        let i1 = order[1..]
+            .iter()
+            .copied()
+            .find(|&q| g.distinct(i0, q))
+            .ok_or(HullError::TooFewDistinct { distinct: 1 })?;
+        let i2 = order
+            .iter()
+            .copied()
+            .find(|&q| !g.collinear(i0, i1, q))
             .ok_or(HullError::Collinear)?;
-        let k3 = (k2 + 1..order.len())
-            .find(|&k| !orient3d(pt(0), pt(1), pt(k2), pt(k)).is_zero())
+        let d = order
+            .iter()
+            .copied()
+            .find(|&q| !g.orient([i0, i1, i2], q).is_zero())
             .ok_or(HullError::Coplanar)?;
-        let (i0, i1, i2, d) = (order[0], order[1], order[k2], order[k3]);
-        let (a, b, c) = if orient3d(pt(0), pt(1), pt(k2), pt(k3)).is_positive() {
+        let (a, b, c) = if g.orient([i0, i1, i2], d).is_positive() {
             (i0, i2, i1)
         } else {
             (i0, i1, i2)
@@ -594,7 +797,7 @@ impl WalkHull {
     }
 
     /// Whether face `f` is visible from point `q`, memoised for the current insertion.
-    fn sees(&mut self, p: &[DVec3], f: u32, q: u32) -> bool {
+    fn sees<G: Geom>(&mut self, g: &G, f: u32, q: u32) -> bool {
         let m = self.mark[f as usize];
         if m == 2 * self.stamp {
             return true;
@@ -602,45 +805,44 @@ impl WalkHull {
         if m == 2 * self.stamp + 1 {
             return false;
         }
-        let [a, b, c] = self.faces[f as usize].v;
-        let s = sos(p, a, b, c, q);
+        let s = g.visible(self.faces[f as usize].v, q);
         self.mark[f as usize] = 2 * self.stamp + u32::from(!s);
         s
     }
 
     /// Inserts `q` (nothing when it is inside the current hull).
-    fn insert(&mut self, p: &[DVec3], q: u32, hints: &[u32]) {
+    fn insert<G: Geom>(&mut self, g: &G, q: u32, hints: &[u32]) {
         self.stamp += 1;
         if self.stamp >= u32::MAX / 2 - 1 {
             self.mark.iter_mut().for_each(|m| *m = 0);
             self.stamp = 1;
         }
-        let Some(f0) = self.visible_face(p, q, hints) else {
+        let Some(f0) = self.visible_face(g, q, hints) else {
             return;
         };
-        self.grow_visible(p, q, f0);
+        self.grow_visible(g, q, f0);
         self.cone(q);
     }
 
     /// A face visible from `q`: around a hint first, then by a scan of all faces.
-    fn visible_face(&mut self, p: &[DVec3], q: u32, hints: &[u32]) -> Option<u32> {
+    fn visible_face<G: Geom>(&mut self, g: &G, q: u32, hints: &[u32]) -> Option<u32> {
         for &h in hints {
-            if let Some(f) = self.visible_around(p, q, h) {
+            if let Some(f) = self.visible_around(g, q, h) {
                 return Some(f);
             }
         }
-        (0..self.faces.len() as u32).find(|&f| self.faces[f as usize].alive && self.sees(p, f, q))
+        (0..self.faces.len() as u32).find(|&f| self.faces[f as usize].alive && self.sees(g, f, q))
     }
 
     /// A face around point `h` visible from `q`, if `h` is still a hull vertex.
-    fn visible_around(&mut self, p: &[DVec3], q: u32, h: u32) -> Option<u32> {
+    fn visible_around<G: Geom>(&mut self, g: &G, q: u32, h: u32) -> Option<u32> {
         let start = *self.corner.get(h as usize)?;
         if start == NONE || !self.faces[start as usize].alive {
             return None;
         }
         let mut f = start;
         for _ in 0..self.faces.len() {
-            if self.sees(p, f, q) {
+            if self.sees(g, f, q) {
                 return Some(f);
             }
             let face = self.faces[f as usize];
@@ -654,17 +856,23 @@ impl WalkHull {
         None
     }
 
+    /// Whether point `v` is a vertex of the current hull.
+    fn on_hull(&self, v: u32) -> bool {
+        let f = self.corner.get(v as usize).copied().unwrap_or(NONE);
+        f != NONE && self.faces[f as usize].alive
+    }
+
     /// Whether point `v` is a vertex of the exact (unperturbed) hull: its non-degenerate
     /// triangles lie in at least three distinct planes (one for a point inside a face, two on
     /// an edge; every face through a vertex has a triangle at it). Exact `orient3d`, tried
     /// first with its floating-point filter alone (which can only undercount the planes).
-    fn is_corner(&self, p: &[DVec3], v: u32) -> bool {
-        self.planes_at(p, v, false) >= 3 || self.planes_at(p, v, true) >= 3
+    fn is_corner<G: Geom>(&self, g: &G, v: u32) -> bool {
+        self.planes_at(g, v, false) >= 3 || self.planes_at(g, v, true) >= 3
     }
 
     /// The number of distinct planes (up to 3) of the non-degenerate triangles at `v`; with
     /// `exact` false, planes the filter cannot tell apart count as one.
-    fn planes_at(&self, p: &[DVec3], v: u32, exact: bool) -> usize {
+    fn planes_at<G: Geom>(&self, g: &G, v: u32, exact: bool) -> usize {
         let Some(&start) = self.corner.get(v as usize) else {
             return 0;
         };
@@ -678,8 +886,8 @@ impl WalkHull {
             let face = self.faces[f as usize];
             let new = planes[..count]
                 .iter()
-                .all(|&q| !coplanar(p, q, face.v, exact));
-            if new && !flat(p, face.v) {
+                .all(|&q| !coplanar(g, q, face.v, exact));
+            if new && !g.collinear(face.v[0], face.v[1], face.v[2]) {
                 if count == 2 {
                     return 3;
                 }
@@ -699,7 +907,7 @@ impl WalkHull {
 
     /// The faces visible from `q` (connected, containing `f0`) into `visible`, and the
     /// horizon edges `(u, v, outside face)` into `horizon`.
-    fn grow_visible(&mut self, p: &[DVec3], q: u32, f0: u32) {
+    fn grow_visible<G: Geom>(&mut self, g: &G, q: u32, f0: u32) {
         self.visible.clear();
         self.horizon.clear();
         self.visible.push(f0);
@@ -709,17 +917,17 @@ impl WalkHull {
             next += 1;
             let face = self.faces[f as usize];
             for k in 0..3 {
-                let g = face.n[k];
-                if g == NONE {
+                let nb = face.n[k];
+                if nb == NONE {
                     continue;
                 }
-                let seen_before = self.mark[g as usize] == 2 * self.stamp;
-                if self.sees(p, g, q) {
+                let seen_before = self.mark[nb as usize] == 2 * self.stamp;
+                if self.sees(g, nb, q) {
                     if !seen_before {
-                        self.visible.push(g);
+                        self.visible.push(nb);
                     }
                 } else {
-                    self.horizon.push([face.v[k], face.v[(k + 1) % 3], g]);
+                    self.horizon.push([face.v[k], face.v[(k + 1) % 3], nb]);
                 }
             }
         }
@@ -755,24 +963,16 @@ impl WalkHull {
 }
 
 /// Whether the triangle `t` lies in the plane of the (non-degenerate) triangle `q`: exactly,
-/// or with `exact` false, unless the filter of `orient3d` certifies a point off it.
-fn coplanar(p: &[DVec3], q: [u32; 3], t: [u32; 3], exact: bool) -> bool {
-    let [a, b, c] = q.map(|k| p[k as usize]);
+/// or with `exact` false, unless the filter certifies a point off it.
+fn coplanar<G: Geom>(g: &G, q: [u32; 3], t: [u32; 3], exact: bool) -> bool {
     t.iter().all(|&x| {
-        let d = p[x as usize];
         q.contains(&x)
             || if exact {
-                orient3d(a, b, c, d).is_zero()
+                g.orient(q, x).is_zero()
             } else {
-                orient3d_filtered(a, b, c, d).is_none_or(Sign::is_zero)
+                g.orient_filtered(q, x).is_none_or(Sign::is_zero)
             }
     })
-}
-
-/// Whether the triangle `t` has zero area; exact.
-fn flat(p: &[DVec3], t: [u32; 3]) -> bool {
-    let [a, b, c] = t.map(|k| p[k as usize]);
-    collinear3(a, b, c)
 }
 
 /// The `k` with `(v[k], v[k + 1]) = (a, b)`; with `b = NONE`, the `k` with `v[k] = a`.
@@ -834,12 +1034,24 @@ mod tests {
         crate::mesh_moments(points, triangles, o).volume
     }
 
-    /// Whether `q` lies on the boundary of the closed convex mesh `(points, triangles)`.
-    fn on_boundary(points: &[DVec3], triangles: &[[u32; 3]], q: DVec3) -> bool {
-        triangles.iter().any(|t| {
+    /// Whether `q` lies on the boundary of the closed convex mesh `(points, triangles)`, up
+    /// to `1e-12` of its size: the largest signed distance to the triangles' planes is zero.
+    /// (The reference is the hull of the *rounded* sums, the morph that of the exact sums, so
+    /// a pair within rounding of a face can be a vertex of one and not of the other.)
+    fn near_boundary(points: &[DVec3], triangles: &[[u32; 3]], q: DVec3) -> bool {
+        let size = points
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(1e-300, f64::max);
+        let mut far = f64::NEG_INFINITY;
+        for t in triangles {
             let [a, b, c] = t.map(|k| points[k as usize]);
-            !collinear3(a, b, c) && orient3d(a, b, c, q).is_zero()
-        })
+            let n = (b - a).cross(c - a);
+            if n.length() > 1e-12 * size * size {
+                far = far.max(n.normalize().dot(q - a));
+            }
+        }
+        far.abs() <= 1e-12 * size
     }
 
     /// Every pair point `(1 - s) a[i] + s b[j]` inside or on `P(s)`, up to rounding of the
@@ -882,11 +1094,14 @@ mod tests {
         let theirs: HashSet<[u32; 2]> = r.vertices.iter().map(|&k| pair(k)).collect();
         let our_sums: Vec<DVec3> = m.pairs.iter().map(|&p| sum(p)).collect();
         for &p in ours.difference(&theirs) {
-            assert!(on_boundary(&sums, &r.triangles, sum(p)), "extra pair {p:?}");
+            assert!(
+                near_boundary(&sums, &r.triangles, sum(p)),
+                "extra pair {p:?}"
+            );
         }
         for &p in theirs.difference(&ours) {
             assert!(
-                on_boundary(&our_sums, &m.triangles, sum(p)),
+                near_boundary(&our_sums, &m.triangles, sum(p)),
                 "missing pair {p:?}"
             );
         }
@@ -911,7 +1126,7 @@ mod tests {
                 let vertex =
                     h.vertices.contains(&k) || h.vertices.iter().any(|&v| pts[v as usize] == q);
                 assert!(
-                    vertex || on_boundary(pts, &h.triangles, q),
+                    vertex || near_boundary(pts, &h.triangles, q),
                     "pair {p:?} not on hull"
                 );
             }
@@ -993,9 +1208,24 @@ mod tests {
         for &i in &h.vertices {
             assert!(ours.contains(&[i, i]), "vertex {i} missing");
         }
+        // and nothing else: the decisions are on the exact sums, where `a[i] + a[j]` is never
+        // a vertex of `2A` (its rounded value may lie outside)
+        assert!(m.pairs.iter().all(|p| p[0] == p[1]), "{:?}", m.pairs);
         let v = volume(&m.positions(&a, &a, 0.5), &m.triangles);
         let w = volume(&a, &h.triangles);
         assert!((v - w).abs() < 1e-12 * w);
+    }
+
+    #[test]
+    fn a_voronoi_cell_and_its_rounded_translate() {
+        // b = a + t rounded: faces parallel up to rounding, the rigid motion of a cell
+        let mut rng = SplitMix64::new(13);
+        for _ in 0..5 {
+            let a = voronoi_cell(&mut rng, DVec3::ZERO);
+            let t = rng.in_box(DVec3::splat(-3.0), DVec3::splat(3.0));
+            let b: Vec<DVec3> = a.iter().map(|&p| p + t).collect();
+            check(&a, &b, 1e-12);
+        }
     }
 
     #[test]

@@ -23,8 +23,10 @@
 //!   distance between each template cell's tracked centroid and the true position of the same
 //!   material point ([`crate::skin::Skinned::carry`]).
 
+pub mod export;
 pub mod measure;
 pub mod observe;
+pub mod pictures;
 pub mod scene;
 
 use crate::decompose::{

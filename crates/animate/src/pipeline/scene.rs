@@ -1,7 +1,7 @@
 //! From a tracked template to a simulation (thesis 6.2.6): its cells as rigid bodies with
 //! their patches, their depths for the erosion, the top cells for the heat, the ground.
 
-use crate::simulate::{Acquired, CellBody, Scene};
+use crate::simulate::{Acquired, CellBody, Pendulum, Scene};
 use crate::skin::Skinned;
 use crate::{AnimateError, Rigid};
 use geometry::surface::{Surface, TriSurface};
@@ -105,4 +105,97 @@ pub fn body_adjacency(template: &TemplateCvt, cell: &[usize]) -> tessellation::A
             .filter(|&b| b != u32::MAX)
             .collect()
     }))
+}
+
+/// The rupture's pendulum for a shape of cells `bodies` (template coordinates): a ball whose
+/// diameter is the shape's least extent, on a rod twice the shape's height from above its
+/// centre, swinging along X through the centre a quarter period (0.5 s) in, 1 rad either side.
+pub fn pendulum(bodies: &[CellBody], up: DVec3) -> Pendulum {
+    let (lo, hi) = bodies.iter().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), b| (lo.min(b.centroid), hi.max(b.centroid)),
+    );
+    let centre = (lo + hi) / 2.0;
+    let height = (hi - lo).dot(up).abs().max(f64::MIN_POSITIVE);
+    let least = (hi - lo).min_element().max(f64::MIN_POSITIVE);
+    Pendulum {
+        pivot: centre + up * 2.0 * height,
+        length: 2.0 * height,
+        radius: least / 2.0,
+        swing: DVec3::X,
+        amplitude: 1.0,
+        period: 2.0,
+    }
+}
+
+/// A shape with a separate, still object beside it (the thesis's cage, Figure 6.7: heat does
+/// not cross between connected components).
+pub struct Caged {
+    /// The shape's bodies, then the cage's.
+    pub bodies: Vec<CellBody>,
+    /// Each body's patch: the cage's is one extra patch that never moves.
+    pub patch: Vec<usize>,
+    /// The cell graph: the shape's adjacency, and the cage's own among its cells.
+    pub adjacency: tessellation::Adjacency,
+    /// The tracked poses with the cage's still patch added.
+    pub acquired: Acquired,
+    /// The cage's bodies.
+    pub cage: std::ops::Range<usize>,
+}
+
+/// The cage of [`Caged`]: copies of the `fraction` of `bodies` lowest along `up` (at least
+/// one), moved beside the shape along X by 1.5 times its X extent, held still; `frames` the
+/// tracked poses of the shape's patches, `adjacency` its cell graph.
+pub fn with_cage(
+    bodies: &[CellBody],
+    patch: &[usize],
+    adjacency: &tessellation::Adjacency,
+    cfg: &TrackConfig,
+    frames: &[Vec<Rigid>],
+    fraction: f64,
+    up: DVec3,
+) -> Result<Caged, AnimateError> {
+    let n = bodies.len();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| {
+        bodies[a]
+            .centroid
+            .dot(up)
+            .total_cmp(&bodies[b].centroid.dot(up))
+    });
+    let chosen = &order[..((n as f64 * fraction).ceil() as usize).clamp(1, n.max(1))];
+    let (lo, hi) = bodies
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), b| {
+            (lo.min(b.centroid.x), hi.max(b.centroid.x))
+        });
+    let shift = DVec3::X * 1.5 * (hi - lo).max(f64::MIN_POSITIVE);
+    let still = frames.first().map_or(0, Vec::len);
+    let mut all = bodies.to_vec();
+    let mut patches = patch.to_vec();
+    let mut copy_of = vec![u32::MAX; n];
+    for (k, &i) in chosen.iter().enumerate() {
+        let mut b = bodies[i].clone();
+        b.centroid += shift;
+        b.hull.iter_mut().for_each(|v| *v += shift);
+        all.push(b);
+        patches.push(still);
+        copy_of[i] = (n + k) as u32;
+    }
+    let shape_lists = (0..n).map(|i| adjacency.of(i as u32).to_vec());
+    let cage_lists = chosen.iter().map(|&i| {
+        let near = adjacency.of(i as u32).iter();
+        near.map(|&m| copy_of[m as usize])
+            .filter(|&c| c != u32::MAX)
+            .collect()
+    });
+    let mut with_still = frames.to_vec();
+    with_still.iter_mut().for_each(|f| f.push(Rigid::IDENTITY));
+    Ok(Caged {
+        bodies: all,
+        patch: patches,
+        adjacency: tessellation::Adjacency::from_lists(shape_lists.chain(cage_lists)),
+        acquired: acquired(cfg, with_still)?,
+        cage: n..n + chosen.len(),
+    })
 }

@@ -11,6 +11,7 @@
 //! - [`effects`]: when a cell is released: erosion (by depth), rupture (by recall force),
 //!   heat diffusion on the cell graph.
 //! - [`ghosts`]: time persistence, slowing and eroding copies of the shape.
+//! - [`measure`]: numbers that check a simulation (following, the ground, release orders).
 //! - [`morph`]: cells of one sequence morphing into another's.
 //! - [`run`]: one effect's simulation from start to end, every cell's pose recorded.
 //! - [`world`]: the simulation: cells, ground plane, gravity, contacts, release.
@@ -19,6 +20,7 @@ pub mod acquired;
 pub mod body;
 pub mod effects;
 pub mod ghosts;
+pub mod measure;
 pub mod morph;
 pub mod recall;
 pub mod run;

@@ -9,7 +9,6 @@ pub(crate) mod morph;
 pub(crate) mod regularity;
 pub(crate) mod sample;
 pub(crate) mod simulate;
-pub(crate) mod simulate_png;
 pub(crate) mod sites;
 
 use crate::mesh_input;

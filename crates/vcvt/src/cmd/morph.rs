@@ -4,13 +4,11 @@
 
 use super::animate::failure;
 use super::simulate::{write_glb, SimulateArgs, Tracked};
-use super::simulate_png::{write_frames, Legend};
 use crate::report::{print_json, Failure, Log};
+use animate::pipeline::export::morph_animation;
+use animate::pipeline::pictures::{write_frames, Legend};
 use animate::pipeline::scene;
-use animate::simulate::{
-    match_cells, morph_frames, morph_shapes, MorphSchedule, MorphShape, MorphSide,
-};
-use mesh_io::write::{RigidAnimation, RigidNode};
+use animate::simulate::{match_cells, morph_frames, morph_shapes, MorphSchedule, MorphSide};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -97,7 +95,7 @@ pub(crate) fn morph(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
         duration,
         args.record_fps,
     );
-    let anim = animation(&shapes, poses, weights, args.record_fps);
+    let anim = morph_animation(&shapes, poses, weights, args.record_fps);
     let out = args
         .out
         .clone()
@@ -109,7 +107,8 @@ pub(crate) fn morph(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
             label: "morphed",
         };
         let values = anim.weights.clone().unwrap_or_default();
-        write_frames(dir, &legend, &anim, &values)?;
+        write_frames(dir, &legend, &anim, &values)
+            .map_err(|e| crate::report::write_failure(dir, &e))?;
     }
     print_json(&MorphSummary {
         cells: shapes.len(),
@@ -123,32 +122,4 @@ pub(crate) fn morph(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
         unmatched: s.bodies.len().abs_diff(t.bodies.len()),
         morph_seconds,
     })
-}
-
-/// The morphs as an animation: one node a pair, its morph target the target cell's shape.
-fn animation(
-    shapes: &[MorphShape],
-    poses: Vec<Vec<animate::Rigid>>,
-    weights: Vec<Vec<f64>>,
-    fps: f64,
-) -> RigidAnimation<'_> {
-    let nodes = shapes
-        .iter()
-        .map(|m| RigidNode {
-            name: format!("morph_{}_to_{}", m.source, m.target),
-            vertices: &m.start,
-            triangles: &m.triangles,
-            morph: Some(&m.end),
-        })
-        .collect();
-    RigidAnimation {
-        nodes,
-        times: (0..poses.len()).map(|k| k as f64 / fps).collect(),
-        poses: poses
-            .iter()
-            .map(|f| f.iter().map(|p| (p.rot, p.trans)).collect())
-            .collect(),
-        visible: None,
-        weights: Some(weights),
-    }
 }

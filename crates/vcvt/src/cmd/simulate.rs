@@ -9,16 +9,16 @@
 
 use super::animate::failure;
 use crate::report::{print_json, Failure, Log};
-use animate::pipeline::{self, scene, TemplateCvt, TrackConfig};
+use animate::pipeline::{self, export, pictures, scene, TemplateCvt, TrackConfig};
 use animate::simulate::{
-    cell_scale, ghosts, run, Acquired, CellBody, Effect, Erosion, Ghost, Heat, Pendulum,
-    Persistence, Recording, SimOptions,
+    cell_scale, ghosts, run, Acquired, CellBody, Effect, Erosion, Ghost, Heat, Persistence,
+    Recording, SimOptions,
 };
 use animate::skin::Skinned;
 use animate::Rigid;
 use clap::{Args, ValueEnum};
 use glam::DVec3;
-use mesh_io::write::{self, RigidAnimation, RigidNode};
+use mesh_io::write::{self, RigidAnimation};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -331,15 +331,16 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
         .out
         .clone()
         .unwrap_or_else(|| args.dir.join("simulation.glb"));
-    let (anim, values) = animation(&tracked.template, &cell, &rec, &ghosts);
+    let (anim, values) = export::animation(&tracked.template, &cell, &rec, &ghosts);
     write_glb(&out, &anim)?;
     let name = format!("{:?}", args.effect).to_lowercase();
     if let Some(dir) = &args.frames_png {
-        let legend = super::simulate_png::Legend {
+        let legend = pictures::Legend {
             effect: &name,
             label: "released",
         };
-        super::simulate_png::write_frames(dir, &legend, &anim, &values)?;
+        pictures::write_frames(dir, &legend, &anim, &values)
+            .map_err(|e| crate::report::write_failure(dir, &e))?;
     }
     print_json(&SimulateSummary {
         cells,
@@ -404,7 +405,7 @@ fn effect(
         }
         EffectName::Rupture => Effect::Rupture {
             threshold: args.rupture_threshold,
-            pendulum: pendulum(bodies, DVec3::Y),
+            pendulum: scene::pendulum(bodies, DVec3::Y),
         },
         EffectName::Heat => {
             let adjacency = scene::body_adjacency(&tracked.template, cell);
@@ -417,87 +418,6 @@ fn effect(
             }
         }
     })
-}
-
-/// The rupture's pendulum for a shape of cells `bodies` (template coordinates): a ball whose
-/// diameter is the shape's least extent, on a rod twice the shape's height from above its
-/// centre, swinging along X through the centre a quarter period (0.5 s) in, 1 rad either side.
-fn pendulum(bodies: &[CellBody], up: DVec3) -> Pendulum {
-    let (lo, hi) = bodies.iter().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), b| (lo.min(b.centroid), hi.max(b.centroid)),
-    );
-    let centre = (lo + hi) / 2.0;
-    let height = (hi - lo).dot(up).abs().max(f64::MIN_POSITIVE);
-    let least = (hi - lo).min_element().max(f64::MIN_POSITIVE);
-    Pendulum {
-        pivot: centre + up * 2.0 * height,
-        length: 2.0 * height,
-        radius: least / 2.0,
-        swing: DVec3::X,
-        amplitude: 1.0,
-        period: 2.0,
-    }
-}
-
-/// The recording (and its ghosts) as an animation: one node per cell, its polyhedron in
-/// template coordinates, its recorded poses; then one node per cell of every ghost, sharing
-/// the cell's mesh, shown from its spawn until its erosion. With the colour values of the
-/// pictures: 1 released, 0 held, 0.5 a ghost.
-fn animation<'a>(
-    t: &'a TemplateCvt,
-    cell: &[usize],
-    rec: &Recording,
-    ghosts: &[Ghost],
-) -> (RigidAnimation<'a>, Vec<Vec<f64>>) {
-    let node = |c: usize, name: String| RigidNode {
-        name,
-        vertices: &t.cvt.meshes[c].vertices,
-        triangles: &t.cvt.meshes[c].triangles,
-        morph: None,
-    };
-    let mut nodes: Vec<RigidNode<'a>> =
-        cell.iter().map(|&c| node(c, format!("cell_{c}"))).collect();
-    for (g, _) in ghosts.iter().enumerate() {
-        nodes.extend(cell.iter().map(|&c| node(c, format!("ghost_{g}_cell_{c}"))));
-    }
-    let frames = rec.poses.len();
-    let pose = |p: &Rigid| (p.rot, p.trans);
-    let poses = (0..frames)
-        .map(|k| {
-            let main = rec.poses[k].iter().map(pose);
-            main.chain(ghosts.iter().flat_map(|g| g.poses[k].iter().map(pose)))
-                .collect()
-        })
-        .collect();
-    let visible = (!ghosts.is_empty()).then(|| {
-        (0..frames)
-            .map(|k| {
-                let main = std::iter::repeat_n(true, cell.len());
-                main.chain(ghosts.iter().flat_map(|g| g.visible[k].iter().copied()))
-                    .collect()
-            })
-            .collect()
-    });
-    let values = (0..frames)
-        .map(|k| {
-            let time = k as f64 / rec.fps;
-            let released = rec.released_at.iter().map(|r| match r {
-                Some(r) if *r <= time => 1.0,
-                _ => 0.0,
-            });
-            let ghost = std::iter::repeat_n(0.5, ghosts.len() * cell.len());
-            released.chain(ghost).collect()
-        })
-        .collect();
-    let anim = RigidAnimation {
-        nodes,
-        times: (0..frames).map(|k| k as f64 / rec.fps).collect(),
-        poses,
-        visible,
-        weights: None,
-    };
-    (anim, values)
 }
 
 /// Writes `anim` to `path` as a `.glb`.

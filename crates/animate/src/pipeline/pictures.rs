@@ -1,13 +1,14 @@
-//! `vcvt animate simulate --frames-png DIR`: flat-shaded pictures of the animation written to
-//! the glTF (`cvt-render`, no GPU): its visible nodes at their poses and morph weights, every
-//! picture framed alike, coloured by one value a node and frame; and a contact sheet.
+//! Flat-shaded pictures of an animation as it is written to the glTF (`cvt-render`, no GPU;
+//! `vcvt animate simulate --frames-png DIR`, `cargo xtask reproduce ch6`): its visible nodes
+//! at their poses and morph weights, every picture framed alike, coloured by one value a node
+//! and frame; and a contact sheet.
 
-use crate::report::Failure;
 use cvt_render::sheet::{contact_sheet, Picture};
 use cvt_render::surface::{render_surface_framed, SurfacePlot, View};
 use glam::DVec3;
 use mesh_io::write::RigidAnimation;
-use std::path::Path;
+use std::io;
+use std::path::{Path, PathBuf};
 
 /// Pictures drawn at most, and in the contact sheet.
 const PICTURES: usize = 24;
@@ -57,22 +58,24 @@ fn soup(
 }
 
 /// What the pictures show: the title's effect and the colour's meaning.
-pub(crate) struct Legend<'a> {
+#[derive(Copy, Clone, Debug)]
+pub struct Legend<'a> {
     /// The effect's name.
-    pub(crate) effect: &'a str,
+    pub effect: &'a str,
     /// What the colour's value (0 to 1) means.
-    pub(crate) label: &'a str,
+    pub label: &'a str,
 }
 
-/// Draws the pictures and the contact sheet of `anim` into `dir`, each node of key `k`
-/// coloured by `values[k][node]` in [0, 1].
-pub(crate) fn write_frames(
+/// Draws the pictures (`NNNN.png`, at most 24) and the contact sheet (`contact.png`, 8 of
+/// them) of `anim` into `dir`, each node of key `k` coloured by `values[k][node]` in [0, 1];
+/// the contact sheet's path.
+pub fn write_frames(
     dir: &Path,
     legend: &Legend<'_>,
     anim: &RigidAnimation<'_>,
     values: &[Vec<f64>],
-) -> Result<(), Failure> {
-    std::fs::create_dir_all(dir).map_err(|e| crate::report::write_failure(dir, &e))?;
+) -> io::Result<PathBuf> {
+    std::fs::create_dir_all(dir)?;
     let frames = spaced(anim.poses.len(), PICTURES);
     let soups: Vec<_> = frames.iter().map(|&k| soup(anim, values, k)).collect();
     let (lo, hi) = soups.iter().flat_map(|s| s.0.iter()).fold(
@@ -91,18 +94,16 @@ pub(crate) fn write_frames(
             title: &title,
             view: View::default(),
         };
-        let (rgb, w, h) = render_surface_framed(&plot, Some((lo, hi)))
-            .map_err(|e| Failure::Other(e.to_string()))?;
-        let path = dir.join(format!("{k:04}.png"));
-        cvt_render::save_png(&path, &rgb, w, h)
-            .map_err(|e| crate::report::write_failure(&path, &e))?;
+        let (rgb, w, h) = render_surface_framed(&plot, Some((lo, hi))).map_err(io::Error::other)?;
+        cvt_render::save_png(&dir.join(format!("{k:04}.png")), &rgb, w, h)?;
         pictures.push((rgb, w, h));
     }
     let picks: Vec<Picture> = spaced(pictures.len(), SHEET)
         .into_iter()
         .map(|i| pictures[i].clone())
         .collect();
-    let (rgb, w, h) = contact_sheet(&picks, 4, 2).map_err(|e| Failure::Other(e.to_string()))?;
+    let (rgb, w, h) = contact_sheet(&picks, 4, 2).map_err(io::Error::other)?;
     let path = dir.join("contact.png");
-    cvt_render::save_png(&path, &rgb, w, h).map_err(|e| crate::report::write_failure(&path, &e))
+    cvt_render::save_png(&path, &rgb, w, h)?;
+    Ok(path)
 }
