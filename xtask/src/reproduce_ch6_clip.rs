@@ -402,14 +402,20 @@ fn table(cfg: &Config, rows: &[&RowSpec], outcomes: &[Outcome], runs: usize) -> 
     crate::harness::markdown_table(&header, &body)
 }
 
-/// The notes under the table: mesh files, absent shapes, mesh warnings.
+/// The notes under the table: mesh files, absent shapes, mesh warnings (once a mesh).
 fn notes(cfg: &Config, rows: &[&RowSpec], outcomes: &[Outcome], quick: bool) -> String {
     let mut md = String::new();
+    let root = format!("{}/", workspace_root().display());
+    let mut seen: Vec<&str> = Vec::new();
     for (s, o) in rows.iter().zip(outcomes) {
-        let _ = write!(md, "- {} ({} sites): `{}`", s.shape, kilo(s.sites), s.mesh);
+        if seen.contains(&s.mesh.as_str()) {
+            continue;
+        }
+        seen.push(&s.mesh);
+        let _ = write!(md, "- {}: `{}`", s.shape, s.mesh);
         if let Outcome::Done(m) = o {
             for w in &m.warnings {
-                let _ = write!(md, "; {w}");
+                let _ = write!(md, "; {}", w.replace(&root, ""));
             }
         }
         md.push('\n');
@@ -495,6 +501,24 @@ mod tests {
         assert!(!md.contains("not held"));
         assert!(md.contains("](ch6/clip-ball-1k.png)"));
         assert!(fig_dir.join("clip-ball-1k.png").exists());
-        let _ = std::fs::remove_dir_all(&dir);
+        if std::env::var_os("XTASK_KEEP").is_none() {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+    }
+
+    /// The full run (every row, the config's runs), by hand (`XTASK_KEEP=1` keeps the
+    /// pictures in the temporary folder):
+    /// `cargo test -p xtask --profile test reproduce_ch6_clip -- --ignored --nocapture`.
+    #[test]
+    #[ignore]
+    fn full_section() {
+        let dir = std::env::temp_dir().join(format!("xtask-ch6-clip-full-{}", std::process::id()));
+        let t = Instant::now();
+        let md = clip_section(false, &dir.join("ch6")).unwrap();
+        println!("{md}\n{:.1} s in all", t.elapsed().as_secs_f64());
+        assert!(!md.contains("not held"));
+        if std::env::var_os("XTASK_KEEP").is_none() {
+            let _ = std::fs::remove_dir_all(&dir);
+        }
     }
 }

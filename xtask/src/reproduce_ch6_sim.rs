@@ -239,13 +239,15 @@ fn erosion_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Res
     let (when, d) = measure::release_order(&rec, &depth);
     let rho = measure::rank_correlation(&when, &d);
     let (first, last) = tenths(&when, &d);
+    let wrong = measure::order_violations(&d, &when);
     let checks = format!(
-        "rank correlation of release time and depth {rho:.4}; mean depth of the first / last \
+        "deeper cells released earlier than shallower ones: {wrong}; rank correlation of \
+         release time and depth {rho:.4} (the steps tie); mean depth of the first / last \
          tenth released {:.2} / {:.2} h",
         first / h,
         last / h
     );
-    let verdict = rho > 0.99 && first < last;
+    let verdict = wrong == 0 && first < last;
     finish_row("erosion", &t.template, &sc, rec, checks, verdict, fig_dir)
 }
 
@@ -352,13 +354,20 @@ fn heat_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Result
         .filter(|&i| rec.released_at[i].is_some())
         .count();
     let rho = measure::rank_correlation(&when, &d);
+    let means = measure::group_means(&when, &d);
+    let closer = means.windows(2).filter(|w| w[1].1 < w[0].1).count();
     let checks = format!(
-        "rank correlation of release time and graph distance from the {} heated cells \
-         {rho:.3}; released in the cage ({} cells): {in_cage}; spectral decomposition {eig:.1} s",
+        "mean graph distance from the {} heated cells of the cells released at each of {} \
+         instants: {:.2} first, {:.2} last, {closer} times lower than the instant before; rank \
+         correlation of release time and distance {rho:.3}; released in the cage ({} cells): \
+         {in_cage}; spectral decomposition {eig:.1} s",
         hot.len(),
+        means.len(),
+        means.first().map_or(f64::NAN, |m| m.1),
+        means.last().map_or(f64::NAN, |m| m.1),
         caged.cage.len()
     );
-    let verdict = in_cage == 0 && rho > 0.5 && d.iter().all(|x| x.is_finite());
+    let verdict = in_cage == 0 && closer == 0 && d.iter().all(|x| x.is_finite());
     // the pictures and the glTF show the Fox, not the cage
     let shown = truncated(rec, caged.cage.start);
     finish_row("heat", &t.template, &keep, shown, checks, verdict, fig_dir)
@@ -403,15 +412,15 @@ fn persistence_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) ->
             k.map_or(f64::INFINITY, |k| k as f64 / rec.fps)
         })
         .collect();
-    let rho = measure::rank_correlation(&vanish, &depth);
+    let wrong = measure::order_violations(&depth, &vanish);
     let checks = format!(
         "{} ghosts; the first's mean cell speed {:.2} h/s at its spawn, {:.2} h/s at the end; \
-         rank correlation of vanishing time and depth {rho:.3}",
+         its deeper cells vanished before shallower ones: {wrong}",
         g.len(),
         speed(born.min(end)),
         speed(end)
     );
-    let verdict = speed(end) < speed(born.min(end)) && rho > 0.9;
+    let verdict = speed(end) < speed(born.min(end)) && wrong == 0;
     let (anim, values) = export::animation(&t.template, &template_cells(&t.template), &rec, &g);
     let rec_len = rec.steps;
     let mut row = write_row("persistence", &anim, &values, fig_dir)?;

@@ -77,9 +77,10 @@ fn a_held_cell_follows_its_moving_target_against_gravity() {
             assert!(angle < 0.05, "rotation off by {angle} rad at step {step}");
         }
     }
-    // gravity's sag under the spring: g / omega^2 = 9.81 / 60^2 m
+    // the weight is compensated: far less than a spring's sag g / omega^2 = 9.81 / 60^2 m
     let sag = 9.81 / RecallGains::for_step(dt).omega.powi(2);
-    assert!(worst < 2.0 * sag + 1e-3, "off by {worst} (sag {sag})");
+    println!("worst {worst} sag {sag}");
+    assert!(worst < 0.1 * sag, "off by {worst} (sag {sag})");
     assert!(sim.recall_force(0) > 0.0);
 }
 

@@ -58,7 +58,8 @@ fn voronoi_cell(rng: &mut SplitMix64) -> Vec<DVec3> {
     }
 }
 
-/// Times the morphs of `inputs`; prints the median and the sizes.
+/// Times the morphs of `inputs`; prints the median and the sizes, then the median of each
+/// morph's fastest of three runs.
 fn time_morphs(name: &str, inputs: &[(Vec<DVec3>, Vec<DVec3>)]) {
     let mut builder = MorphBuilder::default();
     let mut times = Vec::with_capacity(inputs.len());
@@ -88,6 +89,19 @@ fn time_morphs(name: &str, inputs: &[(Vec<DVec3>, Vec<DVec3>)]) {
         verts as f64 / n,
         tris as f64 / n,
         cands as f64 / n
+    );
+    // the same morphs twice more, each at its fastest of the three: robust to a loaded machine
+    for _ in 0..2 {
+        for ((a, b), best) in inputs.iter().zip(&mut times) {
+            let t = Instant::now();
+            std::hint::black_box(builder.build(a, b).ok());
+            *best = best.min(t.elapsed().as_secs_f64() * 1e6);
+        }
+    }
+    println!(
+        "{name}: best of 3 runs per morph: median {:.1} µs, 90 % {:.1} µs",
+        median(&times),
+        quantile(&times, 0.9)
     );
 }
 

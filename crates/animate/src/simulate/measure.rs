@@ -119,6 +119,34 @@ pub fn graph_distance(adjacency: &Adjacency, sources: &[usize]) -> Vec<Option<us
     d
 }
 
+/// Ordered by `key`, how often the next cell's `when` is earlier (0: `when` never decreases as
+/// `key` grows; equal keys in any order).
+pub fn order_violations(key: &[f64], when: &[f64]) -> usize {
+    let mut order: Vec<usize> = (0..key.len().min(when.len())).collect();
+    order.sort_by(|&a, &b| key[a].total_cmp(&key[b]).then(when[a].total_cmp(&when[b])));
+    order
+        .windows(2)
+        .filter(|w| key[w[1]] > key[w[0]] && when[w[1]] < when[w[0]])
+        .count()
+}
+
+/// Grouped by equal `when` (in increasing order), the mean of `key` of each group.
+pub fn group_means(when: &[f64], key: &[f64]) -> Vec<(f64, f64)> {
+    let mut order: Vec<usize> = (0..when.len().min(key.len())).collect();
+    order.sort_by(|&a, &b| when[a].total_cmp(&when[b]));
+    let mut out: Vec<(f64, f64, usize)> = Vec::new();
+    for i in order {
+        match out.last_mut() {
+            Some((w, sum, n)) if *w == when[i] => {
+                *sum += key[i];
+                *n += 1;
+            }
+            _ => out.push((when[i], key[i], 1)),
+        }
+    }
+    out.into_iter().map(|(w, s, n)| (w, s / n as f64)).collect()
+}
+
 /// Of the released cells: each one's release time, paired with `key` of it (cells never
 /// released left out).
 pub fn release_order(rec: &Recording, key: &[f64]) -> (Vec<f64>, Vec<f64>) {
@@ -139,6 +167,15 @@ mod tests {
         assert!((rank_correlation(&[1.0, 2.0, 3.0], &[10.0, 20.0, 90.0]) - 1.0).abs() < 1e-12);
         assert!((rank_correlation(&[1.0, 2.0, 3.0], &[3.0, 2.0, 1.0]) + 1.0).abs() < 1e-12);
         assert!(rank_correlation(&[1.0], &[1.0]).is_nan());
+    }
+
+    #[test]
+    fn orders_and_groups() {
+        // keys 1 < 2 < 3 released at 0, 0, 1: in order; then 3 released before 2: one violation
+        assert_eq!(order_violations(&[1.0, 2.0, 3.0], &[0.0, 0.0, 1.0]), 0);
+        assert_eq!(order_violations(&[1.0, 2.0, 3.0], &[0.0, 1.0, 0.5]), 1);
+        let g = group_means(&[1.0, 0.0, 1.0], &[4.0, 1.0, 2.0]);
+        assert_eq!(g, vec![(0.0, 1.0), (1.0, 3.0)]);
     }
 
     #[test]

@@ -13,6 +13,12 @@
 //! one for `ω₀ dt (ζ + sqrt(ζ² - 1)) < 2` (over-damped, `ζ > 1`) or about `2 ζ ω₀ dt < 2`;
 //! the default `ζ = 1` (critical damping: no overshoot) and `ω₀ = 0.25 / dt` leave a margin
 //! of 4 below both, and [`RecallGains::check`] refuses `ω₀ dt (ζ + sqrt(max(ζ² - 1, 0))) ≥ 1`.
+//!
+//! A held cell's recall also carries its weight, `F = F_r - m g` (a feed-forward the thesis
+//! does not print): a spring alone sags `g / ω₀²` under gravity, for the Fox (centimetres,
+//! g = 981) 1.09 cm at the default `ω₀ = 30 /s` (dt = 1/120 s), half a cell of its 5000
+//! (h = 2.3 cm), and the held cells would not follow their tracked poses (issue 19 asks for
+//! 0.05 h).
 
 use super::acquired::{shortest, CellTarget};
 use glam::{DMat3, DQuat, DVec3};

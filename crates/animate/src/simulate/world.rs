@@ -306,8 +306,9 @@ impl Simulation {
         self.cells.is_empty()
     }
 
-    /// One time step: the recall force and torque on every held cell towards `targets[i]`
-    /// (its acquired pose at the step's start), then the engine's step (gravity, contacts).
+    /// One time step: the recall force (with its weight's compensation, module docs of
+    /// [`super::recall`]) and torque on every held cell towards `targets[i]` (its acquired
+    /// pose at the step's start), then the engine's step (gravity, contacts).
     pub fn step(&mut self, targets: &[CellTarget]) {
         for (cell, target) in self.cells.iter_mut().zip(targets) {
             let Some(rb) = self.world.bodies.get_mut(cell.handle) else {
@@ -323,7 +324,10 @@ impl Simulation {
             // before its first step)
             let centre = rb.translation() + rot * cell.body.centroid;
             let gains = &self.options.gains;
-            let force = gains.force(cell.body.mass, target, centre, rb.linvel());
+            // the recall holds the cell's weight too: without it a held cell sags g / ω₀²
+            // below its acquired pose (0.47 h for the Fox's 5000 cells at dt = 1/120 s)
+            let weight = cell.body.mass * self.options.gravity;
+            let force = gains.force(cell.body.mass, target, centre, rb.linvel()) - weight;
             let inertia = world_inertia(&cell.body.inertia, rot);
             let torque = self
                 .options
