@@ -226,10 +226,7 @@ impl MorphBuilder {
             return;
         }
         let (iu, ju) = (i as usize, j as usize);
-        if self.pa.caps[iu].disjoint(self.pb.caps[ju])
-            || separated(&self.pa, iu, &self.pb, ju)
-            || separated(&self.pb, ju, &self.pa, iu)
-        {
+        if separated(&self.pa, iu, &self.pb, ju) || separated(&self.pb, ju, &self.pa, iu) {
             self.slot[s] = PRUNED;
             return;
         }
@@ -311,38 +308,6 @@ struct Local {
     edges: Vec<(DVec3, f64)>,
     /// `(m, |u|_1 |v|_1)` for the normal `m = u × v` of each incident triangle.
     normals: Vec<(DVec3, f64)>,
-    /// Per vertex, a spherical cap that certainly contains its normal cone ([`Cap`]).
-    caps: Vec<Cap>,
-}
-
-/// A spherical cap around the unit `axis` of angular radius `r < π/2`, given as `(cos r,
-/// sin r)`, containing every exact triangle normal at a hull vertex (so, being convex, its
-/// whole normal cone); `cos r = -2` where no such cap is certain ([`Local::cap`]).
-#[derive(Clone, Copy)]
-struct Cap {
-    axis: DVec3,
-    cos: f64,
-    sin: f64,
-}
-
-impl Cap {
-    const NONE: Cap = Cap {
-        axis: DVec3::ZERO,
-        cos: -2.0,
-        sin: 0.0,
-    };
-
-    /// True when the two caps are certainly disjoint: the angle between the axes exceeds
-    /// the sum of the radii, `cos θ < cos(r + r')`, with `1e-9` for the rounding of the dot
-    /// product of (nearly) unit axes and of the cosine of the sum. Then the two normal cones
-    /// share no direction, so the pair is not a vertex of the sum, and no pair along an edge
-    /// of the sum (whose closed cones share the edge's normals) is ever dropped by it.
-    #[inline(always)]
-    fn disjoint(self, o: Cap) -> bool {
-        self.cos > -1.0
-            && o.cos > -1.0
-            && self.axis.dot(o.axis) < self.cos * o.cos - self.sin * o.sin - 1e-9
-    }
 }
 
 impl Local {
@@ -381,7 +346,6 @@ impl Local {
         self.nbrs.clear();
         self.nbrs.resize(total, NONE);
         let mut fill = self.start.clone();
-        self.caps.clear();
         for &t in tris {
             let [p, q, r] = t.map(|v| points[v as usize]);
             let (u, w) = (q - p, r - p);
@@ -396,47 +360,6 @@ impl Local {
                 self.nbrs[slot] = self.local[next as usize];
                 self.normals[slot] = normal;
             }
-        }
-        for k in 0..n {
-            let cap = self.cap(k);
-            self.caps.push(cap);
-        }
-    }
-
-    /// The cap of vertex `k` ([`Cap`]): the normalised sum of its unit triangle normals as
-    /// the axis, the radius the largest angle to a normal plus that normal's direction error.
-    /// A computed normal `m` of the exact `m*` has `|m - m*| <= δ = 1e-14 |u|_1 |v|_1` (each
-    /// component of the cross product of rounded differences errs by under `5e-16` of its
-    /// two products' sizes, see [`certainly_positive`]), so its direction is off by at most
-    /// `asin(δ / |m|) <= 2 δ / |m|` (for `δ <= |m| / 100`); `acos` of a dot product within
-    /// `1e-15` of the exact one errs by under `1e-7`. No cap (never disjoint) where a normal is
-    /// that uncertain or the radius reaches `1.5 < π/2` (where a cap stops being convex).
-    fn cap(&self, k: usize) -> Cap {
-        let normals = &self.normals[self.range(k)];
-        let mut axis = DVec3::ZERO;
-        for &(m, mn) in normals {
-            let len = m.length();
-            if !(len > 0.0) || 1e-14 * mn > 1e-2 * len {
-                return Cap::NONE;
-            }
-            axis += m / len;
-        }
-        let Some(axis) = axis.try_normalize() else {
-            return Cap::NONE;
-        };
-        let mut r: f64 = 0.0;
-        for &(m, mn) in normals {
-            let len = m.length();
-            let angle = (axis.dot(m / len)).clamp(-1.0, 1.0).acos();
-            r = r.max(angle + 2.0 * 1e-14 * mn / len + 1e-7);
-        }
-        if !(r < 1.5) {
-            return Cap::NONE;
-        }
-        Cap {
-            axis,
-            cos: r.cos(),
-            sin: r.sin(),
         }
     }
 

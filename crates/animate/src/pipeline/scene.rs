@@ -90,14 +90,16 @@ pub fn top_cells(bodies: &[CellBody], up: DVec3, fraction: f64) -> Vec<f64> {
     f
 }
 
-/// The template's cell adjacency over the bodies (`cell[b]`: body `b`'s template cell; empty
-/// cells, which have no body, drop out).
+/// The template's cell graph over the bodies (`cell[b]`: body `b`'s template cell; empty
+/// cells, which have no body, drop out): cells that share a face inside the volume (the
+/// Delaunay graph also joins cells across the outside, e.g. of two legs, and heat would jump
+/// there).
 pub fn body_adjacency(template: &TemplateCvt, cell: &[usize]) -> tessellation::Adjacency {
     let mut body_of = vec![u32::MAX; template.cvt.cells.len()];
     for (b, &c) in cell.iter().enumerate() {
         body_of[c] = b as u32;
     }
-    let adj = &template.cvt.adjacency;
+    let adj = &crate::decompose::symmetric_from_meshes(&template.cvt.meshes);
     tessellation::Adjacency::from_lists(cell.iter().map(|&c| {
         adj.of(c as u32)
             .iter()

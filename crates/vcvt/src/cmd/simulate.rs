@@ -121,7 +121,7 @@ pub(crate) struct SimulateArgs {
     #[arg(long, default_value_t = 5.0)]
     pub(crate) rupture_threshold: f64,
     /// Heat: diffusivity (per second).
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = 20.0)]
     pub(crate) diffusivity: f64,
     /// Heat: the release temperature (the top 2 % of the cells start at 1: the mean at
     /// equilibrium is 0.02, and the default, half of it, is reached by every cell in turn).
