@@ -56,6 +56,9 @@ const TRACK_THESIS_S: f64 = 45.0;
 const SIMULATE_TARGET_S: f64 = 0.035;
 /// Thesis 6.2.7.4: 350 ms a step (one thread).
 const SIMULATE_THESIS_S: f64 = 0.35;
+/// Issue 19's morphing target (5000 cells), and the thesis's time (6.2.7.4, several threads).
+const MORPH_TARGET_S: f64 = 0.25;
+const MORPH_THESIS_S: f64 = 2.35;
 /// The Fox's animation of the benchmark.
 const ANIMATION: &str = "Run";
 
@@ -111,8 +114,9 @@ fn track_and_simulate(
     n: usize,
     cells: usize,
     threads: usize,
-) -> (Option<f64>, Option<f64>) {
-    let run = || -> std::result::Result<(Vec<f64>, Vec<f64>), Box<dyn std::error::Error>> {
+) -> (Option<f64>, Option<f64>, Option<f64>) {
+    type Times = (Vec<f64>, Vec<f64>, Vec<f64>);
+    let run = || -> std::result::Result<Times, Box<dyn std::error::Error>> {
         let skinned = animate::skin::Skinned::from_gltf(fox, Some(ANIMATION))?;
         let cfg = animate::pipeline::TrackConfig {
             frames: (0, n.saturating_sub(1)),
@@ -126,15 +130,54 @@ fn track_and_simulate(
             eprintln!("  track frame {}: {:.3} s", r.frame, r.track_seconds)
         })?;
         let steps = simulate_erosion(&skinned, &cfg, &template, &frames)?;
-        Ok((frames.iter().map(|r| r.track_seconds).collect(), steps))
+        let morphs = morph_times(fox, &skinned, &cfg, &template)?;
+        Ok((
+            frames.iter().map(|r| r.track_seconds).collect(),
+            steps,
+            morphs,
+        ))
     };
     match run() {
-        Ok((track, steps)) => (harness::median(&track), harness::median(&steps)),
+        Ok((track, steps, morphs)) => (
+            harness::median(&track),
+            harness::median(&steps),
+            harness::median(&morphs),
+        ),
         Err(e) => {
-            eprintln!("  track / simulate: {e}");
-            (None, None)
+            eprintln!("  track / simulate / morph: {e}");
+            (None, None, None)
         }
     }
+}
+
+/// Runs of the morph row.
+const MORPH_RUNS: usize = 3;
+
+/// The morph of the `Run` template's cells into the `Walk` template's (frame 0 of each, the
+/// same cell count): seconds of the matching and every cell's Minkowski morph, per run.
+fn morph_times(
+    fox: &Path,
+    run: &animate::skin::Skinned,
+    cfg: &animate::pipeline::TrackConfig,
+    template: &animate::pipeline::TemplateCvt,
+) -> std::result::Result<Vec<f64>, Box<dyn std::error::Error>> {
+    use animate::pipeline::scene;
+    use animate::simulate::{match_cells, morph_shapes};
+    let walk = animate::skin::Skinned::from_gltf(fox, Some("Walk"))?;
+    let walk_template = animate::pipeline::build_template(&walk, cfg)?;
+    let (sb, _, _) = scene::template_bodies(template);
+    let (tb, _, _) = scene::template_bodies(&walk_template);
+    let sd = scene::depths(run, cfg, &sb)?;
+    let td = scene::depths(&walk, cfg, &tb)?;
+    eprintln!("  morph: {} cells into {} ...", sb.len(), tb.len());
+    (0..MORPH_RUNS)
+        .map(|_| {
+            let clock = std::time::Instant::now();
+            let pairs = match_cells(&sd, &td);
+            morph_shapes(&sb, &tb, &pairs)?;
+            Ok(clock.elapsed().as_secs_f64())
+        })
+        .collect()
 }
 
 /// Simulated seconds of the erosion row.
@@ -288,7 +331,7 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
     )?;
     template.note = "once per sequence, with the cells' meshes".into();
     eprintln!("track: {n_frames} frames, {cells} cells ...");
-    let (track_s, step_s) = track_and_simulate(&fox, n_frames, cells, args.threads);
+    let (track_s, step_s, morph_s) = track_and_simulate(&fox, n_frames, cells, args.threads);
     let track = RowOut {
         key: "track",
         frames: n_frames,
@@ -323,7 +366,24 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
             "seconds a simulation step (frames: steps), rapier3d-f64".into()
         },
     };
-    let rows = [frame, template, track, simulate];
+    let morph = RowOut {
+        key: "morph",
+        frames: 1,
+        cells,
+        iterations: 0,
+        seconds_per_frame: morph_s,
+        runs_s: morph_s.into_iter().collect(),
+        phases_s: [0.0; 3],
+        evaluations: 0,
+        target_s: Some(MORPH_TARGET_S),
+        thesis_s: Some(MORPH_THESIS_S),
+        note: if morph_s.is_none() {
+            "not measured: the pipeline failed (its error is printed above)".into()
+        } else {
+            "seconds to match the Run template's cells to the Walk's and build every cell's Minkowski morph".into()
+        },
+    };
+    let rows = [frame, template, track, simulate, morph];
     let targets: Vec<_> = rows
         .iter()
         .filter_map(|r| {
