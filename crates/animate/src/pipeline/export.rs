@@ -93,3 +93,27 @@ pub fn morph_animation(
         weights: Some(weights),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::simulate::MorphShape;
+    use crate::Rigid;
+
+    #[test]
+    fn morphs_become_nodes_with_their_end_shapes() {
+        let shape = MorphShape {
+            source: 3,
+            target: 7,
+            start: vec![glam::DVec3::ZERO; 4],
+            end: vec![glam::DVec3::ONE; 4],
+            triangles: vec![[0, 1, 2]],
+        };
+        let poses = vec![vec![Rigid::IDENTITY]; 2];
+        let shapes = [shape];
+        let anim = super::morph_animation(&shapes, poses, vec![vec![0.0], vec![1.0]], 10.0);
+        assert_eq!(anim.nodes[0].name, "morph_3_to_7");
+        assert_eq!(anim.nodes[0].morph.map(<[_]>::len), Some(4));
+        assert_eq!(anim.times, vec![0.0, 0.1]);
+        assert_eq!(anim.weights, Some(vec![vec![0.0], vec![1.0]]));
+    }
+}

@@ -201,3 +201,57 @@ pub fn with_cage(
         cage: n..n + chosen.len(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DMat3;
+
+    fn body(c: DVec3) -> CellBody {
+        CellBody {
+            mass: 1.0,
+            centroid: c,
+            inertia: DMat3::IDENTITY,
+            hull: vec![c - DVec3::splat(0.5), c + DVec3::splat(0.5)],
+        }
+    }
+
+    #[test]
+    fn the_cage_is_a_still_separate_component_beside_the_shape() {
+        // a column of three cells 0 - 1 - 2 (0 lowest), one patch moving up
+        let bodies: Vec<CellBody> = (0..3).map(|k| body(DVec3::Y * k as f64)).collect();
+        let adjacency = tessellation::Adjacency::from_lists(vec![vec![1], vec![0, 2], vec![1]]);
+        let frames = vec![
+            vec![Rigid::IDENTITY],
+            vec![Rigid::new(glam::DQuat::IDENTITY, DVec3::Y)],
+        ];
+        let cfg = TrackConfig {
+            frames: (0, 1),
+            ..TrackConfig::default()
+        };
+        let c = with_cage(
+            &bodies,
+            &[0, 0, 0],
+            &adjacency,
+            &cfg,
+            &frames,
+            0.5,
+            DVec3::Y,
+        )
+        .unwrap();
+        // the two lowest cells copied, beside the shape, in a patch of their own
+        assert_eq!(c.cage, 3..5);
+        assert_eq!(c.patch, vec![0, 0, 0, 1, 1]);
+        assert!(c.bodies[3].centroid.x > 0.0 && c.bodies[3].centroid.y == 0.0);
+        // their edge is kept among themselves, none reaches the shape
+        assert_eq!(c.adjacency.of(3), &[4]);
+        assert_eq!(c.adjacency.of(4), &[3]);
+        assert_eq!(c.adjacency.of(1), &[0, 2]);
+        // the shape's patch moves, the cage's does not
+        let t = cfg.time(1);
+        let moved = c.acquired.target(0, DVec3::ZERO, t).position;
+        let still = c.acquired.target(1, c.bodies[3].centroid, t).position;
+        assert_eq!(moved, DVec3::Y);
+        assert_eq!(still, c.bodies[3].centroid);
+    }
+}

@@ -1,6 +1,8 @@
 //! `vcvt animate simulate TRACKDIR` (thesis 6.2.6-6.2.7, `animate::simulate`): the tracked
 //! template's cells as rigid bodies, recalled towards their tracked poses (eq. 6.10) until an
-//! effect releases them; an animated glTF of the result.
+//! effect releases them; an animated glTF of the result. `--effect persistence` adds the
+//! ghosts of `animate::simulate::ghosts` to the recall-only run; `--effect morph` is
+//! [`super::morph`] (no physics).
 //!
 //! TRACKDIR is what `vcvt animate track --out TRACKDIR` wrote. Its `track.json` names the glTF
 //! and the parameters, from which the template (its cells' polyhedra and exact moments) is
