@@ -58,6 +58,7 @@ struct SimConfig {
     heat_threshold: f64,
     top_fraction: f64,
     cage_fraction: f64,
+    advance_speed: f64,
     step_seconds_max: f64,
     morph_seconds_max: f64,
     thesis_step_seconds: f64,
@@ -164,11 +165,11 @@ fn options(cfg: &SimConfig, t: &Tracked, bodies: &[animate::simulate::CellBody])
 /// patches, and its mean cell size h.
 fn simulate<'a>(
     cfg: &SimConfig,
-    t: &'a Tracked,
+    t: &Tracked,
+    acquired: &'a Acquired,
     effect: impl FnOnce(&Scene<'_>) -> Result<Effect>,
     seconds: f64,
 ) -> Result<(Recording, Scene<'a>, f64)> {
-    let acquired = &t.acquired;
     let (sc, _) = scene::scene(&t.template, acquired);
     let h = measure::mean_size(&sc.bodies, 1.0);
     let opts = options(cfg, t, &sc.bodies);
@@ -195,7 +196,7 @@ fn released(rec: &Recording) -> usize {
 /// The recall alone: the cells' mean deviation from their acquired poses after
 /// `follow_after`, and the ground.
 fn hold_row(cfg: &SimConfig, t: &Tracked, fig_dir: &Path) -> Result<Row> {
-    let (rec, sc, h) = simulate(cfg, t, |_| Ok(Effect::Hold), cfg.hold_seconds)?;
+    let (rec, sc, h) = simulate(cfg, t, &t.acquired, |_| Ok(Effect::Hold), cfg.hold_seconds)?;
     let dev = measure::follow_deviation(&rec, &sc);
     let late: Vec<f64> = dev
         .iter()
@@ -225,6 +226,7 @@ fn erosion_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Res
     let (rec, sc, h) = simulate(
         cfg,
         t,
+        &t.acquired,
         |sc| {
             depth = scene::depths(&t.skinned, &t.cfg, &sc.bodies)?;
             let deepest = depth.iter().copied().fold(f64::MIN_POSITIVE, f64::max);
@@ -275,6 +277,7 @@ fn rupture_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Res
     let (rec, sc, h) = simulate(
         cfg,
         t,
+        &t.acquired,
         |sc| {
             let p = scene::pendulum(&sc.bodies, DVec3::Y);
             ball = Some(p);
@@ -376,7 +379,12 @@ fn heat_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Result
 /// Persistence: the ghosts slow down and erode from the outside.
 fn persistence_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Result<Row> {
     let seconds = effect_seconds(cfg, quick);
-    let (rec, sc, h) = simulate(cfg, t, |_| Ok(Effect::Hold), seconds)?;
+    // the Fox runs in place: moved forward at `advance_speed`, its slower ghosts fall behind
+    let (bodies, _, _) = scene::template_bodies(&t.template);
+    let forward = scene::forward(&bodies, DVec3::Y, cfg.top_fraction);
+    let moving = scene::advanced(&t.frames, t.cfg.fps, forward * cfg.advance_speed);
+    let acquired = scene::acquired(&t.cfg, moving)?;
+    let (rec, sc, h) = simulate(cfg, t, &acquired, |_| Ok(Effect::Hold), seconds)?;
     let depth = scene::depths(&t.skinned, &t.cfg, &sc.bodies)?;
     let p = Persistence {
         interval: seconds / 4.0,

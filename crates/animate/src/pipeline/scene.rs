@@ -202,6 +202,38 @@ pub fn with_cage(
     })
 }
 
+/// The horizontal direction (unit, across `up`) from the shape's centroid towards the mean
+/// centroid of its `fraction` highest cells (the head of an animal standing on the ground);
+/// `+Z` when they coincide.
+pub fn forward(bodies: &[CellBody], up: DVec3, fraction: f64) -> DVec3 {
+    let top = top_cells(bodies, up, fraction);
+    let mean = |w: &dyn Fn(usize) -> bool| {
+        let (sum, n) = (0..bodies.len())
+            .filter(|&i| w(i))
+            .fold((DVec3::ZERO, 0usize), |(s, n), i| {
+                (s + bodies[i].centroid, n + 1)
+            });
+        sum / n.max(1) as f64
+    };
+    let d = mean(&|i| top[i] > 0.0) - mean(&|_| true);
+    (d - up * d.dot(up)).try_normalize().unwrap_or(DVec3::Z)
+}
+
+/// Tracked poses `frames` (at `fps`) moved along as a whole at `velocity`: frame `k`
+/// translated by `velocity k / fps` (root motion for a sequence captured in place).
+pub fn advanced(frames: &[Vec<Rigid>], fps: f64, velocity: DVec3) -> Vec<Vec<Rigid>> {
+    frames
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let shift = velocity * (k as f64 / fps);
+            f.iter()
+                .map(|p| Rigid::new(p.rot, p.trans + shift))
+                .collect()
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,5 +285,16 @@ mod tests {
         let still = c.acquired.target(1, c.bodies[3].centroid, t).position;
         assert_eq!(moved, DVec3::Y);
         assert_eq!(still, c.bodies[3].centroid);
+    }
+
+    #[test]
+    fn forward_points_to_the_head_and_advanced_moves_every_frame() {
+        // a body along X, its highest cell at +X
+        let mut bodies: Vec<CellBody> = (0..4).map(|k| body(DVec3::X * k as f64)).collect();
+        bodies[3].centroid.y = 1.0;
+        assert!((forward(&bodies, DVec3::Y, 0.25) - DVec3::X).length() < 1e-12);
+        let frames = vec![vec![Rigid::IDENTITY]; 3];
+        let moved = advanced(&frames, 10.0, DVec3::Z * 2.0);
+        assert!((moved[2][0].trans - DVec3::Z * 0.4).length() < 1e-12);
     }
 }
