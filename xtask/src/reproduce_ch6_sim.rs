@@ -357,23 +357,34 @@ fn heat_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Result
         .filter(|&i| rec.released_at[i].is_some())
         .count();
     let rho = measure::rank_correlation(&when, &d);
-    let means = measure::group_means(&when, &d);
-    let closer = means.windows(2).filter(|w| w[1].1 < w[0].1).count();
+    let first = first_release(&d, &when);
+    let sooner = first.windows(2).filter(|w| w[1].1 < w[0].1).count();
     let checks = format!(
-        "mean graph distance from the {} heated cells of the cells released at each of {} \
-         instants: {:.2} first, {:.2} last, {closer} times lower than the instant before; rank \
-         correlation of release time and distance {rho:.3}; released in the cage ({} cells): \
-         {in_cage}; spectral decomposition {eig:.1} s",
+        "first release at graph distance 0, 1, ..., {} from the {} heated cells: {} times \
+         sooner than at the distance before; rank correlation of release time and distance \
+         {rho:.3}; released in the cage ({} cells): {in_cage}; spectral decomposition {eig:.1} s",
+        first.last().map_or(0.0, |f| f.0),
         hot.len(),
-        means.len(),
-        means.first().map_or(f64::NAN, |m| m.1),
-        means.last().map_or(f64::NAN, |m| m.1),
+        sooner,
         caged.cage.len()
     );
-    let verdict = in_cage == 0 && closer == 0 && d.iter().all(|x| x.is_finite());
+    let verdict = in_cage == 0 && sooner == 0 && d.iter().all(|x| x.is_finite());
     // the pictures and the glTF show the Fox, not the cage
     let shown = truncated(rec, caged.cage.start);
     finish_row("heat", &t.template, &keep, shown, checks, verdict, fig_dir)
+}
+
+/// Per distinct `key` (increasing), the earliest `when` among its cells.
+fn first_release(key: &[f64], when: &[f64]) -> Vec<(f64, f64)> {
+    let mut order: Vec<usize> = (0..key.len()).collect();
+    order.sort_by(|&a, &b| key[a].total_cmp(&key[b]).then(when[a].total_cmp(&when[b])));
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for i in order {
+        if out.last().is_none_or(|l| l.0 != key[i]) {
+            out.push((key[i], when[i]));
+        }
+    }
+    out
 }
 
 /// Persistence: the ghosts slow down and erode from the outside.

@@ -47,6 +47,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             rotation: DQuat::IDENTITY,
             velocity: DVec3::ZERO,
             angular_velocity: DVec3::ZERO,
+            acceleration: DVec3::ZERO,
         })
         .collect();
     let dt = 1.0 / 120.0;

@@ -22,6 +22,7 @@ fn still(p: DVec3) -> CellTarget {
         rotation: DQuat::IDENTITY,
         velocity: DVec3::ZERO,
         angular_velocity: DVec3::ZERO,
+        acceleration: DVec3::ZERO,
     }
 }
 
@@ -61,6 +62,7 @@ fn a_held_cell_follows_its_moving_target_against_gravity() {
         rotation: DQuat::from_scaled_axis(turn * t),
         velocity: speed,
         angular_velocity: turn,
+        acceleration: DVec3::ZERO,
     };
     let opts = options(dt, DVec3::new(0.0, -9.81, 0.0), None);
     let mut sim =

@@ -6,9 +6,18 @@
 //!
 //! Construction ([`MorphBuilder::build`]), with no epsilon deciding any combinatorics:
 //! 1. the exact hulls of `A` and of `B` (the triangles [`crate::hull::convex_hull`] gives:
-//!    `orient3d` with Simulation of Simplicity, built by `WalkHull` from a spatial order),
-//!    their vertices, neighbours and triangle normals;
-//! 2. the candidate pairs: a pair `(i, j)` is a vertex of the sum iff the normal cones
+//!    `orient3d` with Simulation of Simplicity, built by `WalkHull` from a spatial order);
+//! 2. directly from them (`fan`): their true faces (adjacent triangles merged where exactly
+//!    coplanar, the points inside an edge dropped), and the faces of the sum: each face of
+//!    `A` plus the vertex, edge or (parallel, co-oriented) face of `B` extreme in its normal
+//!    (a climb over `B`'s edges), the same for `B`, and the parallelograms `eA + eB` of the
+//!    edge pairs whose Gaussian arcs cross, found across the edges the first faces leave
+//!    open; every decision the exact sign of a determinant of three differences of input
+//!    points (a filter, then the exact predicate on pair sums below). Where this does not
+//!    apply (a hull with a zero-area triangle, from collinear points on it, or a vertex of
+//!    the sum with more than 16 edges), the morph is built by steps 3 to 5 instead, with the
+//!    hulls' vertices, neighbours and triangle normals:
+//! 3. the candidate pairs: a pair `(i, j)` is a vertex of the sum iff the normal cones
 //!    `N_A(i)` and `N_B(j)` share an interior direction. A breadth-first walk over the product
 //!    of the two hull graphs from the pair of lexicographic maxima (a vertex) tests the pairs
 //!    next to surviving ones; a pair is dropped only when a plane *certainly* separates the
@@ -16,14 +25,14 @@
 //!    rigorous floating-point error bound, with every triangle normal of the other), so no
 //!    vertex is ever dropped (a doubtful test keeps the pair); for cell-like inputs about as
 //!    many pairs survive as the sum has vertices (101 of 729 for 27-point cells);
-//! 3. the exact hull of the surviving pair sums `a[i] + b[j]` (`P(1/2)` scaled by 2) by
+//! 4. the exact hull of the surviving pair sums `a[i] + b[j]` (`P(1/2)` scaled by 2) by
 //!    `WalkHull`, each pair inserted after a neighbour on the product graph, whose faces give
 //!    a visible face at once. Its predicates are exact on the *exact* sums, not on their
 //!    rounded `f64` values (`SumGeom`: the structure of the pairs, a filter whose error bound
 //!    includes the rounding of the sums, then integers), and visibility is strict: a pair on
 //!    the current hull (inside a face or an edge, or coincident with a vertex) is never
 //!    inserted, so no perturbation is needed and no face is ever degenerate;
-//! 4. the hull vertices that lie on an edge of the exact hull (made collinear by a later
+//! 5. the hull vertices that lie on an edge of the exact hull (made collinear by a later
 //!    point) are found exactly (`WalkHull::is_corner`: fewer than three distinct planes
 //!    among their triangles) and dropped, and the hull is built again without them (inputs
 //!    without such points skip this).
@@ -40,9 +49,12 @@
 //! reference of the tests, the hull of the rounded sums, can differ from the result in pairs
 //! within rounding of a face.
 //!
-//! Cost: the hulls of `A` and `B`, the walk over the pairs (a table of `|A| · |B|` entries)
-//! and a hull of the output's size, each point located at once; the example
-//! `minkowski_speed` measures it against the reference.
+//! Cost: the hulls of `A` and `B` and work linear in the output (a table of `|A| · |B|`
+//! entries); where steps 3 to 5 run, also the walk over the pairs and a hull of the output's
+//! size, each point located at once; the example `minkowski_speed` measures it against the
+//! reference.
+
+mod fan;
 
 use crate::hull::HullError;
 use geom_predicates::surface_clip::Ap;
@@ -107,6 +119,12 @@ pub struct MorphBuilder {
     place: Vec<u32>,
     walk: WalkHull,
     remap: Vec<u32>,
+    /// The true faces of the two hulls and the direct construction ([`fan`]).
+    fa: fan::Faces,
+    fb: fan::Faces,
+    asm: fan::Assembler,
+    /// What [`MorphBuilder::candidates_len`] reports.
+    last_candidates: usize,
 }
 
 impl MorphBuilder {
@@ -114,10 +132,24 @@ impl MorphBuilder {
     /// builder's buffers.
     pub fn build(&mut self, a: &[DVec3], b: &[DVec3]) -> Result<MinkowskiMorph, HullError> {
         self.input_hull(a)?;
+        let direct = self.fa.fill(a, &self.walk.faces);
+        self.input_hull(b)?;
+        let direct = direct && self.fb.fill(b, &self.walk.faces);
+        let scale = IntScale::new(a.iter().chain(b).copied());
+        if direct {
+            let g = fan::PairGeom { a, b, scale };
+            if let Some(m) = self.asm.build(&g, &self.fa, &self.fb) {
+                self.last_candidates = m.pairs.len();
+                return Ok(m);
+            }
+        }
+        // the hulls again (the same triangles), for the walk over the pairs
+        self.input_hull(a)?;
         self.pa.fill(a, &self.tris);
         self.input_hull(b)?;
         self.pb.fill(b, &self.tris);
         self.candidates(a, b);
+        self.last_candidates = self.sums.len();
         let sums = std::mem::take(&mut self.sums);
         let pairs = std::mem::take(&mut self.sum_pairs);
         let g = SumGeom {
@@ -125,7 +157,7 @@ impl MorphBuilder {
             b,
             pairs: &pairs,
             sums: &sums,
-            scale: IntScale::new(a.iter().chain(b).copied()),
+            scale,
         };
         let mut built = self.hull_of_candidates(&g);
         if built.is_ok() && self.drop_non_vertices(&g) {
@@ -176,9 +208,10 @@ impl MorphBuilder {
     }
 
     /// How many pairs survived the pruning of the last [`MorphBuilder::build`] (the points the
-    /// last exact hull was built on).
+    /// last exact hull was built on); where the direct construction (step 2 of the module
+    /// docs) built it, the vertices of its result.
     pub fn candidates_len(&self) -> usize {
-        self.sums.len()
+        self.last_candidates
     }
 
     /// The pairs that may be vertices of the sum, their sums and an insertion order: a

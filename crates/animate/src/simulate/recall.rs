@@ -14,11 +14,12 @@
 //! the default `ζ = 1` (critical damping: no overshoot) and `ω₀ = 0.25 / dt` leave a margin
 //! of 4 below both, and [`RecallGains::check`] refuses `ω₀ dt (ζ + sqrt(max(ζ² - 1, 0))) ≥ 1`.
 //!
-//! A held cell's recall also carries its weight, `F = F_r - m g` (a feed-forward the thesis
-//! does not print): a spring alone sags `g / ω₀²` under gravity, for the Fox (centimetres,
+//! A held cell's recall also carries its weight and its acquired acceleration,
+//! `F = F_r + m (a^a - g)` (feed-forwards the thesis does not print; `a^a` is the second
+//! derivative of the acquired spline, [`super::acquired`]): a spring alone sags `g / ω₀²` under gravity, for the Fox (centimetres,
 //! g = 981) 1.09 cm at the default `ω₀ = 30 /s` (dt = 1/120 s), half a cell of its 5000
 //! (h = 2.3 cm), and the held cells would not follow their tracked poses (issue 19 asks for
-//! 0.05 h).
+//! 0.05 h); without `m a^a` it lags `a^a / ω₀²` behind a leg that accelerates.
 
 use super::acquired::{shortest, CellTarget};
 use glam::{DMat3, DQuat, DVec3};
@@ -111,6 +112,7 @@ mod tests {
             rotation: DQuat::IDENTITY,
             velocity: DVec3::ZERO,
             angular_velocity: DVec3::ZERO,
+            acceleration: DVec3::ZERO,
         };
         let (mut x, mut v, m) = (DVec3::ZERO, DVec3::ZERO, 3.0);
         let mut most: f64 = 0.0;
@@ -146,6 +148,7 @@ mod tests {
             rotation: DQuat::from_rotation_z(0.5),
             velocity: DVec3::ZERO,
             angular_velocity: DVec3::ZERO,
+            acceleration: DVec3::ZERO,
         };
         let t = g.torque(&DMat3::IDENTITY, &target, DQuat::IDENTITY, DVec3::ZERO);
         assert!((t - DVec3::Z * 0.5 * 4.0).length() < 1e-12, "{t:?}");

@@ -324,10 +324,11 @@ impl Simulation {
             // before its first step)
             let centre = rb.translation() + rot * cell.body.centroid;
             let gains = &self.options.gains;
-            // the recall holds the cell's weight too: without it a held cell sags g / ω₀²
-            // below its acquired pose (0.47 h for the Fox's 5000 cells at dt = 1/120 s)
-            let weight = cell.body.mass * self.options.gravity;
-            let force = gains.force(cell.body.mass, target, centre, rb.linvel()) - weight;
+            // the recall holds the cell's weight and drives its acquired acceleration too:
+            // without them a held cell sags g / ω₀² below its acquired pose (0.47 h for the
+            // Fox's 5000 cells at dt = 1/120 s) and lags a / ω₀² behind it
+            let feed = cell.body.mass * (target.acceleration - self.options.gravity);
+            let force = gains.force(cell.body.mass, target, centre, rb.linvel()) + feed;
             let inertia = world_inertia(&cell.body.inertia, rot);
             let torque = self
                 .options
