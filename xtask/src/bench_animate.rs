@@ -150,6 +150,35 @@ fn track_and_simulate(
     }
 }
 
+/// A row of one measured median `seconds` (`None`: the pipeline failed) against
+/// `(target, thesis)`.
+fn timed_row(
+    key: &'static str,
+    frames: usize,
+    cells: usize,
+    seconds: Option<f64>,
+    (target, thesis): (f64, f64),
+    note: &str,
+) -> RowOut {
+    RowOut {
+        key,
+        frames,
+        cells,
+        iterations: 0,
+        seconds_per_frame: seconds,
+        runs_s: seconds.into_iter().collect(),
+        phases_s: [0.0; 3],
+        evaluations: 0,
+        target_s: Some(target),
+        thesis_s: Some(thesis),
+        note: if seconds.is_none() {
+            "not measured: the pipeline failed (its error is printed above)".into()
+        } else {
+            note.into()
+        },
+    }
+}
+
 /// Runs of the morph row.
 const MORPH_RUNS: usize = 3;
 
@@ -332,57 +361,33 @@ pub fn animate(args: &AnimateArgs) -> Result<()> {
     template.note = "once per sequence, with the cells' meshes".into();
     eprintln!("track: {n_frames} frames, {cells} cells ...");
     let (track_s, step_s, morph_s) = track_and_simulate(&fox, n_frames, cells, args.threads);
-    let track = RowOut {
-        key: "track",
-        frames: n_frames,
+    let track = timed_row(
+        "track",
+        n_frames,
         cells,
-        iterations: 0,
-        seconds_per_frame: track_s,
-        runs_s: track_s.into_iter().collect(),
-        phases_s: [0.0; 3],
-        evaluations: 0,
-        target_s: Some(TRACK_TARGET_S),
-        thesis_s: Some(TRACK_THESIS_S),
-        note: if track_s.is_none() {
-            "not measured: the pipeline failed (its error is printed above)".into()
-        } else {
-            String::new()
-        },
-    };
-    let simulate = RowOut {
-        key: "simulate-erosion",
-        frames: (SIM_SECONDS * 120.0) as usize,
+        track_s,
+        (TRACK_TARGET_S, TRACK_THESIS_S),
+        "",
+    );
+
+    let simulate = timed_row(
+        "simulate-erosion",
+        (SIM_SECONDS * 120.0) as usize,
         cells,
-        iterations: 0,
-        seconds_per_frame: step_s,
-        runs_s: step_s.into_iter().collect(),
-        phases_s: [0.0; 3],
-        evaluations: 0,
-        target_s: Some(SIMULATE_TARGET_S),
-        thesis_s: Some(SIMULATE_THESIS_S),
-        note: if step_s.is_none() {
-            "not measured: the pipeline failed (its error is printed above)".into()
-        } else {
-            "seconds a simulation step (frames: steps), rapier3d-f64".into()
-        },
-    };
-    let morph = RowOut {
-        key: "morph",
-        frames: 1,
+        step_s,
+        (SIMULATE_TARGET_S, SIMULATE_THESIS_S),
+        "seconds a simulation step (frames: steps), rapier3d-f64",
+    );
+
+    let morph = timed_row(
+        "morph",
+        1,
         cells,
-        iterations: 0,
-        seconds_per_frame: morph_s,
-        runs_s: morph_s.into_iter().collect(),
-        phases_s: [0.0; 3],
-        evaluations: 0,
-        target_s: Some(MORPH_TARGET_S),
-        thesis_s: Some(MORPH_THESIS_S),
-        note: if morph_s.is_none() {
-            "not measured: the pipeline failed (its error is printed above)".into()
-        } else {
-            "seconds to match the Run template's cells to the Walk's and build every cell's Minkowski morph".into()
-        },
-    };
+        morph_s,
+        (MORPH_TARGET_S, MORPH_THESIS_S),
+        "seconds to match the Run template's cells to the Walk's and build every cell's Minkowski morph",
+    );
+
     let rows = [frame, template, track, simulate, morph];
     let targets: Vec<_> = rows
         .iter()
