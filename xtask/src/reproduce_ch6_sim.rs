@@ -242,14 +242,18 @@ fn erosion_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Res
     let rho = measure::rank_correlation(&when, &d);
     let (first, last) = tenths(&when, &d);
     let wrong = measure::order_violations(&d, &when);
+    let ground = scene::ground_height(&t.skinned, &t.cfg, DVec3::Y);
+    let (deepest, through) = measure::below_ground(&rec, &sc.bodies, ground, DVec3::Y);
     let checks = format!(
         "deeper cells released earlier than shallower ones: {wrong}; rank correlation of \
          release time and depth {rho:.4} (the steps tie); mean depth of the first / last \
-         tenth released {:.2} / {:.2} h",
+         tenth released {:.2} / {:.2} h; the fallen cells on the ground: deepest vertex \
+         {:.3} h under it, cells through it {through}",
         first / h,
-        last / h
+        last / h,
+        deepest / h
     );
-    let verdict = wrong == 0 && first < last;
+    let verdict = wrong == 0 && first < last && through == 0;
     finish_row("erosion", &t.template, &sc, rec, checks, verdict, fig_dir)
 }
 
