@@ -81,6 +81,20 @@ impl Acquired {
         }
     }
 
+    /// [`Acquired::target`] at `t` for a simulation step of `dt`, its acceleration the mean
+    /// over the step, `(v^a(t + dt) - v^a(t)) / dt`: the force held over the step then
+    /// changes the velocity by exactly the acquired change, where the acceleration at `t`
+    /// alone lags a step behind each jump of the spline's acceleration at a frame (the spline
+    /// is C1: its acceleration jumps there).
+    pub fn step_target(&self, patch: usize, centroid: DVec3, t: f64, dt: f64) -> CellTarget {
+        let mut now = self.target(patch, centroid, t);
+        let next = self.target(patch, centroid, t + dt);
+        if dt > 0.0 {
+            now.acceleration = (next.velocity - now.velocity) / dt;
+        }
+        now
+    }
+
     /// The Hermite segment from frame `k` to `k + 1` of the cell's centre at fraction `s`: its
     /// position and its first and second derivatives in `s` (per frame, per frame²).
     fn spline(&self, patch: usize, c: DVec3, k: usize, s: f64) -> (DVec3, DVec3, DVec3) {

@@ -57,12 +57,12 @@ pub struct Scene<'a> {
 }
 
 impl Scene<'_> {
-    /// Every cell's acquired target at time `t`.
-    fn targets(&self, t: f64) -> Vec<CellTarget> {
+    /// Every cell's acquired target for the step of `dt` from time `t`.
+    fn targets(&self, t: f64, dt: f64) -> Vec<CellTarget> {
         self.bodies
             .iter()
             .zip(&self.patch)
-            .map(|(b, &p)| self.acquired.target(p, b.centroid, t))
+            .map(|(b, &p)| self.acquired.step_target(p, b.centroid, t, dt))
             .collect()
     }
 }
@@ -82,7 +82,7 @@ pub fn run(
         )));
     }
     let t0 = scene.acquired.start();
-    let targets = scene.targets(t0);
+    let targets = scene.targets(t0, options.dt);
     let start: Vec<Rigid> = targets
         .iter()
         .zip(&scene.bodies)
@@ -110,7 +110,7 @@ pub fn run(
             sim.release(i);
             rec.released_at[i] = Some(t - t0);
         }
-        let targets = scene.targets(t);
+        let targets = scene.targets(t, options.dt);
         let clock = Instant::now();
         sim.step(&targets);
         rec.step_times.push(clock.elapsed().as_secs_f64());

@@ -136,11 +136,8 @@ impl SimOptions {
 /// Contact groups. Two held cells never touch: their relative motion is the tracking's, the
 /// recall already imposes it, and the small overlaps of cells of different patches (each patch
 /// moves rigidly, the gaps between patches open and close) would otherwise be resolved by
-/// contact impulses fighting the recall. Held cells do not touch the ground either: where the
-/// tracking puts a foot's cells a little under it (the tracked patches miss the true surface
-/// by up to several h at the legs, decision 0015), the ground would push them off their
-/// acquired poses. A released cell touches every cell, the ground and the obstacles; held
-/// cells touch released ones and the obstacles (the pendulum).
+/// contact impulses fighting the recall. A released cell touches every cell and the
+/// obstacles; held cells touch released ones and the obstacles.
 const HELD: InteractionGroups = InteractionGroups::new(
     Group::GROUP_1,
     Group::GROUP_2.union(Group::GROUP_3),
@@ -148,10 +145,7 @@ const HELD: InteractionGroups = InteractionGroups::new(
 );
 const RELEASED: InteractionGroups = InteractionGroups::new(
     Group::GROUP_2,
-    Group::GROUP_1
-        .union(Group::GROUP_2)
-        .union(Group::GROUP_3)
-        .union(Group::GROUP_4),
+    Group::GROUP_1.union(Group::GROUP_2).union(Group::GROUP_3),
     InteractionTestMode::And,
 );
 const OBSTACLE: InteractionGroups = InteractionGroups::new(
@@ -159,8 +153,6 @@ const OBSTACLE: InteractionGroups = InteractionGroups::new(
     Group::GROUP_1.union(Group::GROUP_2).union(Group::GROUP_3),
     InteractionTestMode::And,
 );
-const GROUND: InteractionGroups =
-    InteractionGroups::new(Group::GROUP_4, Group::GROUP_2, InteractionTestMode::And);
 
 /// A heavy pendulum (thesis 6.2.7.1.1, Figure 6.8): a ball on a massless rod from `pivot`,
 /// swinging in the vertical plane of `swing` as `θ(t) = amplitude · cos(2π t / period)`.
@@ -424,7 +416,7 @@ fn add_ground(world: &mut PhysicsWorld, options: &SimOptions, height: f64) -> Co
         .insert(RigidBodyBuilder::fixed().pose(pose).build());
     let collider = ColliderBuilder::cuboid(half, half, half)
         .friction(options.friction)
-        .collision_groups(GROUND)
+        .collision_groups(OBSTACLE)
         .build();
     world
         .colliders
