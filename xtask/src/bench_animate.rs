@@ -237,6 +237,10 @@ fn simulate_erosion(
         sc.bodies.len()
     );
     let rec = run(sc, options, effect, SIM_SECONDS, 30.0)?;
+    eprintln!(
+        "  simulate: the engine (medians) {}",
+        animate::simulate::EngineTimes::median(&rec.engine_times)
+    );
     Ok(rec.step_times)
 }
 

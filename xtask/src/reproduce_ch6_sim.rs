@@ -15,8 +15,9 @@ use std::time::Instant;
 
 use animate::pipeline::{self, export, pictures, scene, TemplateCvt, TrackConfig};
 use animate::simulate::{
-    cell_scale, ghosts, match_cells, measure, morph_frames, morph_shapes, run, Acquired, Effect,
-    Erosion, Heat, MorphSchedule, MorphSide, Persistence, Recording, Scene, SimOptions,
+    cell_scale, ghosts, match_cells, measure, morph_frames, morph_shapes, run, Acquired, CellBody,
+    Effect, Erosion, Heat, MorphSchedule, MorphSide, Pendulum, Persistence, Recording, Scene,
+    SimOptions,
 };
 use animate::skin::Skinned;
 use animate::Rigid;
@@ -303,13 +304,45 @@ fn rupture_row(cfg: &SimConfig, t: &Tracked, quick: bool, fig_dir: &Path) -> Res
         .collect();
     let near = gap.iter().filter(|&&g| g <= cfg.rupture_near).count();
     let farthest = gap.iter().copied().fold(0.0, f64::max);
+    let chain = chain_gaps(&rec, &sc.bodies, &p, h);
+    let chained = chain.iter().filter(|&&g| g <= cfg.rupture_near).count();
     let checks = format!(
-        "released within {} h of the ball's surface: {near} of {}; farthest {farthest:.2} h",
+        "released within {} h of the ball's surface: {near} of {}; farthest {farthest:.2} h; \
+         within {} h of the ball or of a cell released before: {chained}; farthest {:.2} h",
         cfg.rupture_near,
-        gap.len()
+        gap.len(),
+        cfg.rupture_near,
+        chain.iter().copied().fold(0.0, f64::max)
     );
     let verdict = !gap.is_empty() && near == gap.len() && gap.len() < sc.bodies.len();
     finish_row("rupture", &t.template, &sc, rec, checks, verdict, fig_dir)
+}
+
+/// Per released cell, in units of `h`, at the recorded frame of its release: its centroid's
+/// distance to the nearer of the ball's surface and the centroid of a cell released before it
+/// (a release the impact reached through a chain of knocked cells has a small one).
+fn chain_gaps(rec: &Recording, bodies: &[CellBody], p: &Pendulum, h: f64) -> Vec<f64> {
+    let mut order: Vec<(f64, usize)> = (0..bodies.len())
+        .filter_map(|i| Some((rec.released_at[i]?, i)))
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let frame = |r: f64| ((r * rec.fps).round() as usize).min(rec.poses.len() - 1);
+    let centre = |k: usize, i: usize| rec.poses[k][i].apply(bodies[i].centroid);
+    order
+        .iter()
+        .enumerate()
+        .map(|(n, &(r, i))| {
+            let k = frame(r);
+            let c = centre(k, i);
+            let ball = (c.distance(p.centre(r, DVec3::Y)) - p.radius).max(0.0);
+            let earlier = order[..n]
+                .iter()
+                .filter(|&&(r2, _)| r2 < r)
+                .map(|&(_, j)| c.distance(centre(k, j)))
+                .fold(f64::INFINITY, f64::min);
+            ball.min(earlier) / h
+        })
+        .collect()
 }
 
 /// Heat: release order against the graph distance from the heated cells; the cage.

@@ -3,13 +3,13 @@
 //! the recall force under gravity above a ground, the ball resting on it.
 //!
 //! `cargo run --release -p animate --example sim_speed -- [CELLS] [STEPS] [EVERY] [ITERATIONS]
-//! [--heat]`: every `EVERY`-th cell released at the start (0: none), the released ones falling
+//! [MARGIN%] [--heat]`: every `EVERY`-th cell released at the start (0: none), the released ones falling
 //! onto the ground and onto each other; `ITERATIONS` solver substeps a step; `--heat` also
 //! times the heat diffusion's spectral decomposition of the cell graph.
 
 use animate::decompose::{decompose, DecomposeOptions};
 use animate::simulate::{
-    bodies, cell_scale, CellTarget, Heat, SimOptions, Simulation, SOLVER_ITERATIONS,
+    bodies, cell_scale, CellTarget, EngineTimes, Heat, SimOptions, Simulation, SOLVER_ITERATIONS,
 };
 use animate::Rigid;
 use geometry::mesh::TriMesh;
@@ -55,6 +55,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let sim_opts = SimOptions {
         ground: Some(-1.0),
         solver_iterations: iterations,
+        // the collider rounding in percent of the cell size
+        margin: args
+            .get(4)
+            .map_or(animate::simulate::MARGIN, |&p| p as f64 / 100.0),
         ..SimOptions::new(dt, DVec3::new(0.0, -9.81, 0.0), cell_scale(&bodies))
     };
     let start = vec![Rigid::IDENTITY; bodies.len()];
@@ -65,12 +69,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             sim.release(i);
         }
     }
+    sim.count_engine(true);
     let mut times = Vec::with_capacity(steps);
+    let mut stages = Vec::with_capacity(steps);
     for _ in 0..steps {
         let t0 = Instant::now();
         sim.step(&targets);
         times.push(t0.elapsed().as_secs_f64());
+        stages.push(sim.engine_times());
     }
+    println!("engine (medians): {}", EngineTimes::median(&stages));
     times.sort_by(f64::total_cmp);
     if heat_too {
         let clock = Instant::now();

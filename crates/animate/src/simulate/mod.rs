@@ -35,4 +35,6 @@ pub use morph::{
 };
 pub use recall::RecallGains;
 pub use run::{run, Effect, Recording, Scene};
-pub use world::{cell_scale, Pendulum, SimError, SimOptions, Simulation, SOLVER_ITERATIONS};
+pub use world::{
+    cell_scale, EngineTimes, Pendulum, SimError, SimOptions, Simulation, MARGIN, SOLVER_ITERATIONS,
+};

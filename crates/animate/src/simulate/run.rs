@@ -4,7 +4,7 @@
 use super::acquired::{Acquired, CellTarget};
 use super::body::CellBody;
 use super::effects::{ruptured, Erosion, Heat};
-use super::world::{Pendulum, SimError, SimOptions, Simulation};
+use super::world::{EngineTimes, Pendulum, SimError, SimOptions, Simulation};
 use crate::Rigid;
 use std::time::Instant;
 
@@ -44,6 +44,8 @@ pub struct Recording {
     pub steps: usize,
     /// Wall seconds of each step (the recall forces and the engine's step).
     pub step_times: Vec<f64>,
+    /// Where the engine's time went, each step.
+    pub engine_times: Vec<EngineTimes>,
 }
 
 /// The cells of one scene: bodies, patch of each, the acquired poses of the patches.
@@ -101,7 +103,9 @@ pub fn run(
         released_at: vec![None; n],
         steps,
         step_times: Vec::with_capacity(steps),
+        engine_times: Vec::with_capacity(steps),
     };
+    sim.count_engine(true);
     for step in 0..steps {
         let t = t0 + step as f64 * options.dt;
         // the heat's O(n²) temperatures once a recorded frame, the other rules every step
@@ -114,6 +118,7 @@ pub fn run(
         let clock = Instant::now();
         sim.step(&targets);
         rec.step_times.push(clock.elapsed().as_secs_f64());
+        rec.engine_times.push(sim.engine_times());
         if (step + 1) % every == 0 {
             rec.poses.push((0..n).map(|i| sim.pose(i)).collect());
         }

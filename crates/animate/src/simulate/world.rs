@@ -9,7 +9,7 @@ use crate::Rigid;
 use glam::{DMat3, DQuat, DVec3};
 use rapier3d_f64::prelude::{
     ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, PhysicsWorld,
-    Pose, RigidBodyBuilder, RigidBodyHandle,
+    Pose, RigidBodyBuilder, RigidBodyHandle, SharedShape,
 };
 use std::fmt;
 
@@ -60,11 +60,20 @@ pub struct SimOptions {
     pub length_unit: f64,
     /// The engine's solver substeps a step (rapier's `num_solver_iterations`).
     pub solver_iterations: usize,
+    /// The colliders' rounding radius, a fraction of `length_unit` (0: the plain hull). A
+    /// cell's collider is then its hull shrunk about the centroid so that every face moves in
+    /// by at least the radius, rounded by the radius: it lies inside the cell, and contacts
+    /// shallower than twice the radius are distances between the cores (GJK) rather than
+    /// penetrations (EPA), the margin of Bullet's convex shapes (decision 0017).
+    pub margin: f64,
 }
 
 /// The default solver substeps a step: rapier's default, 4 (decision 0017 measures 1, 2
 /// and 4).
 pub const SOLVER_ITERATIONS: usize = 4;
+
+/// The default collider rounding, a fraction of the cell size (decision 0017 measures it).
+pub const MARGIN: f64 = 0.05;
 
 /// The typical size of `bodies`' cells: the mean over cells of the cube root of the volume
 /// of their hulls' bounding boxes (about 1.3 times `(V / N)^(1/3)` for CVT cells); 1 for no
@@ -98,6 +107,7 @@ impl SimOptions {
             friction: 0.5,
             length_unit,
             solver_iterations: SOLVER_ITERATIONS,
+            margin: MARGIN,
         }
     }
 
@@ -122,6 +132,12 @@ impl SimOptions {
             return Err(SimError::Config(format!(
                 "the length unit {} is not a positive number",
                 self.length_unit
+            )));
+        }
+        if !(self.margin.is_finite() && (0.0..0.5).contains(&self.margin)) {
+            return Err(SimError::Config(format!(
+                "the collider margin {} is not in [0, 0.5)",
+                self.margin
             )));
         }
         if self.solver_iterations == 0 {
@@ -229,12 +245,16 @@ impl Simulation {
         }
         let mut cells = Vec::with_capacity(bodies.len());
         for (i, body) in bodies.into_iter().enumerate() {
-            if !super::body::spans_volume(&body.hull) {
-                return Err(SimError::Hull { cell: i });
-            }
-            let (handle, collider) =
-                add_cell(&mut world, &body, &start[i], &targets[i], options.friction)
-                    .ok_or(SimError::Hull { cell: i })?;
+            let shape = collider_shape(&body, options.margin * options.length_unit)
+                .ok_or(SimError::Hull { cell: i })?;
+            let (handle, collider) = add_cell(
+                &mut world,
+                &body,
+                shape,
+                &start[i],
+                &targets[i],
+                options.friction,
+            );
             cells.push(SimCell {
                 handle,
                 collider,
@@ -392,10 +412,80 @@ impl Simulation {
         Rigid::new(p.rotation, p.translation)
     }
 
+    /// Turns the engine's stage timers on or off (they cost a little: off by default).
+    pub fn count_engine(&mut self, on: bool) {
+        let counters = &mut self.world.physics_pipeline.counters;
+        if on {
+            counters.enable();
+        } else {
+            counters.disable();
+        }
+    }
+
+    /// Where the engine's last step went ([`EngineTimes`]).
+    pub fn engine_times(&self) -> EngineTimes {
+        let c = &self.world.physics_pipeline.counters;
+        EngineTimes {
+            step: c.step_time.time_ms(),
+            broad_phase: c.cd.broad_phase_time.time_ms() + c.cd.final_broad_phase_time.time_ms(),
+            narrow_phase: c.cd.narrow_phase_time.time_ms(),
+            islands: c.stages.island_construction_time.time_ms(),
+            solver: c.stages.solver_time.time_ms(),
+            contact_pairs: c.cd.ncontact_pairs,
+        }
+    }
+
     /// The centre of mass of cell `i` and its velocity.
     pub fn motion(&self, i: usize) -> (DVec3, DVec3) {
         let rb = &self.world.bodies[self.cells[i].handle];
         (self.pose(i).apply(self.cells[i].body.centroid), rb.linvel())
+    }
+}
+
+/// Where the engine's last step went, in milliseconds (rapier's counters; zeros until
+/// [`Simulation::count_engine`] turns them on).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct EngineTimes {
+    /// The whole step.
+    pub step: f64,
+    /// The broad phase (bounding-volume pairs).
+    pub broad_phase: f64,
+    /// The narrow phase (contact manifolds of the convex pairs).
+    pub narrow_phase: f64,
+    /// Island construction (and sleeping).
+    pub islands: f64,
+    /// The contact solver (assembly, resolution, integration).
+    pub solver: f64,
+    /// Contact pairs with at least one contact.
+    pub contact_pairs: usize,
+}
+
+impl EngineTimes {
+    /// Each field's median over `steps` (zeros for none).
+    pub fn median(steps: &[EngineTimes]) -> EngineTimes {
+        let med = |f: fn(&EngineTimes) -> f64| {
+            let mut v: Vec<f64> = steps.iter().map(f).collect();
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied().unwrap_or(0.0)
+        };
+        EngineTimes {
+            step: med(|e| e.step),
+            broad_phase: med(|e| e.broad_phase),
+            narrow_phase: med(|e| e.narrow_phase),
+            islands: med(|e| e.islands),
+            solver: med(|e| e.solver),
+            contact_pairs: med(|e| e.contact_pairs as f64) as usize,
+        }
+    }
+}
+
+impl fmt::Display for EngineTimes {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "step {:.1} ms: broad phase {:.1}, narrow phase {:.1}, islands {:.1}, solver {:.1}; {} contact pairs",
+            self.step, self.broad_phase, self.narrow_phase, self.islands, self.solver, self.contact_pairs
+        )
     }
 }
 
@@ -423,21 +513,51 @@ fn add_ground(world: &mut PhysicsWorld, options: &SimOptions, height: f64) -> Co
         .insert_with_parent(collider, body, &mut world.bodies)
 }
 
-/// One cell as a dynamic body: pose `start`, its exact mass properties, the convex hull of
-/// its vertices as the collider (of density 0: the exact moments are the body's).
+/// A cell's collider: the convex hull of its vertices, or with `radius > 0` that hull
+/// shrunk about the centroid by the factor `1 - radius / ρ` (`ρ`: the centroid's least
+/// distance to a face plane, so every face moves in by at least `radius`) and rounded by
+/// `radius`, which keeps it inside the cell. `radius` is capped at `ρ / 2`. `None` where the
+/// vertices span no volume (decided exactly by [`geometry::hull::convex_hull`]).
+fn collider_shape(body: &CellBody, radius: f64) -> Option<SharedShape> {
+    let hull = geometry::hull::convex_hull(&body.hull).ok()?;
+    if radius <= 0.0 {
+        return SharedShape::convex_hull(&body.hull);
+    }
+    let c = body.centroid;
+    let rho = hull
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, d] = t.map(|k| body.hull[k as usize]);
+            let n = (b - a).cross(d - a).normalize_or_zero();
+            (a - c).dot(n).abs()
+        })
+        .fold(f64::INFINITY, f64::min);
+    if !(rho.is_finite() && rho > 0.0) {
+        return SharedShape::convex_hull(&body.hull);
+    }
+    let r = radius.min(0.5 * rho);
+    let s = 1.0 - r / rho;
+    let core: Vec<DVec3> = body.hull.iter().map(|&v| c + s * (v - c)).collect();
+    SharedShape::round_convex_hull(&core, r)
+}
+
+/// One cell as a dynamic body: pose `start`, its exact mass properties, `shape` as the
+/// collider (of density 0: the exact moments are the body's).
 fn add_cell(
     world: &mut PhysicsWorld,
     body: &CellBody,
+    shape: SharedShape,
     start: &Rigid,
     target: &CellTarget,
     friction: f64,
-) -> Option<(RigidBodyHandle, ColliderHandle)> {
+) -> (RigidBodyHandle, ColliderHandle) {
     let props = rapier3d_f64::prelude::MassProperties::with_inertia_matrix(
         body.centroid,
         body.mass,
         body.inertia,
     );
-    let collider = ColliderBuilder::convex_hull(&body.hull)?
+    let collider = ColliderBuilder::new(shape)
         .density(0.0)
         .friction(friction)
         .collision_groups(HELD)
@@ -453,5 +573,5 @@ fn add_cell(
     let collider = world
         .colliders
         .insert_with_parent(collider, handle, &mut world.bodies);
-    Some((handle, collider))
+    (handle, collider)
 }

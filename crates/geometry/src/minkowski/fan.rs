@@ -89,6 +89,18 @@ impl Faces {
     /// From the live triangles of `walk` over `points`; false where a triangle is degenerate
     /// or the boundaries are not simple cycles.
     pub(super) fn fill(&mut self, points: &[DVec3], faces: &[Face]) -> bool {
+        if !self.group_coplanar(points, faces) || !self.boundary_cycles(points, faces) {
+            return false;
+        }
+        self.index_edges(points.len());
+        // (an edge without its reverse, from a broken invariant, makes `far` fail later)
+        true
+    }
+
+    /// Groups the live triangles of `faces` into coplanar, edge-connected groups (union-find
+    /// over `root`); afterwards `index[k]` is triangle `k`'s group (NONE for a dead one).
+    /// False for a degenerate triangle or a broken adjacency.
+    fn group_coplanar(&mut self, points: &[DVec3], faces: &[Face]) -> bool {
         let p = |k: u32| points[k as usize];
         // compact ids of the live triangles
         self.index.clear();
@@ -125,18 +137,25 @@ impl Faces {
                 }
             }
         }
-        // each group's boundary cycle, walked from its first boundary edge: from the edge
-        // (u, v) of triangle t, the next one starts at v, found by turning around v inside
-        // the group
         // the group of each triangle (by its index among all faces, dead ones NONE)
         for k in 0..faces.len() {
             if self.index[k] != NONE {
                 self.index[k] = find(&mut self.root, self.index[k]);
             }
         }
+        true
+    }
+
+    /// Each group's boundary cycle, walked from its first boundary edge (from the edge
+    /// (u, v) of triangle t, the next one starts at v, found by turning around v inside the
+    /// group), its collinear corners dropped: the polygons `corners[fstart[f]..fstart[f + 1]]`.
+    /// False where a boundary is not a simple cycle or a polygon has fewer than 3 corners.
+    fn boundary_cycles(&mut self, points: &[DVec3], faces: &[Face]) -> bool {
+        let p = |k: u32| points[k as usize];
+        let live = self.root.len();
         let grp = &self.index;
         self.done.clear();
-        self.done.resize(live as usize, false);
+        self.done.resize(live, false);
         self.fstart.clear();
         self.corners.clear();
         self.fstart.push(0);
@@ -210,9 +229,14 @@ impl Faces {
             }
             self.fstart.push(self.corners.len() as u32);
         }
-        // local ids and the directed edges, grouped by their first end
+        true
+    }
+
+    /// Local ids of the polygons' corners (`local`, `verts`) and their directed edges,
+    /// grouped by their first end (`vstart`, `edges`); `n_points`: the points' count.
+    fn index_edges(&mut self, n_points: usize) {
         self.local.clear();
-        self.local.resize(points.len(), NONE);
+        self.local.resize(n_points, NONE);
         self.verts.clear();
         for &c in &self.corners {
             if self.local[c as usize] == NONE {
@@ -247,8 +271,6 @@ impl Faces {
                 *slot += 1;
             }
         }
-        // (an edge without its reverse, from a broken invariant, makes `far` fail later)
-        true
     }
 
     fn faces(&self) -> usize {

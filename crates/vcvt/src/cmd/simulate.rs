@@ -163,6 +163,11 @@ pub(crate) struct SimulateArgs {
     /// The physics engine's solver substeps a step (more: stiffer piles, slower steps).
     #[arg(long, default_value_t = animate::simulate::SOLVER_ITERATIONS)]
     pub(crate) solver_iterations: usize,
+    /// The colliders' rounding radius, a fraction of the cell size: each collider is its
+    /// cell shrunk and rounded by it (0: the plain convex hull; larger: fewer, cheaper
+    /// contacts and looser piles).
+    #[arg(long, value_name = "FRACTION", default_value_t = animate::simulate::MARGIN)]
+    pub(crate) collider_margin: f64,
 }
 
 /// The JSON line.
@@ -305,6 +310,7 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
     let up = DVec3::Y;
     let mut options = SimOptions {
         solver_iterations: args.solver_iterations,
+        margin: args.collider_margin,
         ..SimOptions::new(args.dt, -up * args.gravity, 1.0)
     };
     options.check().map_err(|e| Failure::Input(e.to_string()))?;
