@@ -23,6 +23,7 @@
 //! `--init random|lattice` starts the coarse CVT; updates by L-BFGS, every level to the stop
 //! rules), with each level in the JSON's `levels` ([`hierarchical`]).
 
+use crate::trace::Trace;
 use crate::{
     clip2_write, clip3_write, create_out, load_mesh, load_polygon_logged, one_shape, print_json,
     with_threads, write_failure, write_points, ClipOutputs, CriteriaSummary, Failure, Log,
@@ -33,6 +34,7 @@ use cvt_opt::{CvtError, Domain, GradStop, Outcome, Stop, StopReason, Tessellated
 use glam::{DVec2, DVec3};
 use regularity::criteria::{optimal_energy, relative_error, Criteria};
 use serde::Serialize;
+use std::cell::{Cell, RefCell};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use tessellation::Tessellator;
@@ -172,6 +174,30 @@ pub struct CvtArgs {
     /// Threads (default: all cores; 0 = all cores).
     #[arg(long, short = 'j', value_parser = clap::value_parser!(u32).range(0..=4096))]
     threads: Option<u32>,
+    /// The convergence, one CSV line per iteration:
+    /// `iteration,clips,seconds,energy,g_mean,grad_rel` (counts and seconds from the run's
+    /// start, across the levels of a hierarchical run).
+    #[arg(long, value_name = "F.csv")]
+    trace: Option<PathBuf>,
+    /// Also stop once an iterate's Gmean is at most g (not with --hierarchical, whose coarse
+    /// levels would meet it early); the JSON's `stop` is then `target_gmean`.
+    #[arg(long = "target-gmean", value_name = "g", value_parser = parse_target_gmean,
+          allow_negative_numbers = true,
+          conflicts_with = "hierarchical")]
+    target_gmean: Option<f64>,
+}
+
+/// `--target-gmean`: a positive finite number.
+fn parse_target_gmean(s: &str) -> Result<f64, String> {
+    let g: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if g.is_finite() && g > 0.0 {
+        Ok(g)
+    } else {
+        Err(format!("{s} is not a positive Gmean"))
+    }
 }
 
 /// `--sites`: a count of at least 1 (see [`crate::parse_count`]).
@@ -669,13 +695,23 @@ fn run<T: Tessellator + Send>(
     // Output files are created before the work, so that a bad path fails at once.
     let sites_file = create_out(&args.sites_out)?;
     let outputs = ClipOutputs::create(&args.out, &args.vtu, &None, png)?;
+    let trace = match &args.trace {
+        Some(path) => Some(RefCell::new(Trace::create(path, t0)?)),
+        None => None,
+    };
+    let reached = Cell::new(false);
     let report = |level: Option<usize>, p: &Step| {
         let lv = level.map_or(String::new(), |l| format!("level {l}, "));
         progress.phase(format!(
             "{lv}{method} iteration {}/{}: E {:.6e}, scaled |g| {:.2e}, Gmean {:.5}",
             p.iter, args.iters, p.energy, p.grad_scaled, p.g_mean
         ));
-        true
+        if let Some(t) = &trace {
+            t.borrow_mut().record(level, p);
+        }
+        let done = args.target_gmean.is_some_and(|g| p.g_mean <= g);
+        reached.set(reached.get() || done);
+        !done
     };
     let (outcome, levels, n) = match hierarchical(args, domain, stop, &mut |l, p| {
         report(Some(l), p)
@@ -716,6 +752,9 @@ fn run<T: Tessellator + Send>(
         }
     };
     let seconds = t0.elapsed().as_secs_f64();
+    if let Some(t) = trace {
+        t.into_inner().finish()?;
+    }
     let p = outcome.progress;
     let e_m = optimal_energy(dim, n, domain.volume());
     let energy = outcome.eval.energy;
@@ -737,7 +776,11 @@ fn run<T: Tessellator + Send>(
         g_rmse: all.map(|c| c.g_rmse),
         g_std: all.map(|c| c.g_std),
         seconds,
-        stop: stop_name(outcome.reason),
+        stop: if reached.get() && matches!(outcome.reason, StopReason::Callback) {
+            "target_gmean"
+        } else {
+            stop_name(outcome.reason)
+        },
         clips: p.evals,
         dimension: dim.m(),
         boundary_cells: boundary.iter().filter(|&&b| b).count(),

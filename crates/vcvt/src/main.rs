@@ -132,6 +132,7 @@ mod memory;
 mod mesh_input;
 mod progress;
 mod report;
+mod trace;
 
 use clap::{Parser, Subcommand};
 use cmd::{clip::ClipArgs, delaunay::DelaunayArgs, regularity::RegularityArgs, sample::SampleArgs};

@@ -2501,3 +2501,88 @@ fn a_long_implicit_spec_is_shortened_in_the_message() {
     );
     assert!(err.contains("sphere takes 1 arguments, got 7000"), "{err}");
 }
+
+/// The rows of a `--trace` file after checking its header.
+fn trace_rows(path: &Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("iteration,clips,seconds,energy,g_mean,grad_rel")
+    );
+    lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn cvt_trace_and_target_gmean() {
+    let dir = TempDir::new("cvt-trace");
+    let square = unit_square(&dir);
+    let trace = dir.0.join("trace.csv");
+    let full = json(&cvt(&[
+        "--polygon",
+        s(&square),
+        "--sites",
+        "200",
+        "--trace",
+        s(&trace),
+        "-q",
+    ]));
+    let rows = trace_rows(&trace);
+    // one line per iteration, the initial sites' evaluation first
+    assert_eq!(rows.len() as u64, count(&full, "iterations") + 1, "{full}");
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r.len(), 6);
+        assert_eq!(r[0], k as f64);
+    }
+    for w in rows.windows(2) {
+        assert!(w[1][1] > w[0][1] && w[1][2] >= w[0][2], "{w:?}");
+    }
+    // the last line is the reported result (to serde_json's parsing, which may miss an ulp)
+    let last = rows.last().unwrap();
+    assert_eq!(last[1] as u64, count(&full, "clips"));
+    for (k, key) in [(3, "energy"), (4, "g_mean"), (5, "grad_rel")] {
+        let want = float(&full, key);
+        assert!(
+            (last[k] - want).abs() <= 1e-14 * want.abs(),
+            "{key}: {last:?} {full}"
+        );
+    }
+
+    // a Gmean the run passes on its way: it stops at the first iterate that meets it
+    let target = 0.5 * (rows[0][4] + float(&full, "g_mean"));
+    let t = target.to_string();
+    let early = json(&cvt(&[
+        "--polygon",
+        s(&square),
+        "--sites",
+        "200",
+        "--target-gmean",
+        &t,
+        "-q",
+    ]));
+    assert_eq!(early["stop"], "target_gmean", "{early}");
+    assert!(float(&early, "g_mean") <= target, "{early}");
+    let first = rows.iter().position(|r| r[4] <= target).unwrap();
+    assert_eq!(count(&early, "iterations"), first as u64, "{early}");
+
+    for bad in ["0", "-1", "nan", "x"] {
+        let o = cvt(&["--polygon", s(&square), "--target-gmean", bad, "-q"]);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--target-gmean"), "{}", stderr(&o));
+    }
+    let o = cvt(&[
+        "--polygon",
+        s(&square),
+        "--hierarchical",
+        "--target-gmean",
+        "0.08",
+        "-q",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let nowhere = dir.0.join("no/such/dir/trace.csv");
+    let o = cvt(&["--polygon", s(&square), "--trace", s(&nowhere), "-q"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("trace.csv"), "{}", stderr(&o));
+}
