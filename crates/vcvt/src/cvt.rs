@@ -222,6 +222,15 @@ fn parse_grad_tol(s: &str) -> Result<f64, String> {
     }
 }
 
+/// The stop rules of `--iters`, `--grad-rule`, `--grad-tol` and `--rel-error`.
+fn stop_rules(args: &CvtArgs) -> Stop {
+    Stop {
+        max_iters: args.iters,
+        grad: grad_stop(args),
+        rel_error: args.rel_error,
+    }
+}
+
 /// The gradient rule of `--grad-rule` and `--grad-tol`.
 fn grad_stop(args: &CvtArgs) -> GradStop {
     match (args.grad_rule, args.grad_tol) {
@@ -684,11 +693,7 @@ fn run<T: Tessellator + Send>(
     let dim = domain.dim();
     let m = dim.m() as usize;
     let t0 = Instant::now();
-    let stop = Stop {
-        max_iters: args.iters,
-        grad: grad_stop(args),
-        rel_error: args.rel_error,
-    };
+    let stop = stop_rules(args);
     let method = value_name(args.method);
     hier_start(args)?;
     let rounds = perturbations(args)?;
