@@ -84,18 +84,20 @@ pub struct HullBuilder {
     ids: Vec<u32>,
 }
 
+/// Every point finite and in the exact predicates' range, or the first that is not, named.
+pub(crate) fn check_points(points: &[DVec3]) -> Result<(), HullError> {
+    for (index, &p) in points.iter().enumerate() {
+        check_point3(p).map_err(|(axis, error)| HullError::InvalidPoint { index, axis, error })?;
+    }
+    Ok(())
+}
+
 impl HullBuilder {
     /// Builds the hull of `points` into the builder's face list.
     pub fn build(&mut self, points: &[DVec3]) -> Result<(), HullError> {
         self.faces.clear();
         self.alive.clear();
-        for (index, &p) in points.iter().enumerate() {
-            check_point3(p).map_err(|(axis, error)| HullError::InvalidPoint {
-                index,
-                axis,
-                error,
-            })?;
-        }
+        check_points(points)?;
         if points.len() > u32::MAX as usize {
             return Err(HullError::TooFewDistinct { distinct: 0 });
         }

@@ -59,7 +59,7 @@ mod fan;
 use crate::hull::HullError;
 use geom_predicates::surface_clip::Ap;
 use geom_predicates::{
-    check_point3, collinear3, lex_ranks, orient3d, orient3d_filtered, orient3d_sos, IntScale, Sign,
+    collinear3, lex_ranks, orient3d, orient3d_filtered, orient3d_sos, IntScale, Sign,
 };
 use glam::DVec3;
 
@@ -174,13 +174,7 @@ impl MorphBuilder {
     /// around their centroid (latitude bands, longitude back and forth), each point hinted
     /// by the one before it.
     fn input_hull(&mut self, points: &[DVec3]) -> Result<(), HullError> {
-        for (index, &p) in points.iter().enumerate() {
-            check_point3(p).map_err(|(axis, error)| HullError::InvalidPoint {
-                index,
-                axis,
-                error,
-            })?;
-        }
+        crate::hull::check_points(points)?;
         if points.len() > (PRUNED - 1) as usize {
             return Err(HullError::TooFewDistinct { distinct: 0 });
         }

@@ -50,7 +50,11 @@ impl Trace {
             }
         }
         self.last = Some((level, p.iter, p.evals));
-        let line = format!(
+        if self.failed.is_some() {
+            return;
+        }
+        let written = writeln!(
+            self.out,
             "{},{},{:.6},{:e},{:e},{:e}",
             self.before.0 + p.iter,
             self.before.1 + p.evals,
@@ -59,11 +63,7 @@ impl Trace {
             p.g_mean,
             p.grad_rel
         );
-        if self.failed.is_none() {
-            if let Err(e) = writeln!(self.out, "{line}") {
-                self.failed = Some(e);
-            }
-        }
+        self.failed = written.err();
     }
 
     /// Flushes the file; the first write error, as a failure naming the file.

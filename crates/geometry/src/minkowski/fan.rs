@@ -22,6 +22,20 @@ pub(super) struct PairGeom<'a> {
 }
 
 impl PairGeom<'_> {
+    /// The side of the sum vertex `r` of the plane through `base` spanned by the edge `e1`
+    /// of A and the edge `e2` of B (`base[0] = (p, s)`, and `r` shares `p` or `s` with it):
+    /// the filtered sign of `det(e1, e2, r - base[0])`, else [`PairGeom::orient`].
+    fn edge_pair_side(&self, base: [[u32; 2]; 3], (e1, e2): (DVec3, DVec3), r: [u32; 2]) -> Sign {
+        let [p, s] = base[0];
+        let w = if r[0] == p {
+            self.b[r[1] as usize] - self.b[s as usize]
+        } else {
+            self.a[r[0] as usize] - self.a[p as usize]
+        };
+        filtered(e1.cross(e2).dot(w), l1(e1) * l1(e2) * l1(w))
+            .unwrap_or_else(|| self.orient([base[0], base[1], base[2], r]))
+    }
+
     /// Where each `Pk - P0` is a difference of two points of one input (the other terms
     /// equal, as in every call here), first the filter of [`super::certainly_positive`] on
     /// the determinant of those rounded differences; else (or where it cannot tell) the
@@ -661,16 +675,7 @@ impl Assembler {
                         g.a[q as usize] - g.a[p as usize],
                         g.b[l as usize] - g.b[s as usize],
                     );
-                    let (d, dn) = (e1.cross(e2), l1(e1) * l1(e2));
-                    let at = |r: [u32; 2]| {
-                        let w = if r[0] == p {
-                            g.b[r[1] as usize] - g.b[s as usize]
-                        } else {
-                            g.a[r[0] as usize] - g.a[p as usize]
-                        };
-                        filtered(d.dot(w), dn * l1(w))
-                            .unwrap_or_else(|| g.orient([base[0], base[1], base[2], r]))
-                    };
+                    let at = |r: [u32; 2]| g.edge_pair_side(base, (e1, e2), r);
                     // the far vertex across (l, s) only for a candidate that passed the rest
                     if at([x1, s]).is_positive()
                         && at([x2, s]).is_positive()
@@ -700,16 +705,7 @@ impl Assembler {
                         g.a[k as usize] - g.a[p as usize],
                         g.b[t as usize] - g.b[s as usize],
                     );
-                    let (d, dn) = (e1.cross(e2), l1(e1) * l1(e2));
-                    let at = |r: [u32; 2]| {
-                        let w = if r[0] == p {
-                            g.b[r[1] as usize] - g.b[s as usize]
-                        } else {
-                            g.a[r[0] as usize] - g.a[p as usize]
-                        };
-                        filtered(d.dot(w), dn * l1(w))
-                            .unwrap_or_else(|| g.orient([base[0], base[1], base[2], r]))
-                    };
+                    let at = |r: [u32; 2]| g.edge_pair_side(base, (e1, e2), r);
                     if at([p, y1]).is_negative()
                         && at([p, y2]).is_negative()
                         && at([e.far, s]).is_negative()

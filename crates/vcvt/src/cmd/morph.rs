@@ -3,31 +3,13 @@
 //! the inner cells of another while both move; an animated glTF with one morph target a cell.
 
 use super::animate::failure;
-use super::simulate::{write_glb, SimulateArgs, Tracked};
+use super::simulate::{write_glb, SimulateArgs, SimulateSummary, Tracked};
 use crate::report::{print_json, Failure, Log};
 use animate::pipeline::export::morph_animation;
 use animate::pipeline::pictures::{write_frames, Legend};
 use animate::pipeline::scene;
 use animate::simulate::{match_cells, morph_frames, morph_shapes, MorphSchedule, MorphSide};
-use serde::Serialize;
 use std::time::Instant;
-
-/// The JSON line.
-#[derive(Serialize)]
-struct MorphSummary {
-    cells: usize,
-    steps: usize,
-    seconds_per_step: f64,
-    released: usize,
-    duration: f64,
-    dt: f64,
-    effect: &'static str,
-    out: String,
-    /// Cells of the source and of the target left out (unequal counts).
-    unmatched: usize,
-    /// Seconds matching the cells and building their morphs.
-    morph_seconds: f64,
-}
 
 /// One side's bodies, patches and depths.
 struct Side {
@@ -110,16 +92,17 @@ pub(crate) fn morph(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
         write_frames(dir, &legend, &anim, &values)
             .map_err(|e| crate::report::write_failure(dir, &e))?;
     }
-    print_json(&MorphSummary {
+    print_json(&SimulateSummary {
         cells: shapes.len(),
         steps: 0,
         seconds_per_step: 0.0,
         released: 0,
         duration,
         dt: args.dt,
-        effect: "morph",
+        effect: "morph".into(),
         out: out.display().to_string(),
-        unmatched: s.bodies.len().abs_diff(t.bodies.len()),
-        morph_seconds,
+        ghosts: None,
+        unmatched: Some(s.bodies.len().abs_diff(t.bodies.len())),
+        morph_seconds: Some(morph_seconds),
     })
 }

@@ -170,23 +170,26 @@ pub(crate) struct SimulateArgs {
     pub(crate) collider_margin: f64,
 }
 
-/// The JSON line.
+/// The JSON line (every effect's, morph's too).
 #[derive(Serialize)]
-struct SimulateSummary {
-    cells: usize,
-    steps: usize,
-    seconds_per_step: f64,
-    released: usize,
-    duration: f64,
-    dt: f64,
-    effect: String,
-    out: String,
+pub(crate) struct SimulateSummary {
+    pub(crate) cells: usize,
+    pub(crate) steps: usize,
+    pub(crate) seconds_per_step: f64,
+    pub(crate) released: usize,
+    pub(crate) duration: f64,
+    pub(crate) dt: f64,
+    pub(crate) effect: String,
+    pub(crate) out: String,
     /// Persistence: the ghosts spawned.
     #[serde(skip_serializing_if = "Option::is_none")]
-    ghosts: Option<usize>,
+    pub(crate) ghosts: Option<usize>,
+    /// Morph: cells of the source and of the target left out (unequal counts).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) unmatched: Option<usize>,
     /// Morph: seconds matching the cells and building their morphs.
     #[serde(skip_serializing_if = "Option::is_none")]
-    morph_seconds: Option<f64>,
+    pub(crate) morph_seconds: Option<f64>,
 }
 
 /// Reads `TRACKDIR/track.json`.
@@ -361,6 +364,7 @@ pub(crate) fn simulate(args: &SimulateArgs, log: &Log) -> Result<(), Failure> {
         effect: name,
         out: out.display().to_string(),
         ghosts: (!ghosts.is_empty()).then_some(ghosts.len()),
+        unmatched: None,
         morph_seconds: None,
     })
 }
