@@ -15,6 +15,7 @@ use voronoi_clip::clip2::Polygon;
 use voronoi_clip::mesh::load_validated;
 use voronoi_clip::{MeshDomain, PolygonDomain};
 
+use crate::bench_cvt_geogram;
 use crate::harness::{
     self, format_targets, markdown_table, target, workspace_root, QuietWait, Result, TargetResult,
 };
@@ -61,8 +62,9 @@ enum Goal {
     Speed { thesis_s: f64, speedup: f64 },
     /// Tables 4.4 / 4.6: Gmean at convergence at most this.
     Quality { g_mean: f64, table: &'static str },
-    /// geogram (anchors README): reach its Gmean in at most a fifth of its time.
-    Geogram { g_mean: f64, seconds: f64 },
+    /// geogram run side by side ([`crate::bench_cvt_geogram`]): reach its final Gmean in at
+    /// most a fifth of its time, and end at most at its Gmean.
+    Geogram,
 }
 
 #[derive(Debug, Clone)]
@@ -142,20 +144,21 @@ fn specs() -> Vec<Spec> {
             key: "geogram-1000",
             shape: Shape::Anchor("ball-icosphere4.obj"),
             n: 1000,
-            goal: Goal::Geogram {
-                g_mean: 8.021e-2,
-                seconds: 12.1,
-            },
+            goal: Goal::Geogram,
             how: How::Standard,
         },
         Spec {
             key: "geogram-5000",
             shape: Shape::Anchor("ball-icosphere4.obj"),
             n: 5000,
-            goal: Goal::Geogram {
-                g_mean: 7.970e-2,
-                seconds: 36.6,
-            },
+            goal: Goal::Geogram,
+            how: How::Standard,
+        },
+        Spec {
+            key: "geogram-armadillo-50000",
+            shape: Shape::Model("armadillo.obj"),
+            n: 50000,
+            goal: Goal::Geogram,
             how: How::Standard,
         },
         // thesis chapter 4, hierarchical (issue 6): Table 4.7's hierarchical rows (random start,
@@ -234,8 +237,6 @@ struct RowOut {
     g_mean: f64,
     g_std: f64,
     g_rmse: f64,
-    /// Geogram rows: seconds until Gmean first reached geogram's (None: never).
-    seconds_to_peer_g: Option<f64>,
 }
 
 fn domain(shape: Shape, root: &std::path::Path) -> Result<Box<dyn Domain>> {
@@ -273,29 +274,17 @@ fn run_row(spec: &Spec, n: usize, runs: usize, quiet: &QuietWait) -> Result<RowO
         )
         .into());
     }
-    let peer_g = match spec.goal {
-        Goal::Geogram { g_mean, .. } => Some(g_mean),
-        _ => None,
-    };
     let mut times = Vec::new();
     let mut last = None;
     for _ in 0..runs {
         quiet.wait(spec.key);
-        let mut reached: Option<f64> = None;
         let t0 = std::time::Instant::now();
         let stop = Stop {
             max_iters: MAX_ITERS,
             grad: GradStop::Thesis(cvt_opt::THESIS_TOL),
             rel_error: None,
         };
-        let mut watch = |p: &cvt_opt::Progress| {
-            if let (Some(g), None) = (peer_g, reached) {
-                if p.g_mean <= g {
-                    reached = Some(p.seconds);
-                }
-            }
-            true
-        };
+        let mut watch = |_: &cvt_opt::Progress| true;
         let out = match spec.how {
             How::Standard => lbfgs(d.as_ref(), &x0, stop, &mut watch)?,
             How::Hier(start, s) => {
@@ -318,9 +307,9 @@ fn run_row(spec: &Spec, n: usize, runs: usize, quiet: &QuietWait) -> Result<RowO
             }
         };
         times.push(t0.elapsed().as_secs_f64());
-        last = Some((out, reached));
+        last = Some(out);
     }
-    let (out, reached) = last.expect("runs >= 1");
+    let out = last.expect("runs >= 1");
     let gs: Vec<f64> = out.eval.cells.iter().map(|c| c.g).collect();
     let c = Criteria::of(&gs, d.dim()).ok_or("no non-empty cell")?;
     Ok(RowOut {
@@ -335,7 +324,6 @@ fn run_row(spec: &Spec, n: usize, runs: usize, quiet: &QuietWait) -> Result<RowO
         g_mean: c.g_mean,
         g_std: c.g_std,
         g_rmse: c.g_rmse,
-        seconds_to_peer_g: reached,
     })
 }
 
@@ -365,9 +353,25 @@ pub fn cvt(args: &CvtArgs) -> Result<()> {
     let mut outs = Vec::new();
     let mut targets: Vec<TargetResult> = Vec::new();
     let mut table = Vec::new();
+    let mut geogram_rows = Vec::new();
     for spec in &rows {
         let n = if args.quick { spec.n / 5 } else { spec.n };
         eprintln!("{}: {n} sites ...", spec.key);
+        if spec.goal == Goal::Geogram {
+            let mesh = model_path(spec.shape, &root);
+            match bench_cvt_geogram::row(spec.key, &mesh, n, args.runs, &quiet) {
+                Ok(r) => geogram_rows.push(r),
+                Err(e) => {
+                    eprintln!("  {}: {e}", spec.key);
+                    targets.push(target(
+                        format!("{}: geogram run ({e})", spec.key),
+                        None,
+                        0.0,
+                    ));
+                }
+            }
+            continue;
+        }
         let r = match run_row(spec, n, args.runs, &quiet) {
             Ok(r) => r,
             Err(e) => {
@@ -384,64 +388,7 @@ pub fn cvt(args: &CvtArgs) -> Result<()> {
             "  {:.3} s, {} iterations, {} clips, Gmean {:.4e}, stop {}",
             r.seconds, r.iterations, r.clips, r.g_mean, r.stop
         );
-        let (peer, ratio) = match spec.goal {
-            Goal::Speed { thesis_s, speedup } => {
-                let ratio = thesis_s / r.seconds;
-                targets.push(harness::target_at_least(
-                    format!(
-                        "{}: {speedup}x faster than thesis Table 4.7 ({thesis_s} s)",
-                        spec.key
-                    ),
-                    (!args.quick).then_some(ratio),
-                    speedup,
-                ));
-                if let Some(&(_, g)) = BALL_QUALITY.iter().find(|(m, _)| {
-                    *m == n && matches!(spec.shape, Shape::Model(_)) && spec.how == How::Standard
-                }) {
-                    targets.push(target(
-                        format!(
-                            "{}: Gmean <= {g:e} (thesis Table 4.6, random + L-BFGS)",
-                            spec.key
-                        ),
-                        Some(r.g_mean),
-                        g,
-                    ));
-                }
-                (format!("thesis {thesis_s} s"), format!("{ratio:.1}x"))
-            }
-            Goal::Quality { g_mean, table } => {
-                targets.push(target(
-                    format!(
-                        "{}: Gmean <= {g_mean:e} (thesis Table {table}, random + L-BFGS)",
-                        spec.key
-                    ),
-                    (!args.quick).then_some(r.g_mean),
-                    g_mean,
-                ));
-                (format!("thesis Gmean {g_mean:.4e}"), "—".into())
-            }
-            Goal::Geogram { g_mean, seconds } => {
-                targets.push(target(
-                    format!(
-                        "{}: reach geogram's Gmean {g_mean:e} in at most 1/5 of its {seconds} s",
-                        spec.key
-                    ),
-                    if args.quick {
-                        None
-                    } else {
-                        Some(r.seconds_to_peer_g.unwrap_or(f64::INFINITY))
-                    },
-                    seconds / 5.0,
-                ));
-                let t = r
-                    .seconds_to_peer_g
-                    .map_or("never".to_string(), |t| format!("{t:.2} s"));
-                (
-                    format!("geogram {g_mean:.4e} in {seconds} s"),
-                    format!("reached at {t}"),
-                )
-            }
-        };
+        let (peer, ratio) = row_targets(spec, &r, n, args.quick, &mut targets);
         table.push(vec![
             r.key.to_string(),
             n.to_string(),
@@ -472,19 +419,147 @@ pub fn cvt(args: &CvtArgs) -> Result<()> {
     ]
     .map(String::from)
     .to_vec();
-    println!(
-        "\nrandom initialisation + L-BFGS to ||g||/||X|| < 1e-10 (median of {} run(s)):\n",
-        args.runs
-    );
-    print!("{}", markdown_table(&header, &table));
+    if !table.is_empty() {
+        println!(
+            "\nrandom initialisation + L-BFGS to ||g||/||X|| < 1e-10 (median of {} run(s)):\n",
+            args.runs
+        );
+        print!("{}", markdown_table(&header, &table));
+    }
+    let out = harness::under_root(&root, &args.out);
+    std::fs::create_dir_all(&out)?;
+    geogram_report(&geogram_rows, args, &out, &mut targets)?;
     print!("{}", format_targets(&targets));
     for b in quiet.take_busy() {
         println!("note: {b}");
     }
-    let out = harness::under_root(&root, &args.out);
-    std::fs::create_dir_all(&out)?;
-    let json = serde_json::json!({ "rows": outs, "targets": targets });
+    let json = serde_json::json!({ "rows": outs, "geogram": geogram_rows, "targets": targets });
     std::fs::write(out.join("cvt.json"), serde_json::to_string_pretty(&json)?)?;
     eprintln!("wrote {}", out.join("cvt.json").display());
+    Ok(())
+}
+
+/// The surface file of a mesh row.
+fn model_path(shape: Shape, root: &std::path::Path) -> PathBuf {
+    match shape {
+        Shape::Model(f) => root.join("../shared/models").join(f),
+        Shape::Anchor(f) => root.join("../shared/anchors").join(f),
+        Shape::Square | Shape::Star => unreachable!("geogram rows are meshes"),
+    }
+}
+
+/// The targets of a thesis row; returns the table's peer and ratio columns.
+fn row_targets(
+    spec: &Spec,
+    r: &RowOut,
+    n: usize,
+    quick: bool,
+    targets: &mut Vec<TargetResult>,
+) -> (String, String) {
+    match spec.goal {
+        Goal::Speed { thesis_s, speedup } => {
+            let ratio = thesis_s / r.seconds;
+            targets.push(harness::target_at_least(
+                format!(
+                    "{}: {speedup}x faster than thesis Table 4.7 ({thesis_s} s)",
+                    spec.key
+                ),
+                (!quick).then_some(ratio),
+                speedup,
+            ));
+            if let Some(&(_, g)) = BALL_QUALITY.iter().find(|(m, _)| {
+                *m == n && matches!(spec.shape, Shape::Model(_)) && spec.how == How::Standard
+            }) {
+                targets.push(target(
+                    format!(
+                        "{}: Gmean <= {g:e} (thesis Table 4.6, random + L-BFGS)",
+                        spec.key
+                    ),
+                    Some(r.g_mean),
+                    g,
+                ));
+            }
+            (format!("thesis {thesis_s} s"), format!("{ratio:.1}x"))
+        }
+        Goal::Quality { g_mean, table } => {
+            targets.push(target(
+                format!(
+                    "{}: Gmean <= {g_mean:e} (thesis Table {table}, random + L-BFGS)",
+                    spec.key
+                ),
+                (!quick).then_some(r.g_mean),
+                g_mean,
+            ));
+            (format!("thesis Gmean {g_mean:.4e}"), "—".into())
+        }
+        Goal::Geogram => unreachable!("geogram rows are measured by bench_cvt_geogram"),
+    }
+}
+
+/// The geogram side-by-side table, its targets and one PNG a row (`OUT/cvt-KEY.png`).
+fn geogram_report(
+    rows: &[bench_cvt_geogram::Row],
+    args: &CvtArgs,
+    out: &std::path::Path,
+    targets: &mut Vec<TargetResult>,
+) -> Result<()> {
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let mut table = Vec::new();
+    for r in rows {
+        let png = bench_cvt_geogram::png_path(out, r.key);
+        bench_cvt_geogram::curves_png(r, &png)?;
+        eprintln!("wrote {}", png.display());
+        let full = (!args.quick).then_some(());
+        targets.push(target(
+            format!(
+                "{}: our time to geogram's final Gmean <= 0.2x geogram's total",
+                r.key
+            ),
+            full.map(|_| r.ratio().unwrap_or(f64::INFINITY)),
+            0.2,
+        ));
+        targets.push(target(
+            format!("{}: our final Gmean <= geogram's", r.key),
+            full.map(|_| r.ours_g_mean),
+            r.geogram_g_mean,
+        ));
+        table.push(vec![
+            r.key.to_string(),
+            r.sites.to_string(),
+            r.tets.to_string(),
+            format!("{:.2}", r.geogram_seconds),
+            format!("{:.5e}", r.geogram_g_mean),
+            format!("{:.2}", r.ours_seconds),
+            format!("{:.5e}", r.ours_g_mean),
+            format!("{} ({})", r.last.ours_iterations, r.last.ours_stop),
+            harness::fmt_s(r.ours_to_geogram),
+            harness::fmt_ratio(r.ratio()),
+            harness::fmt_s(r.geogram_to_ours),
+        ]);
+    }
+    let header: Vec<String> = [
+        "row",
+        "sites",
+        "geogram tets",
+        "geogram s",
+        "geogram final Gmean",
+        "ours s",
+        "ours final Gmean",
+        "ours iterations (stop)",
+        "ours to geogram's Gmean",
+        "ratio to geogram's total",
+        "geogram to ours",
+    ]
+    .map(String::from)
+    .to_vec();
+    println!(
+        "\ngeogram's volumetric CVT (10 Lloyd + 300 L-BFGS, 2 threads) and ours (vcvt cvt's \
+         default stop, from geogram's initial sampling), every iterate measured with our exact \
+         clipper; median of {} run(s), seconds:\n",
+        args.runs
+    );
+    print!("{}", markdown_table(&header, &table));
     Ok(())
 }

@@ -7,6 +7,7 @@ mod bench;
 mod bench_animate;
 mod bench_clip;
 mod bench_cvt;
+mod bench_cvt_geogram;
 mod bench_implicit;
 // the Box shape, `surface_accuracy` and `check_mesh` are used by the tests only
 #[allow(dead_code)]
@@ -14,6 +15,7 @@ mod cgal_mesh3;
 mod ch5_data;
 mod figures;
 mod fuzz;
+mod geogram;
 mod harness;
 mod measure;
 mod points;

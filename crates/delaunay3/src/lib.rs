@@ -28,6 +28,7 @@
 
 pub mod construct;
 mod insert;
+mod repair;
 pub mod sort;
 mod validate;
 mod voronoi;
@@ -236,6 +237,17 @@ pub struct BuildStats {
     pub lattice: bool,
 }
 
+/// What [`Triangulation::update`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Update {
+    /// The moved points left the tetrahedra Delaunay: kept, renamed.
+    Kept,
+    /// Renamed and repaired by flips.
+    Repaired,
+    /// Built afresh.
+    Rebuilt,
+}
+
 /// What a parallel worker hands back: deferred points, duplicates, unused slots, insertions.
 type WorkerResult = (Vec<u32>, Vec<Duplicate>, Vec<u32>, usize);
 
@@ -278,6 +290,80 @@ impl Triangulation {
         self.points.clear();
         self.points.extend_from_slice(points);
         self.triangulate()
+    }
+
+    /// Warm start (issue 20): the triangulation of `points`, where vertex `v` of this
+    /// triangulation is now vertex `relabel[v]`, at `points[relabel[v]]`. The tetrahedra are
+    /// kept, renamed, when the moved points leave them the Delaunay triangulation, as every
+    /// tetrahedron's exact geometric test says ([`validate`](Self::validate)'s, the same
+    /// perturbation as the insertion: with it the triangulation is unique, so a kept one has
+    /// exactly the tetrahedra of a fresh [`build`](Self::build)); otherwise, and whenever the
+    /// point count changes, the points repeat one (duplicates), form an exact lattice or
+    /// `relabel` is not a permutation, it is built afresh, as [`build`](Self::build) would.
+    ///
+    /// The test costs one `orient3d` and four `insphere` filters a tetrahedron (a rebuild
+    /// about 40 of each a point); what it saves in a CVT is measured in decision 0019.
+    pub fn update(&mut self, points: &[DVec3], relabel: &[u32]) -> Result<Update, BuildError> {
+        if let Some(old) = self.renamed(points, relabel) {
+            match validate::failing(self) {
+                validate::Failing::None => return Ok(Update::Kept),
+                validate::Failing::Other => {}
+                first => {
+                    if repair::move_to(self, old, points, first) {
+                        return Ok(Update::Repaired);
+                    }
+                }
+            }
+        }
+        *self = Triangulation::build(points.to_vec(), &self.opts)?;
+        Ok(Update::Rebuilt)
+    }
+
+    /// Renames the vertices by `relabel` and moves them to `points`, when this can be a warm
+    /// start (see [`Self::update`]), returning their old positions (by new name); `None`
+    /// (nothing changed) otherwise.
+    fn renamed(&mut self, points: &[DVec3], relabel: &[u32]) -> Option<Vec<DVec3>> {
+        let n = self.points.len();
+        if points.len() != n || relabel.len() != n || !self.dups.is_empty() {
+            return None;
+        }
+        if self.lattice.is_some() || self.tets.is_empty() {
+            return None;
+        }
+        if points
+            .iter()
+            .any(|&p| geom_predicates::check_point3(p).is_err())
+        {
+            return None;
+        }
+        let mut seen = vec![false; n];
+        for &r in relabel {
+            if r as usize >= n || std::mem::replace(&mut seen[r as usize], true) {
+                return None;
+            }
+        }
+        if geom_predicates::LatticeScale::detect(points).is_some() {
+            return None;
+        }
+        let mut old = vec![DVec3::ZERO; n];
+        for (v, &p) in self.points.iter().enumerate() {
+            old[relabel[v] as usize] = p;
+        }
+        self.tets.par_iter_mut().for_each(|t| {
+            for x in t.v.iter_mut() {
+                if *x != INF {
+                    *x = relabel[*x as usize];
+                }
+            }
+        });
+        let mut vtet = vec![insert::NO_TET; n];
+        for (v, &t) in self.vtet.iter().enumerate() {
+            vtet[relabel[v] as usize] = t;
+        }
+        self.vtet = vtet;
+        self.points.clear();
+        self.points.extend_from_slice(points);
+        Some(old)
     }
 
     fn check_input(&self) -> Result<(), BuildError> {

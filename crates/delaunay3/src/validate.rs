@@ -92,95 +92,177 @@ fn face_verts(v: [u32; 4], f: usize) -> [u32; 3] {
     out
 }
 
+/// The combinatorial invariants of tetrahedron `ti`: distinct vertices in range, mutual
+/// neighbours sharing the face.
+fn check_combinatorics(t: &Triangulation, ti: usize) -> Result<(), ValidationError> {
+    let (n, nt) = (t.points().len(), t.num_tets());
+    let tet = ti as u32;
+    let v = t.tet(tet);
+    for i in 0..4 {
+        if v[i] != INF && v[i] as usize >= n {
+            return Err(ValidationError::BadVertices { tet });
+        }
+        for j in i + 1..4 {
+            if v[i] == v[j] {
+                return Err(ValidationError::BadVertices { tet });
+            }
+        }
+    }
+    for f in 0..4 {
+        let e = t.raw_neighbors(ti)[f];
+        let (m, g) = (tet_of(e), face_of(e));
+        if m as usize >= nt || t.raw_neighbors(m as usize)[g] != enc(tet, f) {
+            return Err(ValidationError::NotMutual { tet, face: f });
+        }
+        if face_verts(v, f) != face_verts(t.tet(m), g) {
+            return Err(ValidationError::NotMutual { tet, face: f });
+        }
+    }
+    Ok(())
+}
+
+/// The geometric invariants of tetrahedron `ti` (exact predicates, the insertion's
+/// perturbation): a finite one positive and locally Delaunay across its finite faces; an
+/// infinite one's facet facing outwards and the hull locally convex across its edges. With the
+/// combinatorics valid, these hold for every tetrahedron exactly when the triangulation is the
+/// (perturbed, hence unique) Delaunay triangulation of its points (the local Delaunay lemma).
+fn check_geometry(t: &Triangulation, ti: usize) -> Result<(), ValidationError> {
+    let pts = t.points();
+    let p = |v: u32| pts[v as usize];
+    let tet = ti as u32;
+    let v = t.tet(tet);
+    match v.iter().position(|&x| x == INF) {
+        None => {
+            if orient3d(p(v[0]), p(v[1]), p(v[2]), p(v[3])) != Sign::Positive {
+                return Err(ValidationError::NotPositive { tet });
+            }
+            for f in 0..4 {
+                let m = t.neighbor(tet, f);
+                let w = t.tet(m)[t.neighbor_face(tet, f)];
+                if w == INF {
+                    continue;
+                }
+                let s = insphere_sos_lex([p(v[0]), p(v[1]), p(v[2]), p(v[3]), p(w)]);
+                if s != Sign::Negative {
+                    return Err(ValidationError::NotDelaunay {
+                        tet,
+                        face: f,
+                        vertex: w,
+                    });
+                }
+            }
+        }
+        Some(k) => {
+            let sub = |q: DVec3| {
+                let mut c = [DVec3::ZERO; 4];
+                for i in 0..4 {
+                    c[i] = if i == k { q } else { p(v[i]) };
+                }
+                orient3d(c[0], c[1], c[2], c[3])
+            };
+            // the finite tetrahedron behind the facet: its apex is inside
+            let m = t.neighbor(tet, k);
+            let apex = t.tet(m)[t.neighbor_face(tet, k)];
+            if apex == INF || sub(p(apex)) != Sign::Negative {
+                return Err(ValidationError::BadHullOrientation { tet });
+            }
+            // local convexity with the same perturbation as the insertion
+            for f in 0..4 {
+                if f == k {
+                    continue;
+                }
+                let j = t.neighbor(tet, f);
+                let w = t.tet(j)[t.neighbor_face(tet, f)];
+                if w == INF {
+                    return Err(ValidationError::NotConvex { tet, face: f });
+                }
+                let bad = match sub(p(w)) {
+                    Sign::Positive => true,
+                    Sign::Negative => false,
+                    Sign::Zero => {
+                        let mv = t.tet(m);
+                        insphere_sos_lex([p(mv[0]), p(mv[1]), p(mv[2]), p(mv[3]), p(w)])
+                            == Sign::Positive
+                    }
+                };
+                if bad {
+                    return Err(ValidationError::NotConvex { tet, face: f });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What fails [`check_geometry`] after the points moved.
+pub(crate) enum Failing {
+    /// Nothing: still the Delaunay triangulation.
+    None,
+    /// Inverted finite tetrahedra (`inverted`, perhaps none) and tetrahedra with a facet that
+    /// is not locally Delaunay (`facets`).
+    Bad {
+        /// Not positively oriented.
+        inverted: Vec<u32>,
+        /// Positive, with a bad facet.
+        facets: Vec<u32>,
+    },
+    /// The hull.
+    Other,
+}
+
+/// The warm start's test (parallel) of every tetrahedron after the points moved.
+pub(crate) fn failing(t: &Triangulation) -> Failing {
+    let bad: Vec<(u32, u8)> = (0..t.num_tets() as u32)
+        .into_par_iter()
+        .filter_map(|ti| kind(t, ti).map(|k| (ti, k)))
+        .collect();
+    from_kinds(bad)
+}
+
+/// [`failing`] of the tetrahedra `tets` only.
+pub(crate) fn classify(t: &Triangulation, tets: impl Iterator<Item = u32>) -> Failing {
+    from_kinds(tets.filter_map(|ti| kind(t, ti).map(|k| (ti, k))).collect())
+}
+
+/// How tetrahedron `ti` fails [`check_geometry`]: 0 a bad facet, 1 inverted, 2 the hull.
+fn kind(t: &Triangulation, ti: u32) -> Option<u8> {
+    match check_geometry(t, ti as usize) {
+        Ok(()) => None,
+        Err(ValidationError::NotDelaunay { .. }) => Some(0),
+        Err(ValidationError::NotPositive { .. }) => Some(1),
+        Err(_) => Some(2),
+    }
+}
+
+fn from_kinds(bad: Vec<(u32, u8)>) -> Failing {
+    let worst = bad.iter().map(|b| b.1).max();
+    let of = |k: u8| bad.iter().filter(|b| b.1 == k).map(|b| b.0).collect();
+    match worst {
+        None => Failing::None,
+        Some(0 | 1) => Failing::Bad {
+            inverted: of(1),
+            facets: of(0),
+        },
+        Some(_) => Failing::Other,
+    }
+}
+
+/// Whether every tetrahedron passes [`check_combinatorics`] and [`check_geometry`] (parallel,
+/// stops at the first failure): a repair is kept only then.
+pub(crate) fn holds(t: &Triangulation) -> bool {
+    (0..t.num_tets())
+        .into_par_iter()
+        .all(|ti| check_combinatorics(t, ti).is_ok() && check_geometry(t, ti).is_ok())
+}
+
 pub(crate) fn validate(t: &Triangulation) -> Result<(), ValidationError> {
     let pts = t.points();
     let n = pts.len();
     let nt = t.num_tets();
     let p = |v: u32| pts[v as usize];
     let check_tet = |ti: usize| -> Result<(), ValidationError> {
-        let tet = ti as u32;
-        let v = t.tet(tet);
-        for i in 0..4 {
-            if v[i] != INF && v[i] as usize >= n {
-                return Err(ValidationError::BadVertices { tet });
-            }
-            for j in i + 1..4 {
-                if v[i] == v[j] {
-                    return Err(ValidationError::BadVertices { tet });
-                }
-            }
-        }
-        for f in 0..4 {
-            let e = t.raw_neighbors(ti)[f];
-            let (m, g) = (tet_of(e), face_of(e));
-            if m as usize >= nt || t.raw_neighbors(m as usize)[g] != enc(tet, f) {
-                return Err(ValidationError::NotMutual { tet, face: f });
-            }
-            if face_verts(v, f) != face_verts(t.tet(m), g) {
-                return Err(ValidationError::NotMutual { tet, face: f });
-            }
-        }
-        match v.iter().position(|&x| x == INF) {
-            None => {
-                if orient3d(p(v[0]), p(v[1]), p(v[2]), p(v[3])) != Sign::Positive {
-                    return Err(ValidationError::NotPositive { tet });
-                }
-                for f in 0..4 {
-                    let m = t.neighbor(tet, f);
-                    let w = t.tet(m)[t.neighbor_face(tet, f)];
-                    if w == INF {
-                        continue;
-                    }
-                    let s = insphere_sos_lex([p(v[0]), p(v[1]), p(v[2]), p(v[3]), p(w)]);
-                    if s != Sign::Negative {
-                        return Err(ValidationError::NotDelaunay {
-                            tet,
-                            face: f,
-                            vertex: w,
-                        });
-                    }
-                }
-            }
-            Some(k) => {
-                let sub = |q: DVec3| {
-                    let mut c = [DVec3::ZERO; 4];
-                    for i in 0..4 {
-                        c[i] = if i == k { q } else { p(v[i]) };
-                    }
-                    orient3d(c[0], c[1], c[2], c[3])
-                };
-                // the finite tetrahedron behind the facet: its apex is inside
-                let m = t.neighbor(tet, k);
-                let apex = t.tet(m)[t.neighbor_face(tet, k)];
-                if apex == INF || sub(p(apex)) != Sign::Negative {
-                    return Err(ValidationError::BadHullOrientation { tet });
-                }
-                // local convexity with the same perturbation as the insertion
-                for f in 0..4 {
-                    if f == k {
-                        continue;
-                    }
-                    let j = t.neighbor(tet, f);
-                    let w = t.tet(j)[t.neighbor_face(tet, f)];
-                    if w == INF {
-                        return Err(ValidationError::NotConvex { tet, face: f });
-                    }
-                    let bad = match sub(p(w)) {
-                        Sign::Positive => true,
-                        Sign::Negative => false,
-                        Sign::Zero => {
-                            let mv = t.tet(m);
-                            insphere_sos_lex([p(mv[0]), p(mv[1]), p(mv[2]), p(mv[3]), p(w)])
-                                == Sign::Positive
-                        }
-                    };
-                    if bad {
-                        return Err(ValidationError::NotConvex { tet, face: f });
-                    }
-                }
-            }
-        }
-        Ok(())
+        check_combinatorics(t, ti)?;
+        check_geometry(t, ti)
     };
     let first_err = (0..nt)
         .into_par_iter()

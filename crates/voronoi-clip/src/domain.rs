@@ -10,7 +10,7 @@
 
 use crate::clip2::{clip_voronoi_2d_with_adjacency, Clip2Error, Polygon};
 use crate::mesh::{Inside, TriMesh};
-use crate::{clip, ClipError, ClipOptions, ClipTimes};
+use crate::{clip, clip_mesh_warm, ClipError, ClipOptions, ClipTimes, WarmStart};
 use glam::{DVec2, DVec3};
 use tessellation::{flat3, sites3, CellMoments, Cells, Density, Tessellation, Tessellator};
 
@@ -89,6 +89,8 @@ pub struct MeshDomain {
     sites: Vec<f64>,
     /// The clip phases of every update, summed.
     times: ClipTimes,
+    /// The warm start carried from one update to the next (`None`: every clip from scratch).
+    warm: Option<WarmStart>,
 }
 
 impl MeshDomain {
@@ -106,7 +108,20 @@ impl MeshDomain {
             state: Tessellation::default(),
             sites: Vec::new(),
             times: ClipTimes::default(),
+            warm: Some(WarmStart::default()),
         }
+    }
+
+    /// The same domain without the warm start: every update triangulates from scratch (the
+    /// results are the same bit for bit; for measuring what the warm start saves).
+    pub fn cold(mut self) -> MeshDomain {
+        self.warm = None;
+        self
+    }
+
+    /// The warm start's counters (`None` for a [`MeshDomain::cold`] domain).
+    pub fn warm_start(&self) -> Option<&WarmStart> {
+        self.warm.as_ref()
     }
 
     /// The last update's tessellation when it was of `sites` (flat), else `None`: what an
@@ -184,15 +199,16 @@ impl Tessellator for MeshDomain {
         self.state = Tessellation::default();
         self.sites.clear();
         let pts = sites3(sites);
-        let c = clip(
-            &self.mesh,
-            &pts,
-            &ClipOptions {
-                threads: self.threads,
-                meshes: self.density.is_some(),
-                winding: self.winding,
-            },
-        )?;
+        let opts = ClipOptions {
+            threads: self.threads,
+            meshes: self.density.is_some(),
+            winding: self.winding,
+        };
+        let (v, t) = (&self.mesh.vertices, &self.mesh.triangles);
+        let c = match self.warm.as_mut() {
+            Some(w) => clip_mesh_warm(v, t, &pts, &opts, w)?,
+            None => clip(&self.mesh, &pts, &opts)?,
+        };
         self.times.add(&c.times);
         let moments = match &self.density {
             Some(rho) => c

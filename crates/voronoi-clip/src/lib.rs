@@ -12,8 +12,8 @@ pub use domain::{MeshDomain, PolygonDomain};
 pub use tessellation::{Tessellation, Tessellator};
 
 pub use clip3::{
-    clip_mesh, Cell, CellMesh, ClipError, ClipOptions, ClipStats, ClipTimes, Clipped, Support,
-    ON_SURFACE,
+    clip_mesh, clip_mesh_warm, Cell, CellMesh, ClipError, ClipOptions, ClipStats, ClipTimes,
+    Clipped, Support, WarmStart, ON_SURFACE,
 };
 
 /// [`clip_mesh`] for a [`mesh::TriMesh`] (validate it first: [`mesh::validate`]).

@@ -86,6 +86,35 @@ pub struct ClipStats {
     pub exact_tests: usize,
     /// Input sites that duplicate an earlier one (their cells are empty).
     pub duplicate_sites: usize,
+    /// The warm start kept the previous triangulation ([`clip_mesh_warm`]).
+    pub kept_triangulation: bool,
+}
+
+/// The state a sequence of clips of moving sites carries from one clip to the next (issue 20:
+/// a CVT's sites move by a fraction of a cell an iteration and the Delaunay combinatorics
+/// hardly change): the last triangulation and its internal numbering. See [`clip_mesh_warm`].
+#[derive(Default)]
+pub struct WarmStart {
+    tri: Option<Triangulation>,
+    /// Input index of each internal site id of `tri`.
+    order: Vec<u32>,
+    /// Clips that kept the previous triangulation as it was.
+    pub kept: usize,
+    /// Clips that kept it after flips.
+    pub repaired: usize,
+    /// Clips that triangulated afresh.
+    pub rebuilt: usize,
+}
+
+impl std::fmt::Debug for WarmStart {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("WarmStart")
+            .field("sites", &self.order.len())
+            .field("kept", &self.kept)
+            .field("repaired", &self.repaired)
+            .field("rebuilt", &self.rebuilt)
+            .finish()
+    }
 }
 
 /// The clipped tessellation.
@@ -328,6 +357,21 @@ pub fn clip_mesh(
     sites: &[DVec3],
     opts: &ClipOptions,
 ) -> Result<Clipped, ClipError> {
+    clip_mesh_warm(vertices, triangles, sites, opts, &mut WarmStart::default())
+}
+
+/// [`clip_mesh`] warm-started from the previous clip in `warm` (of the same mesh): the previous
+/// Delaunay triangulation, renamed to this clip's numbering, is kept when the moved sites leave
+/// it Delaunay (exact test, [`Triangulation::update`]) and rebuilt otherwise. The result equals
+/// [`clip_mesh`]'s bit for bit: the kept triangulation has the same tetrahedra, put in the same
+/// canonical order, and everything after it depends on that order only.
+pub fn clip_mesh_warm(
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+    sites: &[DVec3],
+    opts: &ClipOptions,
+    warm: &mut WarmStart,
+) -> Result<Clipped, ClipError> {
     check_input(vertices, triangles, sites)?;
     // Internally the sites are numbered along a Hilbert curve: input order can be spatially
     // random, and then every access to a neighbour's point or a star's tetrahedra would be a
@@ -337,7 +381,7 @@ pub fn clip_mesh(
     let mut pts: Vec<DVec3> = order.iter().map(|&i| sites[i as usize]).collect();
     pts.extend(ghost_sites(sites, vertices));
     let t_start = std::time::Instant::now();
-    let d = Diagram::new(pts, hilbert, order, site_keys, opts)?;
+    let d = Diagram::new(pts, hilbert, order, site_keys, opts, warm)?;
     let t_delaunay = t_start.elapsed().as_secs_f64();
     // --- 1. surface pass
     let s = surface::surface_pass(&d, vertices, triangles, opts.meshes)?;
@@ -374,8 +418,11 @@ pub fn clip_mesh(
         crossings: s.crossings.len(),
         exact_tests: s.exact,
         duplicate_sites: d.tri.duplicates().len(),
+        kept_triangulation: d.kept,
     };
     EXACT_TESTS.fetch_add(s.exact, Ordering::Relaxed);
+    warm.order = d.order;
+    warm.tri = Some(d.tri);
     Ok(Clipped {
         cells,
         meshes,
@@ -461,26 +508,23 @@ struct Diagram {
     canon: Vec<u32>,
     /// Number of real (input) sites; ids from here on are ghosts.
     n_real: u32,
+    /// The triangulation is the warm start's, kept.
+    kept: bool,
 }
 
 impl Diagram {
-    /// Triangulates `pts` (the sites in Hilbert order `order`, then the ghosts).
+    /// Triangulates `pts` (the sites in Hilbert order `order`, then the ghosts), from the warm
+    /// start's triangulation when it has one of as many sites.
     fn new(
         pts: Vec<DVec3>,
         hilbert: Hilbert,
         order: Vec<u32>,
         site_keys: Vec<u32>,
         opts: &ClipOptions,
+        warm: &mut WarmStart,
     ) -> Result<Diagram, ClipError> {
         let n_real = order.len() as u32;
-        let mut tri = Triangulation::build(
-            pts,
-            &BuildOptions {
-                threads: opts.threads,
-                seed: 0,
-            },
-        )
-        .map_err(|e| match e {
+        let (mut tri, kept) = Self::triangulate(pts, &order, opts, warm).map_err(|e| match e {
             BuildError::InvalidCoordinate { index, axis, error } => ClipError::InvalidSite {
                 index: order.get(index).map_or(index, |&i| i as usize),
                 message: format!("coordinate {axis}: {error:?}"),
@@ -509,7 +553,45 @@ impl Diagram {
             site_keys,
             canon,
             n_real,
+            kept,
         })
+    }
+
+    /// The triangulation of `pts`: the warm start's renamed and kept if still Delaunay, else
+    /// a fresh one; `true` when kept.
+    fn triangulate(
+        pts: Vec<DVec3>,
+        order: &[u32],
+        opts: &ClipOptions,
+        warm: &mut WarmStart,
+    ) -> Result<(Triangulation, bool), BuildError> {
+        let build = BuildOptions {
+            threads: opts.threads,
+            seed: 0,
+        };
+        let Some(mut tri) = warm.tri.take().filter(|_| warm.order.len() == order.len()) else {
+            warm.rebuilt += 1;
+            return Ok((Triangulation::build(pts, &build)?, false));
+        };
+        // old internal id -> input index -> new internal id; the ghosts keep theirs
+        let mut slot = vec![0u32; order.len()];
+        for (k, &i) in order.iter().enumerate() {
+            slot[i as usize] = k as u32;
+        }
+        let relabel: Vec<u32> = (0..pts.len())
+            .map(|k| match warm.order.get(k) {
+                Some(&i) => slot[i as usize],
+                None => k as u32,
+            })
+            .collect();
+        let how = tri.update(&pts, &relabel)?;
+        match how {
+            delaunay3::Update::Kept => warm.kept += 1,
+            delaunay3::Update::Repaired => warm.repaired += 1,
+            delaunay3::Update::Rebuilt => warm.rebuilt += 1,
+        }
+        let kept = how != delaunay3::Update::Rebuilt;
+        Ok((tri, kept))
     }
 
     fn pts(&self) -> &[DVec3] {
