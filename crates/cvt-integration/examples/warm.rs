@@ -34,6 +34,14 @@ fn main() {
         let cold = Tessellated::new(MeshDomain::new(mesh.clone(), 0).cold());
         let x0 = warm.sample(n, 7);
         let (tw, ew) = run(&warm, &x0, iters);
+        if a.get(5).is_some_and(|s| s == "warm") {
+            println!(
+                "warm {tw:.3} s: {:?} {:?}",
+                warm.lock().warm_start(),
+                warm.lock().clip_times()
+            );
+            continue;
+        }
         let (tc, ec) = run(&cold, &x0, iters);
         let w = warm.lock();
         let ws = w.warm_start().unwrap();

@@ -127,6 +127,13 @@ fn check_combinatorics(t: &Triangulation, ti: usize) -> Result<(), ValidationErr
 /// combinatorics valid, these hold for every tetrahedron exactly when the triangulation is the
 /// (perturbed, hence unique) Delaunay triangulation of its points (the local Delaunay lemma).
 fn check_geometry(t: &Triangulation, ti: usize) -> Result<(), ValidationError> {
+    check_geometry_faces(t, ti, true)
+}
+
+/// [`check_geometry`], testing a facet between two finite tetrahedra from both sides
+/// (`both`) or only from the lower-numbered one (a scan of every tetrahedron: half the
+/// `insphere` calls, the same verdict on the whole).
+fn check_geometry_faces(t: &Triangulation, ti: usize, both: bool) -> Result<(), ValidationError> {
     let pts = t.points();
     let p = |v: u32| pts[v as usize];
     let tet = ti as u32;
@@ -139,7 +146,7 @@ fn check_geometry(t: &Triangulation, ti: usize) -> Result<(), ValidationError> {
             for f in 0..4 {
                 let m = t.neighbor(tet, f);
                 let w = t.tet(m)[t.neighbor_face(tet, f)];
-                if w == INF {
+                if w == INF || (!both && m < tet) {
                     continue;
                 }
                 let s = insphere_sos_lex([p(v[0]), p(v[1]), p(v[2]), p(v[3]), p(w)]);
@@ -214,19 +221,23 @@ pub(crate) enum Failing {
 pub(crate) fn failing(t: &Triangulation) -> Failing {
     let bad: Vec<(u32, u8)> = (0..t.num_tets() as u32)
         .into_par_iter()
-        .filter_map(|ti| kind(t, ti).map(|k| (ti, k)))
+        .filter_map(|ti| kind(t, ti, false).map(|k| (ti, k)))
         .collect();
     from_kinds(bad)
 }
 
-/// [`failing`] of the tetrahedra `tets` only.
+/// [`failing`] of the tetrahedra `tets` only (each facet tested from both sides, since the
+/// neighbours are not all in `tets`).
 pub(crate) fn classify(t: &Triangulation, tets: impl Iterator<Item = u32>) -> Failing {
-    from_kinds(tets.filter_map(|ti| kind(t, ti).map(|k| (ti, k))).collect())
+    from_kinds(
+        tets.filter_map(|ti| kind(t, ti, true).map(|k| (ti, k)))
+            .collect(),
+    )
 }
 
-/// How tetrahedron `ti` fails [`check_geometry`]: 0 a bad facet, 1 inverted, 2 the hull.
-fn kind(t: &Triangulation, ti: u32) -> Option<u8> {
-    match check_geometry(t, ti as usize) {
+/// How tetrahedron `ti` fails [`check_geometry_faces`]: 0 a bad facet, 1 inverted, 2 the hull.
+fn kind(t: &Triangulation, ti: u32, both: bool) -> Option<u8> {
+    match check_geometry_faces(t, ti as usize, both) {
         Ok(()) => None,
         Err(ValidationError::NotDelaunay { .. }) => Some(0),
         Err(ValidationError::NotPositive { .. }) => Some(1),

@@ -139,6 +139,8 @@ pub struct Clipped {
 pub struct ClipTimes {
     /// Delaunay triangulation (with the ghost sites), stars and adjacency.
     pub delaunay: f64,
+    /// Of which the triangulation alone (a build, or the warm start's test and repair).
+    pub triangulate: f64,
     /// Surface pass (triangle floods, summing the pieces by cell) and circumcentres.
     pub surface: f64,
     /// Inside flags of the Voronoi vertices.
@@ -151,6 +153,7 @@ impl ClipTimes {
     /// Adds `other`'s phases to these (the time of several clips).
     pub fn add(&mut self, other: &ClipTimes) {
         self.delaunay += other.delaunay;
+        self.triangulate += other.triangulate;
         self.surface += other.surface;
         self.flags += other.flags;
         self.cells += other.cells;
@@ -408,6 +411,7 @@ pub fn clip_mesh_warm(
     let t_end = t_start.elapsed().as_secs_f64();
     let times = ClipTimes {
         delaunay: t_delaunay,
+        triangulate: d.triangulate,
         surface: t_surface - t_delaunay,
         flags: t_flags - t_surface,
         cells: t_end - t_flags,
@@ -510,6 +514,8 @@ struct Diagram {
     n_real: u32,
     /// The triangulation is the warm start's, kept.
     kept: bool,
+    /// Seconds of the triangulation alone.
+    triangulate: f64,
 }
 
 impl Diagram {
@@ -524,6 +530,7 @@ impl Diagram {
         warm: &mut WarmStart,
     ) -> Result<Diagram, ClipError> {
         let n_real = order.len() as u32;
+        let t0 = std::time::Instant::now();
         let (mut tri, kept) = Self::triangulate(pts, &order, opts, warm).map_err(|e| match e {
             BuildError::InvalidCoordinate { index, axis, error } => ClipError::InvalidSite {
                 index: order.get(index).map_or(index, |&i| i as usize),
@@ -537,6 +544,7 @@ impl Diagram {
         // canonical tetrahedron ids (reproducible sums), and tetrahedra of nearby sites close
         // in memory (the sites are in Hilbert order): the stars are walked with far fewer
         // cache misses
+        let triangulate = t0.elapsed().as_secs_f64();
         tri.sort_tets();
         let stars = tri.stars();
         let adj = tri.adjacency_from_stars(&stars);
@@ -554,6 +562,7 @@ impl Diagram {
             canon,
             n_real,
             kept,
+            triangulate,
         })
     }
 
