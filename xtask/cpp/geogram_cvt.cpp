@@ -9,7 +9,7 @@
 // geogram's `vorpalite`, in the volumetric mode. Every iterate (the initial sampling included)
 // goes to OUT.bin: little-endian, a header `u64 n`, then per iterate `u64 iteration`,
 // `f64 seconds` (since the start of the sampling, recording excluded), `3 n f64` sites.
-// One line of JSON on stdout: tets, sites, iterates, total seconds.
+// One line of JSON on stdout: tets, sites, iterates, L-BFGS energy evaluations, total seconds.
 //
 // Build: see ../shared/anchors/README.md (geogram section) and `cargo xtask bench cvt`.
 
@@ -64,10 +64,19 @@ public:
 
     std::uint64_t iterates() const { return iteration_; }
 
+    // Energy evaluations of the L-BFGS (its line search may take several an iteration; the
+    // Lloyd iterations compute the centroids without this callback).
+    std::uint64_t evaluations() const { return evaluations_; }
+
 protected:
     void newiteration() override {
         GEO::CentroidalVoronoiTesselation::newiteration();
         record();
+    }
+
+    void funcgrad(GEO::index_t n, double* x, double& f, double* g) override {
+        ++evaluations_;
+        GEO::CentroidalVoronoiTesselation::funcgrad(n, x, f, g);
     }
 
 private:
@@ -75,6 +84,7 @@ private:
     Clock::time_point start_;
     double excluded_ = 0.0;
     std::uint64_t iteration_ = 0;
+    std::uint64_t evaluations_ = 0;
 };
 
 int fail(const std::string& why) {
@@ -119,6 +129,8 @@ int main(int argc, char** argv) {
     const std::uint64_t header = std::uint64_t(n);
     std::fwrite(&header, sizeof header, 1, out);
 
+    // geogram's sampling reseeds its generator from this argument (mesh_sampling.h)
+    GEO::CmdLine::set_arg("algo:random_seed", std::to_string(seed));
     GEO::Numeric::random_reset(seed);
     RecordingCVT cvt(&mesh, out);
     cvt.set_volumetric(true);
@@ -137,8 +149,9 @@ int main(int argc, char** argv) {
     const double total = cvt.elapsed();
     std::fclose(out);
     std::printf(
-        "{\"tets\":%u,\"sites\":%ld,\"iterates\":%llu,\"seconds\":%.6f}\n",
-        unsigned(mesh.cells.nb()), n, static_cast<unsigned long long>(cvt.iterates()), total
+        "{\"tets\":%u,\"sites\":%ld,\"iterates\":%llu,\"evaluations\":%llu,\"seconds\":%.6f}\n",
+        unsigned(mesh.cells.nb()), n, static_cast<unsigned long long>(cvt.iterates()),
+        static_cast<unsigned long long>(cvt.evaluations()), total
     );
     return 0;
 }

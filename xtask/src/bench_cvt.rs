@@ -561,5 +561,34 @@ fn geogram_report(
         args.runs
     );
     print!("{}", markdown_table(&header, &table));
+    let mut runs = Vec::new();
+    for r in rows {
+        for e in &r.each {
+            runs.push(vec![
+                r.key.to_string(),
+                e.seed.to_string(),
+                format!("{:.2}", e.geogram_seconds),
+                format!("{:.5e}", e.geogram_g_mean),
+                harness::fmt_s(e.ours_to_geogram),
+                harness::fmt_ratio(e.ours_to_geogram.map(|t| t / e.geogram_seconds)),
+                format!("{:.2}", e.ours_seconds),
+                format!("{:.5e}", e.ours_g_mean),
+            ]);
+        }
+    }
+    let header: Vec<String> = [
+        "row",
+        "seed",
+        "geogram s",
+        "geogram final Gmean",
+        "ours to it",
+        "ratio",
+        "ours s",
+        "ours final Gmean",
+    ]
+    .map(String::from)
+    .to_vec();
+    println!("\neach run (both sides from geogram's sampling with this seed):\n");
+    print!("{}", markdown_table(&header, &runs));
     Ok(())
 }

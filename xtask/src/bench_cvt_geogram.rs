@@ -19,7 +19,8 @@ use crate::harness::{self, QuietWait, Result};
 /// geogram's schedule (its `vorpalite` defaults for a volumetric CVT).
 const LLOYD: usize = 10;
 const NEWTON: usize = 300;
-/// geogram's seed.
+/// geogram's seed of the first run; run `r` uses `SEED + r` (both sides start from geogram's
+/// sampling, so the medians are over different starts).
 const SEED: u32 = 3;
 
 /// One convergence curve: `(seconds, Gmean, energy)` per iterate.
@@ -78,10 +79,25 @@ pub struct Row {
     pub geogram_g_mean: f64,
     pub ours_seconds: f64,
     pub ours_g_mean: f64,
-    /// Median over the runs (None where a run never reached it).
+    /// Median over the runs (a run that never reached it counts as infinitely late; None when
+    /// the median run never did).
     pub ours_to_geogram: Option<f64>,
     pub geogram_to_ours: Option<f64>,
+    /// Each run: seed, geogram's seconds and final Gmean, ours to that Gmean (None: never),
+    /// our seconds and final Gmean.
+    pub each: Vec<RunSummary>,
     pub last: Pair,
+}
+
+/// One run of a row.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunSummary {
+    pub seed: u32,
+    pub geogram_seconds: f64,
+    pub geogram_g_mean: f64,
+    pub ours_to_geogram: Option<f64>,
+    pub ours_seconds: f64,
+    pub ours_g_mean: f64,
 }
 
 impl Row {
@@ -132,10 +148,11 @@ fn pair(d: &dyn Domain, bin: &Path, job: Job<'_>, record: &Path, q: &QuietWait) 
     })
 }
 
-/// The median of the runs' values, None if any run has none.
+/// The median of the runs' values, a run that never got there counted as infinitely late;
+/// None when the median run never got there.
 fn median_all(v: impl Iterator<Item = Option<f64>>) -> Option<f64> {
-    let v: Option<Vec<f64>> = v.collect();
-    v.and_then(|v| harness::median(&v))
+    let v: Vec<f64> = v.map(|x| x.unwrap_or(f64::INFINITY)).collect();
+    harness::median(&v).filter(|m| m.is_finite())
 }
 
 /// Runs a row: `runs` pairs on `mesh` with `n` sites; the domain is our clipper on the same
@@ -145,7 +162,7 @@ pub fn row(key: &'static str, mesh: &Path, n: usize, runs: usize, q: &QuietWait)
     let bin = geogram::ensure_driver(&root)?;
     let (tri, _) = load_validated(mesh).map_err(|e| format!("{}: {e}", mesh.display()))?;
     let d = Tessellated::new(MeshDomain::new(tri, 0));
-    let job = Job {
+    let mut job = Job {
         mesh,
         n,
         seed: SEED,
@@ -156,9 +173,11 @@ pub fn row(key: &'static str, mesh: &Path, n: usize, runs: usize, q: &QuietWait)
     let record = root.join("bench-out").join(format!("geogram-{key}.bin"));
     std::fs::create_dir_all(root.join("bench-out"))?;
     let mut pairs = Vec::new();
+    let mut each = Vec::new();
     let mut tets = 0;
     for r in 0..runs {
         eprintln!("  {key}: run {} of {runs} (geogram, then ours) ...", r + 1);
+        job.seed = SEED + r as u32;
         let p = pair(&d, &bin, job, &record, q)?;
         tets = p.tets;
         eprintln!(
@@ -169,6 +188,14 @@ pub fn row(key: &'static str, mesh: &Path, n: usize, runs: usize, q: &QuietWait)
             p.ours.last().1,
             harness::fmt_s(p.ours_to_geogram())
         );
+        each.push(RunSummary {
+            seed: job.seed,
+            geogram_seconds: p.geogram_seconds,
+            geogram_g_mean: p.geogram.last().1,
+            ours_to_geogram: p.ours_to_geogram(),
+            ours_seconds: p.ours.last().0,
+            ours_g_mean: p.ours.last().1,
+        });
         pairs.push(p);
     }
     let _ = std::fs::remove_file(&record);
@@ -185,6 +212,7 @@ pub fn row(key: &'static str, mesh: &Path, n: usize, runs: usize, q: &QuietWait)
         ours_g_mean: med(&|p| p.ours.last().1).expect("runs >= 1"),
         ours_to_geogram: median_all(pairs.iter().map(Pair::ours_to_geogram)),
         geogram_to_ours: median_all(pairs.iter().map(Pair::geogram_to_ours)),
+        each,
         last: pairs.pop().expect("runs >= 1"),
     })
 }
