@@ -2,8 +2,8 @@
 //! stop rule `||g|| / ||X|| < 1e-10`, timed in-process on the shapes of thesis Table 4.7
 //! (square, five-branch star, ball) beside the thesis's C++/CGAL/libLBFGS seconds, the quality
 //! rows of Tables 4.4 and 4.6 (Gmean with random initialisation), geogram's volumetric CVT
-//! on `../shared/anchors/ball-icosphere4.obj` (the anchors README's figures: time to its Gmean),
-//! and the hierarchical rows (`hier_cvt`, every level to the same stop rule): Table 4.7's
+//! run side by side ([`crate::bench_cvt_geogram`]: time to each other's final Gmean), and the
+//! hierarchical rows (`hier_cvt`, every level to the same stop rule): Table 4.7's
 //! hierarchical times, Tables 4.4-4.6's hierarchical + lattice Gmean.
 
 use std::path::PathBuf;
@@ -28,8 +28,9 @@ pub struct CvtArgs {
     pub quick: bool,
     /// Only this row (repeatable; case-insensitive key): square-1000, square-5000, star-2000,
     /// star-10000, ball-1000, ball-5000, square-1033, geogram-1000, geogram-5000,
-    /// hier-ball-1000, hier-ball-5000, hier-homer-50000, hier-lattice-square-1033,
-    /// hier-lattice-star-10025, hier-lattice-ball-5000.
+    /// geogram-armadillo-50000 (only when named), hier-ball-1000, hier-ball-5000,
+    /// hier-homer-50000, hier-lattice-square-1033, hier-lattice-star-10025,
+    /// hier-lattice-ball-5000.
     #[arg(long)]
     pub only: Vec<String>,
     /// Timed runs per row (the median is reported; each run starts from the same sites).
@@ -42,6 +43,9 @@ pub struct CvtArgs {
     #[arg(long)]
     pub no_wait: bool,
 }
+
+/// Rows run only when named by `--only` (about 20 minutes each).
+const OPT_IN: [&str; 1] = ["geogram-armadillo-50000"];
 
 /// Seed of the random initial sites.
 const SEED: u64 = 0x5EED_C7C7;
@@ -347,7 +351,10 @@ pub fn cvt(args: &CvtArgs) -> Result<()> {
     }
     let rows: Vec<Spec> = all
         .into_iter()
-        .filter(|s| args.only.is_empty() || args.only.iter().any(|o| s.key.eq_ignore_ascii_case(o)))
+        .filter(|s| match args.only.is_empty() {
+            true => !OPT_IN.contains(&s.key),
+            false => args.only.iter().any(|o| s.key.eq_ignore_ascii_case(o)),
+        })
         .collect();
     let quiet = QuietWait::new(&root, !args.no_wait);
     let mut outs = Vec::new();

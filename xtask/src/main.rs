@@ -74,7 +74,8 @@ enum BenchWhat {
     /// 100x its C++/CGAL times), against one geogram Lloyd iteration and meshless_voronoi.
     Clip(bench_clip::ClipArgs),
     /// CVT: random initialisation + L-BFGS on the shapes of thesis Table 4.7 (targets: 20x
-    /// in 2D, 200x in 3D), Tables 4.4/4.6 quality, and geogram's volumetric CVT.
+    /// in 2D, 200x in 3D), Tables 4.4/4.6 quality, and geogram's volumetric CVT run side by
+    /// side (built from ../shared/anchors/geogram on first use).
     Cvt(bench_cvt::CvtArgs),
     /// Implicit shapes: CVT1 / CVT2 clips and 10 Lloyd iterations at the site counts of thesis
     /// Table 5.4 (target: 50x faster), the gargoyle CVT, Figure 5.3's sharp features.

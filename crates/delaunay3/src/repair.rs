@@ -4,33 +4,28 @@
 //! exact predicates with the insertion's perturbation. It gives up (the caller rebuilds) on
 //! anything it does not handle: an inverted tetrahedron, a bad facet on the hull, a
 //! degenerate (coplanar) flip configuration, a facet it cannot flip when the queue empties.
-//! The result is then checked tetrahedron by tetrahedron by the caller, so a repair is kept
-//! only when it is the (unique, perturbed) Delaunay triangulation.
-
-use std::collections::HashMap;
+//! Every tetrahedron a flip makes is positively oriented by construction and its facets go on
+//! the queue, so when the queue empties every facet that changed has been tested; [`move_to`]
+//! tests the tetrahedra around every vertex it moves, and in debug builds the whole result is
+//! validated.
 
 use geom_predicates::{insphere_sos_lex, orient3d, Sign};
 
 use crate::insert::{enc, face_of, tet_of, Tet};
+use crate::validate::face_verts;
 use crate::{Triangulation, INF};
+
+/// A face of a new tetrahedron glued to face `.1` of new tetrahedron `.0`, or to an outside
+/// neighbour (encoded `tet << 2 | face`).
+#[derive(Clone, Copy)]
+enum Link {
+    Inner(usize, usize),
+    Outside(u32),
+}
 
 /// Flips per bad tetrahedron found before giving up (Lawson's flips terminate for Delaunay
 /// repair in practice; the cap guards against cycling on inputs we do not foresee).
 const FLIPS_PER_BAD: usize = 64;
-
-/// The sorted vertices of face `f` of `v`.
-fn face_key(v: [u32; 4], f: usize) -> [u32; 3] {
-    let mut k = [0; 3];
-    let mut j = 0;
-    for (i, &x) in v.iter().enumerate() {
-        if i != f {
-            k[j] = x;
-            j += 1;
-        }
-    }
-    k.sort_unstable();
-    k
-}
 
 struct Repair<'a> {
     t: &'a mut Triangulation,
@@ -66,7 +61,8 @@ impl Repair<'_> {
 
     /// Replaces the tetrahedra `old` by positively oriented tetrahedra on `new` (same union),
     /// gluing them to each other and to the old ones' outside neighbours. `false` (nothing
-    /// changed) when a new tetrahedron is flat.
+    /// changed) when a new tetrahedron is flat or the new tetrahedra's boundary is not the old
+    /// ones' (a flip this module did not mean).
     fn replace(&mut self, old: &[u32], new: &[[u32; 4]]) -> bool {
         let mut oriented = Vec::with_capacity(new.len());
         for &v in new {
@@ -77,16 +73,9 @@ impl Repair<'_> {
                 Sign::Zero => return false,
             }
         }
-        // the outside faces of the old tetrahedra, by vertex set
-        let mut outside: HashMap<[u32; 3], u32> = HashMap::with_capacity(2 * old.len());
-        for &o in old {
-            let x = self.tet(o);
-            for f in 0..4 {
-                if !old.contains(&tet_of(x.n[f])) {
-                    outside.insert(face_key(x.v, f), x.n[f]);
-                }
-            }
-        }
+        let Some(links) = self.links(old, &oriented) else {
+            return false;
+        };
         let mut ids: Vec<u32> = old.to_vec();
         while ids.len() < oriented.len() {
             ids.push(self.alloc());
@@ -104,15 +93,9 @@ impl Repair<'_> {
         }
         for (k, &id) in ids.iter().enumerate() {
             for f in 0..4 {
-                let key = face_key(oriented[k], f);
-                let inner = (0..oriented.len()).find_map(|j| {
-                    let g = (0..4).find(|&g| j != k && face_key(oriented[j], g) == key)?;
-                    Some(enc(ids[j], g))
-                });
-                let e = match inner {
-                    Some(e) => e,
-                    None => {
-                        let e = outside[&key];
+                let e = match links[k][f] {
+                    Link::Inner(j, g) => enc(ids[j], g),
+                    Link::Outside(e) => {
                         self.t.tets[tet_of(e) as usize].n[face_of(e)] = enc(id, f);
                         e
                     }
@@ -127,6 +110,41 @@ impl Repair<'_> {
             }
         }
         true
+    }
+
+    /// What each face of the new tetrahedra is glued to: another new one's face, or the outside
+    /// neighbour of the old ones across the same vertex set. `None` unless the new boundary is
+    /// exactly the old one (each outside face used once, each inner face shared by two).
+    fn links(&self, old: &[u32], new: &[[u32; 4]]) -> Option<Vec<[Link; 4]>> {
+        let mut outside: Vec<([u32; 3], u32, bool)> = Vec::with_capacity(6);
+        for &o in old {
+            let x = self.tet(o);
+            for f in 0..4 {
+                if !old.contains(&tet_of(x.n[f])) {
+                    outside.push((face_verts(x.v, f), x.n[f], false));
+                }
+            }
+        }
+        let mut links = vec![[Link::Outside(0); 4]; new.len()];
+        for (k, v) in new.iter().enumerate() {
+            for (f, link) in links[k].iter_mut().enumerate() {
+                let key = face_verts(*v, f);
+                let inner = (0..new.len()).filter(|&j| j != k).find_map(|j| {
+                    (0..4)
+                        .find(|&g| face_verts(new[j], g) == key)
+                        .map(|g| (j, g))
+                });
+                *link = match inner {
+                    Some((j, g)) => Link::Inner(j, g),
+                    None => {
+                        let o = outside.iter_mut().find(|o| o.0 == key && !o.2)?;
+                        o.2 = true;
+                        Link::Outside(o.1)
+                    }
+                };
+            }
+        }
+        outside.iter().all(|o| o.2).then_some(links)
     }
 
     fn alloc(&mut self) -> u32 {
@@ -147,7 +165,7 @@ impl Repair<'_> {
         let (u, g) = (tet_of(x.n[f]), face_of(x.n[f]));
         let d = x.v[f];
         let e = self.tet(u).v[g];
-        let abc = face_key(x.v, f);
+        let abc = face_verts(x.v, f);
         let side = |s: &Self, a: u32, b: u32| orient3d(s.p(a), s.p(b), s.p(d), s.p(e));
         let signs = [
             side(self, abc[0], abc[1]),

@@ -79,7 +79,8 @@ impl std::fmt::Display for ValidationError {
 
 impl std::error::Error for ValidationError {}
 
-fn face_verts(v: [u32; 4], f: usize) -> [u32; 3] {
+/// The sorted vertices of face `f` (opposite `v[f]`) of a tetrahedron.
+pub(crate) fn face_verts(v: [u32; 4], f: usize) -> [u32; 3] {
     let mut out = [0; 3];
     let mut k = 0;
     for i in 0..4 {
