@@ -9,11 +9,12 @@
 //! volume (within `1e-9 V`). With [`ClipOptions::winding`]: the mesh and a copy moved by half
 //! its box in `x` and a quarter in `y` (faces coplanar in `z`), clipped as one self-intersecting
 //! surface, give cell by cell the sum of the two clips (volumes and first moments within
-//! `1e-9 V`).
+//! `1e-9 V`). The warm start: the sites moved (kept, a few ulps, or to another feature point)
+//! and clipped from the first clip's [`WarmStart`] give the fresh clip's cells bit for bit.
 
 use crate::{Target, Verdict};
 use glam::DVec3;
-use voronoi_clip::clip3::{clip_mesh, ClipOptions};
+use voronoi_clip::clip3::{clip_mesh, clip_mesh_warm, ClipOptions, WarmStart};
 use voronoi_clip::mesh::TriMesh;
 
 /// Sites per execution at most.
@@ -171,6 +172,13 @@ fn site(b: &mut Bytes<'_>, m: &TriMesh, sites: &[DVec3]) -> DVec3 {
 
 /// The case the bytes describe: a mesh and its sites.
 pub fn decode(bytes: &[u8]) -> (TriMesh, Vec<DVec3>) {
+    let (m, sites, _) = decode_moved(bytes);
+    (m, sites)
+}
+
+/// [`decode`], and the sites moved for the warm start's oracle (the remaining bytes): each
+/// kept, moved a few ulps, or replaced by another feature point.
+fn decode_moved(bytes: &[u8]) -> (TriMesh, Vec<DVec3>, Vec<DVec3>) {
     let mut b = Bytes(bytes);
     let m = mesh(&mut b);
     let n = 1 + b.u8() as usize % MAX_SITES;
@@ -179,12 +187,29 @@ pub fn decode(bytes: &[u8]) -> (TriMesh, Vec<DVec3>) {
         let p = site(&mut b, &m, &sites);
         sites.push(p);
     }
-    (m, sites)
+    let mut moved = sites.clone();
+    for i in 0..n {
+        moved[i] = match b.u8() % 4 {
+            0 => moved[i],
+            1 => {
+                let p = moved[i];
+                let k = b.ulps();
+                let q = DVec3::new(ulp_step(p.x, k), p.y, p.z);
+                if p.x != 0.0 && geom_predicates::check_point3(q).is_ok() {
+                    q
+                } else {
+                    p
+                }
+            }
+            _ => site(&mut b, &m, &moved),
+        };
+    }
+    (m, sites, moved)
 }
 
 /// One execution: clip and check the oracle.
 fn run(bytes: &[u8]) -> Verdict {
-    let (m, sites) = decode(bytes);
+    let (m, sites, moved) = decode_moved(bytes);
     let opts = ClipOptions {
         threads: 1,
         meshes: true,
@@ -194,11 +219,50 @@ fn run(bytes: &[u8]) -> Verdict {
         Err(e) => Verdict::Fail(format!("clip_mesh failed: {e}")),
         Ok(c) => match check(&m, &c).and_then(|class| {
             check_winding(&m, &sites, &c)?;
+            check_warm(&m, &sites, &moved, &c)?;
             Ok(class)
         }) {
             Ok(class) => Verdict::Pass(class),
             Err(why) => Verdict::Fail(why),
         },
+    }
+}
+
+/// The warm start's oracle: clipping `sites` and then `moved` with one [`WarmStart`] gives, bit
+/// for bit, the cells of fresh clips (`c` is the fresh clip of `sites`).
+fn check_warm(
+    m: &TriMesh,
+    sites: &[DVec3],
+    moved: &[DVec3],
+    c: &voronoi_clip::clip3::Clipped,
+) -> Result<(), String> {
+    let opts = ClipOptions {
+        threads: 1,
+        meshes: false,
+        winding: false,
+    };
+    let mut warm = WarmStart::default();
+    let clip = |s: &[DVec3], w: Option<&mut WarmStart>| {
+        match w {
+            Some(w) => clip_mesh_warm(&m.vertices, &m.triangles, s, &opts, w),
+            None => clip_mesh(&m.vertices, &m.triangles, s, &opts),
+        }
+        .map_err(|e| format!("warm oracle: clip failed: {e}"))
+    };
+    let first = clip(sites, Some(&mut warm))?;
+    if format!("{:?}", first.cells) != format!("{:?}", c.cells) {
+        return Err("warm oracle: the first warm clip differs from the fresh one".into());
+    }
+    let again = clip(moved, Some(&mut warm))?;
+    let fresh = clip(moved, None)?;
+    match (0..fresh.cells.len())
+        .find(|&i| format!("{:?}", again.cells[i]) != format!("{:?}", fresh.cells[i]))
+    {
+        Some(i) => Err(format!(
+            "warm oracle: after the move, cell {i} differs from a fresh clip (kept {})",
+            again.stats.kept_triangulation
+        )),
+        None => Ok(()),
     }
 }
 
@@ -334,7 +398,7 @@ fn describe(bytes: &[u8]) -> String {
 pub fn target() -> Target {
     Target {
         name: "clip",
-        about: "voronoi_clip::clip3::clip_mesh on small meshes, sites near their features; oracle: sum, NaN, sign, closed cells, winding additivity",
+        about: "voronoi_clip::clip3::clip_mesh on small meshes, sites near their features; oracle: sum, NaN, sign, closed cells, winding additivity, warm start equals fresh",
         run,
         dict: &[],
         describe: Some(describe),
