@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use cvt_opt::{evaluate, lbfgs, Domain, Stop, Tessellated};
 use serde::Serialize;
-use voronoi_clip::mesh::load_validated;
+use voronoi_clip::mesh::{load_validated, TriMesh};
 use voronoi_clip::MeshDomain;
 
 use crate::geogram::{self, Job};
@@ -129,14 +129,15 @@ fn ours(d: &dyn Domain, x0: &[f64]) -> Result<(Curve, cvt_opt::Outcome)> {
     Ok((Curve { points }, out))
 }
 
-/// One run of geogram then ours.
-fn pair(d: &dyn Domain, bin: &Path, job: Job<'_>, record: &Path, q: &QuietWait) -> Result<Pair> {
+/// One run of geogram then ours: geogram's iterates measured in a domain of `mesh`, ours in a
+/// fresh one (no warm start carried over from the measurement, as for a user's run).
+fn pair(mesh: &TriMesh, bin: &Path, job: Job<'_>, record: &Path, q: &QuietWait) -> Result<Pair> {
     q.wait("geogram");
     let run = geogram::run(bin, job, record)?;
     let x0 = run.iterates[0].sites.clone();
-    let geogram = measure(d, &run)?;
+    let geogram = measure(&Tessellated::new(MeshDomain::new(mesh.clone(), 0)), &run)?;
     q.wait("ours");
-    let (curve, out) = ours(d, &x0)?;
+    let (curve, out) = ours(&Tessellated::new(MeshDomain::new(mesh.clone(), 0)), &x0)?;
     Ok(Pair {
         tets: run.tets,
         geogram,
@@ -161,7 +162,6 @@ pub fn row(key: &'static str, mesh: &Path, n: usize, runs: usize, q: &QuietWait)
     let root = harness::workspace_root();
     let bin = geogram::ensure_driver(&root)?;
     let (tri, _) = load_validated(mesh).map_err(|e| format!("{}: {e}", mesh.display()))?;
-    let d = Tessellated::new(MeshDomain::new(tri, 0));
     let mut job = Job {
         mesh,
         n,
@@ -178,7 +178,7 @@ pub fn row(key: &'static str, mesh: &Path, n: usize, runs: usize, q: &QuietWait)
     for r in 0..runs {
         eprintln!("  {key}: run {} of {runs} (geogram, then ours) ...", r + 1);
         job.seed = SEED + r as u32;
-        let p = pair(&d, &bin, job, &record, q)?;
+        let p = pair(&tri, &bin, job, &record, q)?;
         tets = p.tets;
         eprintln!(
             "    geogram {:.2} s to Gmean {:.5e}; ours {:.2} s to {:.5e}, at geogram's Gmean after {}",

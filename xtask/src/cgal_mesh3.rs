@@ -205,29 +205,14 @@ pub fn ensure_built(root: &Path) -> Result<PathBuf> {
     fs::create_dir_all(&dir)?;
     let tmp = dir.join(format!("cgal_mesh3_export.tmp{}", std::process::id()));
     eprintln!("building {} (CGAL Mesh_3, ~1.5 min) ...", bin.display());
-    let out = Command::new("g++")
-        .args(["-O3", "-DNDEBUG", "-std=c++17"])
+    let mut cc = Command::new("g++");
+    cc.args(["-O3", "-DNDEBUG", "-std=c++17"])
         .arg(&src)
         .arg("-o")
         .arg(&tmp)
-        .args(["-lgmp", "-lmpfr"])
-        .output()?;
-    if !out.status.success() {
-        let _ = fs::remove_file(&tmp);
-        return Err(format!(
-            "building {} failed ({}): {}\n(is CGAL installed? {INSTALL_HINT})",
-            src.display(),
-            out.status,
-            String::from_utf8_lossy(&out.stderr)
-                .lines()
-                .filter(|l| l.contains("error"))
-                .take(5)
-                .collect::<Vec<_>>()
-                .join("\n")
-        )
-        .into());
-    }
-    fs::rename(&tmp, &bin)?;
+        .args(["-lgmp", "-lmpfr"]);
+    let hint = format!("is CGAL installed? {INSTALL_HINT}");
+    crate::harness::compile_peer(&mut cc, &src, &tmp, &bin, &hint)?;
     Ok(bin)
 }
 

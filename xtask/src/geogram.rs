@@ -108,39 +108,23 @@ pub fn ensure_driver(root: &Path) -> Result<PathBuf> {
     let include = root.join(GEOGRAM_SRC).join("src/lib");
     let tmp = bin.with_extension(format!("tmp{}", std::process::id()));
     eprintln!("building {} ...", bin.display());
-    let out = Command::new("g++")
-        .args([
-            "-O3",
-            "-DNDEBUG",
-            "-std=c++17",
-            "-fopenmp",
-            "-frounding-math",
-        ])
-        .arg(format!("-I{}", include.display()))
-        .arg(format!("-I{}", build.join("src/lib").display()))
-        .arg(&src)
-        .arg(format!("-L{}", build.join("lib").display()))
-        .args(["-lgeogram", "-lpthread"])
-        .arg(format!("-Wl,-rpath,{}", build.join("lib").display()))
-        .arg("-o")
-        .arg(&tmp)
-        .output()?;
-    if !out.status.success() {
-        let _ = fs::remove_file(&tmp);
-        return Err(format!(
-            "building {} failed ({}): {}",
-            src.display(),
-            out.status,
-            String::from_utf8_lossy(&out.stderr)
-                .lines()
-                .filter(|l| l.contains("error"))
-                .take(5)
-                .collect::<Vec<_>>()
-                .join("\n")
-        )
-        .into());
-    }
-    fs::rename(&tmp, &bin)?;
+    let mut cc = Command::new("g++");
+    cc.args([
+        "-O3",
+        "-DNDEBUG",
+        "-std=c++17",
+        "-fopenmp",
+        "-frounding-math",
+    ])
+    .arg(format!("-I{}", include.display()))
+    .arg(format!("-I{}", build.join("src/lib").display()))
+    .arg(&src)
+    .arg(format!("-L{}", build.join("lib").display()))
+    .args(["-lgeogram", "-lpthread"])
+    .arg(format!("-Wl,-rpath,{}", build.join("lib").display()))
+    .arg("-o")
+    .arg(&tmp);
+    crate::harness::compile_peer(&mut cc, &src, &tmp, &bin, INSTALL_HINT)?;
     Ok(bin)
 }
 

@@ -51,6 +51,37 @@ pub fn newer(src: &Path, bin: &Path) -> bool {
     matches!((m(src), m(bin)), (Some(s), Some(b)) if s > b)
 }
 
+/// Runs the compiler command `cc`, which writes the peer program built from `src` to `tmp`,
+/// and moves `tmp` to `bin` (so that an interrupted build never leaves a half-written `bin`).
+/// A failed build is an error naming `src`, the exit status, the first five error lines and
+/// `hint` (what to install), and leaves no `tmp` behind.
+pub fn compile_peer(
+    cc: &mut Command,
+    src: &Path,
+    tmp: &Path,
+    bin: &Path,
+    hint: &str,
+) -> Result<()> {
+    let out = cc.output()?;
+    if !out.status.success() {
+        let _ = std::fs::remove_file(tmp);
+        return Err(format!(
+            "building {} failed ({}): {}\n({hint})",
+            src.display(),
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+                .lines()
+                .filter(|l| l.contains("error"))
+                .take(5)
+                .collect::<Vec<_>>()
+                .join("\n")
+        )
+        .into());
+    }
+    std::fs::rename(tmp, bin)?;
+    Ok(())
+}
+
 /// Is the Debian package `pkg` installed (`dpkg -s` succeeds)?
 pub fn dpkg_has(sh: &xshell::Shell, pkg: &str) -> bool {
     xshell::cmd!(sh, "dpkg -s {pkg}")

@@ -294,15 +294,14 @@ impl Triangulation {
 
     /// Warm start (issue 20): the triangulation of `points`, where vertex `v` of this
     /// triangulation is now vertex `relabel[v]`, at `points[relabel[v]]`. The tetrahedra are
-    /// kept, renamed, when the moved points leave them the Delaunay triangulation, as every
-    /// tetrahedron's exact geometric test says ([`validate`](Self::validate)'s, the same
-    /// perturbation as the insertion: with it the triangulation is unique, so a kept one has
-    /// exactly the tetrahedra of a fresh [`build`](Self::build)); otherwise, and whenever the
-    /// point count changes, the points repeat one (duplicates), form an exact lattice or
-    /// `relabel` is not a permutation, it is built afresh, as [`build`](Self::build) would.
-    ///
-    /// The test costs one `orient3d` and four `insphere` filters a tetrahedron (a rebuild
-    /// about 40 of each a point); what it saves in a CVT is measured in decision 0019.
+    /// renamed and tested, every one, by [`validate`](Self::validate)'s exact geometric test
+    /// (the insertion's perturbation, with which the Delaunay triangulation is unique):
+    /// [`Update::Kept`] when all pass; [`Update::Repaired`] when flips (the vertices of inverted
+    /// tetrahedra held back for a round, `repair.rs`) make it Delaunay; otherwise, and whenever
+    /// the point count changes, the points repeat one (duplicates), form an exact lattice,
+    /// `relabel` is not a permutation or the hull changes, built afresh as
+    /// [`build`](Self::build) would ([`Update::Rebuilt`]). A kept or repaired triangulation has
+    /// exactly the tetrahedra of a fresh build. What it saves in a CVT: decision 0019.
     pub fn update(&mut self, points: &[DVec3], relabel: &[u32]) -> Result<Update, BuildError> {
         if let Some(old) = self.renamed(points, relabel) {
             match validate::failing(self) {
@@ -657,12 +656,11 @@ impl Triangulation {
         }
     }
 
-    /// Compacts the storage (moves the last tetrahedra into the holes left by unused slots),
-    /// counts finite tetrahedra and computes one incident tetrahedron per vertex.
-    fn finish(&mut self, used: usize, mut free: Vec<u32>) {
-        free.sort_unstable();
-        free.dedup();
-        let holes: Vec<u32> = free.into_iter().filter(|&t| (t as usize) < used).collect();
+    /// Moves the last live tetrahedra of `0..used` into the `holes` (sorted, distinct, all
+    /// below `used`), relinking their neighbours, and truncates the storage to the live ones;
+    /// returns the moves `(from, to)` (for whoever keeps tetrahedron ids, like `vtet`).
+    fn fill_holes(&mut self, used: usize, holes: &[u32]) -> Vec<(u32, u32)> {
+        let mut moves = Vec::new();
         let mut end = used;
         let (mut lo, mut hi) = (0, holes.len());
         while lo < hi {
@@ -682,9 +680,20 @@ impl Triangulation {
                 let e = self.tets[dst].n[f];
                 self.tets[tet_of(e) as usize].n[insert::face_of(e)] = enc(dst as u32, f);
             }
+            moves.push((src as u32, dst as u32));
             end -= 1;
         }
         self.tets.truncate(end);
+        moves
+    }
+
+    /// Compacts the storage (moves the last tetrahedra into the holes left by unused slots),
+    /// counts finite tetrahedra and computes one incident tetrahedron per vertex.
+    fn finish(&mut self, used: usize, mut free: Vec<u32>) {
+        free.sort_unstable();
+        free.dedup();
+        let holes: Vec<u32> = free.into_iter().filter(|&t| (t as usize) < used).collect();
+        self.fill_holes(used, &holes);
         // no shrink_to_fit: for a 32-byte aligned type the allocator cannot shrink in place, it
         // would copy the whole array (a transient doubling of the peak memory); the initial
         // estimate leaves only a few percent of slack anyway.

@@ -32,6 +32,8 @@ struct Repair<'a> {
     dead: Vec<u32>,
     is_dead: Vec<bool>,
     stack: Vec<(u32, usize)>,
+    /// Finite tetrahedra made minus removed (a 2-3 flip adds one, a 3-2 removes one).
+    finite_delta: isize,
 }
 
 impl Repair<'_> {
@@ -76,6 +78,7 @@ impl Repair<'_> {
         let Some(links) = self.links(old, &oriented) else {
             return false;
         };
+        self.finite_delta += oriented.len() as isize - old.len() as isize;
         let mut ids: Vec<u32> = old.to_vec();
         while ids.len() < oriented.len() {
             ids.push(self.alloc());
@@ -237,40 +240,28 @@ impl Repair<'_> {
         }
     }
 
-    /// Moves the last live tetrahedra into the holes and truncates.
+    /// Moves the last live tetrahedra into the holes the flips left
+    /// ([`Triangulation::fill_holes`], as a build's end does), keeping `vtet` and the finite
+    /// count.
     fn compact(self) {
-        let Repair { t, mut dead, .. } = self;
+        let Repair {
+            t,
+            mut dead,
+            finite_delta,
+            ..
+        } = self;
         dead.sort_unstable();
-        let mut end = t.tets.len();
-        let mut is_dead = vec![false; end];
-        dead.iter().for_each(|&d| is_dead[d as usize] = true);
-        for &h in &dead {
-            while end > 0 && is_dead[end - 1] {
-                end -= 1;
-            }
-            if (h as usize) >= end {
-                break;
-            }
-            let src = end - 1;
-            t.tets[h as usize] = t.tets[src];
-            is_dead[h as usize] = false;
-            is_dead[src] = true;
-            for f in 0..4 {
-                let e = t.tets[h as usize].n[f];
-                t.tets[tet_of(e) as usize].n[face_of(e)] = enc(h, f);
-            }
-            for &v in &t.tets[h as usize].v {
-                if v != INF && t.vtet[v as usize] == src as u32 {
-                    t.vtet[v as usize] = h;
+        for (from, to) in t.fill_holes(t.tets.len(), &dead) {
+            for v in t.tets[to as usize].v {
+                if v != INF && t.vtet[v as usize] == from {
+                    t.vtet[v as usize] = to;
                 }
             }
-            end -= 1;
         }
-        while end > 0 && is_dead[end - 1] {
-            end -= 1;
-        }
-        t.tets.truncate(end);
-        t.n_finite = t.tets.iter().filter(|x| !x.v.contains(&INF)).count();
+        t.n_finite = t
+            .n_finite
+            .checked_add_signed(finite_delta)
+            .expect("finite count");
     }
 }
 
@@ -288,6 +279,7 @@ pub(crate) fn repair(t: &mut Triangulation, bad: &[u32]) -> bool {
         dead: Vec::new(),
         is_dead: vec![false; n],
         stack,
+        finite_delta: 0,
     };
     let ok = r.run(FLIPS_PER_BAD * bad.len().max(1));
     r.compact();

@@ -86,7 +86,8 @@ pub struct ClipStats {
     pub exact_tests: usize,
     /// Input sites that duplicate an earlier one (their cells are empty).
     pub duplicate_sites: usize,
-    /// The warm start kept the previous triangulation ([`clip_mesh_warm`]).
+    /// The warm start kept the previous triangulation, as it was or repaired by flips
+    /// ([`clip_mesh_warm`]).
     pub kept_triangulation: bool,
 }
 
@@ -406,7 +407,7 @@ pub fn clip_mesh_warm(
         Vec::new()
     };
     let cells = passes.cells();
-    let (cells, meshes) = to_input_order(&d.order, &cells, meshes);
+    let (cells, meshes) = to_input_order(&d.slot, &cells, meshes);
     let adjacency = d.input_adjacency();
     let t_end = t_start.elapsed().as_secs_f64();
     let times = ClipTimes {
@@ -505,6 +506,8 @@ struct Diagram {
     hilbert: Hilbert,
     /// Input index of each internal site id.
     order: Vec<u32>,
+    /// Internal id of each input site (the inverse of `order`).
+    slot: Vec<u32>,
     /// The sites' Hilbert keys, sorted (by internal id).
     site_keys: Vec<u32>,
     /// The vertex each site is (itself, or the site it duplicates): walks never start at a
@@ -530,8 +533,12 @@ impl Diagram {
         warm: &mut WarmStart,
     ) -> Result<Diagram, ClipError> {
         let n_real = order.len() as u32;
+        let mut slot = vec![0u32; order.len()];
+        for (k, &i) in order.iter().enumerate() {
+            slot[i as usize] = k as u32;
+        }
         let t0 = std::time::Instant::now();
-        let (mut tri, kept) = Self::triangulate(pts, &order, opts, warm).map_err(|e| match e {
+        let (mut tri, kept) = Self::triangulate(pts, &slot, opts, warm).map_err(|e| match e {
             BuildError::InvalidCoordinate { index, axis, error } => ClipError::InvalidSite {
                 index: order.get(index).map_or(index, |&i| i as usize),
                 message: format!("coordinate {axis}: {error:?}"),
@@ -558,6 +565,7 @@ impl Diagram {
             adj,
             hilbert,
             order,
+            slot,
             site_keys,
             canon,
             n_real,
@@ -566,11 +574,11 @@ impl Diagram {
         })
     }
 
-    /// The triangulation of `pts`: the warm start's renamed and kept if still Delaunay, else
-    /// a fresh one; `true` when kept.
+    /// The triangulation of `pts` (`slot`: the internal id of each input site): the warm
+    /// start's, renamed, if still Delaunay or repaired, else a fresh one; `true` when kept.
     fn triangulate(
         pts: Vec<DVec3>,
-        order: &[u32],
+        slot: &[u32],
         opts: &ClipOptions,
         warm: &mut WarmStart,
     ) -> Result<(Triangulation, bool), BuildError> {
@@ -578,15 +586,11 @@ impl Diagram {
             threads: opts.threads,
             seed: 0,
         };
-        let Some(mut tri) = warm.tri.take().filter(|_| warm.order.len() == order.len()) else {
+        let Some(mut tri) = warm.tri.take().filter(|_| warm.order.len() == slot.len()) else {
             warm.rebuilt += 1;
             return Ok((Triangulation::build(pts, &build)?, false));
         };
         // old internal id -> input index -> new internal id; the ghosts keep theirs
-        let mut slot = vec![0u32; order.len()];
-        for (k, &i) in order.iter().enumerate() {
-            slot[i as usize] = k as u32;
-        }
         let relabel: Vec<u32> = (0..pts.len())
             .map(|k| match warm.order.get(k) {
                 Some(&i) => slot[i as usize],
@@ -614,14 +618,10 @@ impl Diagram {
     /// The Delaunay graph of the sites in input order, the ghosts left out (a duplicate site
     /// has no neighbours).
     fn input_adjacency(&self) -> tessellation::Adjacency {
-        let mut slot = vec![0u32; self.order.len()];
-        for (k, &i) in self.order.iter().enumerate() {
-            slot[i as usize] = k as u32;
-        }
         tessellation::Adjacency::from_fn(self.order.len(), |i, out| {
             let real = self
                 .adj
-                .of(slot[i as usize])
+                .of(self.slot[i as usize])
                 .iter()
                 .filter(|&&w| w < self.n_real);
             out.extend(real.map(|&w| self.order[w as usize]));
@@ -697,16 +697,12 @@ fn circumcentres(tri: &Triangulation) -> Vec<DVec3> {
 }
 
 /// The cells (and meshes, if any) from internal order back to input order, each cell naming
-/// its input index.
+/// its input index (`slot`: the internal id of each input site, [`Diagram::slot`]).
 fn to_input_order(
-    order: &[u32],
+    slot: &[u32],
     cells: &[Cell],
     meshes: Vec<CellMesh>,
 ) -> (Vec<Cell>, Vec<CellMesh>) {
-    let mut slot = vec![0u32; order.len()];
-    for (k, &i) in order.iter().enumerate() {
-        slot[i as usize] = k as u32;
-    }
     let cells: Vec<Cell> = slot
         .par_iter()
         .enumerate()
