@@ -26,6 +26,7 @@ mod reproduce_ch5;
 mod reproduce_ch6;
 mod reproduce_ch6_clip;
 mod reproduce_ch6_sim;
+mod spread;
 mod tidy;
 
 use std::process::ExitCode;

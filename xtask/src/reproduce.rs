@@ -216,7 +216,9 @@ fn table_3_1_rows(cfg: &Ch3Config) -> Result<Vec<Row>> {
         ),
         (
             "square (2D)",
-            "voronoi-clip: Voronoi cell of Z^2".into(),
+            "voronoi-clip: Voronoi cell of Z^2 (the thesis prints no value for the square; \
+             1/12 in its Table 3.1 is the cube's)"
+                .into(),
             square.g,
         ),
     ]
@@ -314,10 +316,11 @@ mod tests {
             "icosahedron",
             "sphere",
             "regular hexagon (2D)",
-            "square (2D)",
         ] {
             assert!(cfg.thesis.contains_key(name), "{name}");
         }
+        // the thesis prints G for the cube only, not for the square (issue 21, item 6)
+        assert!(!cfg.thesis.contains_key("square (2D)"));
         assert!(reproduce("ch9", false, &[]).is_err());
     }
 }

@@ -9,11 +9,12 @@ use std::path::Path;
 use std::time::Instant;
 
 use cvt_opt::{initial_sites, lbfgs, lloyd, GradStop, Init, Stop};
-use regularity::Criteria;
+use regularity::{Criteria, Dim};
 use serde::Deserialize;
 
 use crate::figures::{self, Shape};
 use crate::harness::Result;
+use crate::spread;
 
 /// One tessellation of Table 3.2.
 #[derive(Debug, Deserialize)]
@@ -85,10 +86,11 @@ fn table_3_2(
     notes: &mut Vec<String>,
 ) -> Result<()> {
     writeln!(md, "\n## Table 3.2 and Figure 3.6: 2D tessellations\n")?;
-    writeln!(md, "The thesis does not say how its four tessellations were made; ours are named in the table (random sites, seeded; `lbfgs` runs to `||g||/||X|| < 1e-10`). Ours / thesis: Gmax, Gmean, Gmedian ×1e-2, Gstd ×1e-3 beside the thesis's \"Grmse\" (decision 0005), and our printed-formula Grmse ×1e-3.\n")?;
-    writeln!(md, "| | shape | sites | how | Gmax | Gmean | Gmedian | Gstd / thesis \"Grmse\" | Grmse (ours) |")?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "The thesis does not say how its four tessellations were made; ours are named in the table (random sites, seeded; `lbfgs` runs to `||g||/||X|| < 1e-10`). Ours / thesis: Gmax, Gmean, Gmedian ×1e-2; our printed-formula Grmse and our Gstd ×1e-3 beside the thesis's \"Grmse\" (which of the two the thesis printed: below the table).\n")?;
+    writeln!(md, "| | shape | sites | how | Gmax | Gmean | Gmedian | Grmse (ours, printed formula) | Gstd (ours) | thesis \"Grmse\" |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
     let mut pics = Vec::new();
+    let mut fits = Vec::new();
     for e in &cfg.examples {
         let Some(shape) = Shape::named(&e.shape, notes)? else {
             continue;
@@ -113,7 +115,7 @@ fn table_3_2(
         let th = |k: usize| e.thesis.get(k).map_or("–".into(), |v| format!("{v:.3}"));
         writeln!(
             md,
-            "| {} | {} | {} | {how} | {:.3} / {} | {:.3} / {} | {:.3} / {} | {:.3} / {} | {:.3} |",
+            "| {} | {} | {} | {how} | {:.3} / {} | {:.3} / {} | {:.3} / {} | {:.3} | {:.3} | {} |",
             e.label,
             e.shape,
             e.sites,
@@ -123,13 +125,28 @@ fn table_3_2(
             th(1),
             c.g_median * 100.0,
             th(2),
+            c.g_rmse * 1000.0,
             c.g_std * 1000.0,
             th(3),
-            c.g_rmse * 1000.0
         )?;
+        if let (Some(&mean), Some(&spread)) = (e.thesis.get(1), e.thesis.get(3)) {
+            fits.push(spread::Fit {
+                label: e.label.clone(),
+                thesis_mean: mean * 1e-2,
+                thesis_spread: spread * 1e-3,
+                rmse: c.g_rmse,
+                std: c.g_std,
+                deterministic: false,
+            });
+        }
         pics.push(format!("![{title}]({})", figures::link(md_dir, &png)));
     }
-    writeln!(md)?;
+    let d = spread::decide(&fits, Dim::Two.g_optimal(), 1e-5, 1e-6);
+    writeln!(
+        md,
+        "\nThe thesis's \"Grmse\" here is **{}**: {}.\n",
+        d.spread, d.why
+    )?;
     for p in pics {
         writeln!(md, "{p}\n")?;
     }

@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::figures::{self, Shape};
 use crate::harness::{workspace_root, Result};
+use crate::spread::{self, Spread};
 
 #[derive(Debug, Deserialize)]
 struct Config {
@@ -331,6 +332,9 @@ type LevelRow = (usize, usize, Option<Criteria>);
 #[derive(Default)]
 struct Measured {
     tables: Vec<(String, Vec<MethodOut>)>,
+    /// Per table (Tables 4.4-4.6 by name, Table 4.2's hierarchies, "table4_3"): the spread of
+    /// G the thesis printed as "Grmse" there ([`spread::decide`]).
+    spreads: Vec<(String, Spread)>,
     /// Per hierarchy of Table 4.2 (one with the thesis's criteria): its name and (level,
     /// sites, criteria).
     levels: Vec<(String, Vec<LevelRow>)>,
@@ -444,14 +448,14 @@ fn method_table(
         t.title,
         if ctx.quick { ", --quick" } else { "" }
     )?;
-    writeln!(md, "Ours / thesis. Gmax, Gmean, Gmedian ×1e-2; Grmse and Gstd ×1e-3 (the thesis's \"Grmse\" column matches our Gstd, see decision 0005); energy as the ratio to method {} (the thesis's absolute energies are in its own scale); seconds on this machine (2 threads), median of {} run(s).\n", outs[0].label, ctx.runs)?;
-    writeln!(md, "| | method | sites | Gmax | Gmean | Gmedian | Grmse (ours, printed formula) | Gstd (ours) / thesis \"Grmse\" | E / E(first) | rel. error to E_m | seconds |")?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "Ours / thesis. Gmax, Gmean, Gmedian ×1e-2; our printed-formula Grmse and our Gstd ×1e-3 beside the thesis's \"Grmse\" (which of the two the thesis printed: below the table); energy as the ratio to method {} (the thesis's absolute energies are in its own scale); seconds on this machine (2 threads), median of {} run(s).\n", outs[0].label, ctx.runs)?;
+    writeln!(md, "| | method | sites | Gmax | Gmean | Gmedian | Grmse (ours, printed formula) | Gstd (ours) | thesis \"Grmse\" | E / E(first) | rel. error to E_m | seconds |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
     let (e0, th0) = (outs[0].energy, t.thesis[0][4]);
     for (o, th) in outs.iter().zip(&t.thesis) {
         writeln!(
             md,
-            "| {} | {} | {} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} | {:.3} / {:.3} | {:.5} / {:.5} | {:.4e} | {:.2} |",
+            "| {} | {} | {} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} / {:.3} | {:.3} | {:.3} | {:.3} | {:.5} / {:.5} | {:.4e} | {:.2} |",
             o.label, o.method, o.sites,
             o.g_max * 100.0, th[0],
             o.g_mean * 100.0, th[1],
@@ -475,6 +479,19 @@ fn method_table(
     for p in pics {
         writeln!(md, "{p}\n")?;
     }
+    let fits: Vec<spread::Fit> = outs
+        .iter()
+        .zip(&t.thesis)
+        .map(|(o, th)| spread::Fit {
+            label: o.label.clone(),
+            thesis_mean: th[1] * 1e-2,
+            thesis_spread: th[3] * 1e-3,
+            rmse: o.g_rmse,
+            std: o.g_std,
+            deterministic: matches!(o.method.as_str(), "lattice" | "hier-lattice"),
+        })
+        .collect();
+    decided(&t.name, &fits, shape.dim().g_optimal(), 1e-6, md, got)?;
     got.tables.push((t.name.clone(), outs));
     Ok(())
 }
@@ -520,9 +537,9 @@ fn levels_section(
         l.seed,
         if ctx.quick { ", --quick" } else { "" }
     )?;
-    writeln!(md, "Table 4.1 columns (ours / thesis) and Table 4.2 criteria per level (ours / thesis; Gmax, Gmean, Gmedian ×1e-2, Gstd ×1e-3 beside the thesis's \"Grmse\"). k_i counts the sites after the i-th subdivision (the previous sites plus the Delaunay-edge midpoints inside the shape), b_i - k_i the sites added in distinct boundary cells. {secs:.2} s in all.\n")?;
-    writeln!(md, "| level | b_i | k_i | b_i - k_i | midpoints outside | iterations | Gmax | Gmean | Gmedian | Gstd | Grmse (ours) | seconds |")?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "Table 4.1 columns (ours / thesis) and Table 4.2 criteria per level (ours / thesis; Gmax, Gmean, Gmedian ×1e-2, our Gstd and printed-formula Grmse ×1e-3, the thesis's \"Grmse\" beside the one it matches: below the table). k_i counts the sites after the i-th subdivision (the previous sites plus the Delaunay-edge midpoints inside the shape), b_i - k_i the sites added in distinct boundary cells. {secs:.2} s in all.\n")?;
+    writeln!(md, "| level | b_i | k_i | b_i - k_i | midpoints outside | iterations | Gmax | Gmean | Gmedian | Gstd (ours) | Grmse (ours, printed formula) | thesis \"Grmse\" | seconds |")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|")?;
     let th_count = |i: usize| -> (String, String) {
         let tc = &l.thesis_counts;
         if i == 0 {
@@ -549,7 +566,7 @@ fn levels_section(
         let c = lv.criteria;
         writeln!(
             md,
-            "| {} | {} | {} / {tk} | {} / {ta} | {} | {} | {} | {} | {} | {} | {} | {:.2} |",
+            "| {} | {} | {} / {tk} | {} / {ta} | {} | {} | {} | {} | {} | {} | {} | {} | {:.2} |",
             lv.level,
             lv.target,
             lv.subdivided,
@@ -559,8 +576,10 @@ fn levels_section(
             pair(c.map(|c| c.g_max), 0, 100.0),
             pair(c.map(|c| c.g_mean), 1, 100.0),
             pair(c.map(|c| c.g_median), 2, 100.0),
-            pair(c.map(|c| c.g_std), 3, 1000.0),
+            c.map_or("–".into(), |c| format!("{:.3}", c.g_std * 1000.0)),
             c.map_or("–".into(), |c| format!("{:.3}", c.g_rmse * 1000.0)),
+            th.and_then(|t| t.get(3))
+                .map_or("–".into(), |v| format!("{v:.3}")),
             lv.seconds
         )?;
         let sites = lv.sites.len() / shape.dim().m() as usize;
@@ -578,6 +597,8 @@ fn levels_section(
         }
     }
     if !l.thesis_criteria.is_empty() {
+        let fits = level_fits(&rec, &l.thesis_criteria, l.start == "lattice");
+        decided(&l.name, &fits, shape.dim().g_optimal(), 1e-6, md, got)?;
         got.levels.push((l.name.clone(), rec));
     }
     Ok(())
@@ -602,12 +623,13 @@ fn subdivisions_section(
         t.title,
         if ctx.quick { ", --quick" } else { "" }
     )?;
-    writeln!(md, "Hierarchical, random start, median of {} run(s) per s. Ours / thesis: Gmax, Gmean, Gmedian ×1e-2; Gstd ×1e-4 beside the thesis's \"Grmse\" (×1e-4); our printed-formula Grmse ×1e-4.\n", ctx.runs)?;
+    writeln!(md, "Hierarchical, random start, median of {} run(s) per s. Ours / thesis: Gmax, Gmean, Gmedian ×1e-2; our Gstd and printed-formula Grmse ×1e-4 beside the thesis's \"Grmse\" (×1e-4; which of the two it is: below the table).\n", ctx.runs)?;
     writeln!(
         md,
-        "| s | k_0 | Gmax | Gmean | Gmedian | Gstd / thesis \"Grmse\" | Grmse (ours) | seconds |"
+        "| s | k_0 | Gmax | Gmean | Gmedian | Gstd (ours) | Grmse (ours, printed formula) | thesis \"Grmse\" | seconds |"
     )?;
-    writeln!(md, "|---|---|---|---|---|---|---|---|")?;
+    writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
+    let mut fits = Vec::new();
     for (k, &s) in t.s.iter().enumerate() {
         let r = median_run(
             d.as_ref(),
@@ -628,16 +650,29 @@ fn subdivisions_section(
         eprintln!("  s = {s}: Gmean {:.4e}, {:.2} s", c.g_mean, r.seconds);
         writeln!(
             md,
-            "| {s} | {k0} | {} | {} | {} | {} | {:.3} | {:.2} |",
+            "| {s} | {k0} | {} | {} | {} | {:.3} | {:.3} | {} | {:.2} |",
             f(c.g_max, 0, 100.0),
             f(c.g_mean, 1, 100.0),
             f(c.g_median, 2, 100.0),
-            f(c.g_std, 3, 1e4),
+            c.g_std * 1e4,
             c.g_rmse * 1e4,
+            th.and_then(|t| t.get(3))
+                .map_or("–".into(), |v| format!("{v:.3}")),
             r.seconds
         )?;
+        if let Some(t) = th.filter(|t| t.len() > 3) {
+            fits.push(spread::Fit {
+                label: format!("s = {s}"),
+                thesis_mean: t[1] * 1e-2,
+                thesis_spread: t[3] * 1e-4,
+                rmse: c.g_rmse,
+                std: c.g_std,
+                deterministic: false,
+            });
+        }
         got.subdivisions.push((s, c));
     }
+    decided("table4_3", &fits, shape.dim().g_optimal(), 1e-7, md, got)?;
     Ok(())
 }
 
@@ -916,6 +951,43 @@ fn model_section(ctx: &mut Ctx<'_>, mc: &ModelCfg, md: &mut String) -> Result<()
     Ok(())
 }
 
+/// Which spread the thesis printed as "Grmse" in table `name` (from `fits`, the thesis's
+/// "Grmse" printed to `spread_unit`, its Gmean to 1e-5): said under the table, kept in `got`.
+fn decided(
+    name: &str,
+    fits: &[spread::Fit],
+    g_opt: f64,
+    spread_unit: f64,
+    md: &mut String,
+    got: &mut Measured,
+) -> Result<()> {
+    let d = spread::decide(fits, g_opt, 1e-5, spread_unit);
+    writeln!(
+        md,
+        "The thesis's \"Grmse\" here is **{}** (the verdicts on this table use it): {}.\n",
+        d.spread, d.why
+    )?;
+    got.spreads.push((name.to_string(), d.spread));
+    Ok(())
+}
+
+/// The levels of a hierarchy beside the thesis's Table 4.2 row per level.
+fn level_fits(rec: &[LevelRow], thesis: &[Vec<f64>], lattice: bool) -> Vec<spread::Fit> {
+    rec.iter()
+        .filter_map(|&(level, _, c)| {
+            let (c, t) = (c?, thesis.get(level).filter(|t| t.len() > 3)?);
+            Some(spread::Fit {
+                label: format!("level {level}"),
+                thesis_mean: t[1] * 1e-2,
+                thesis_spread: t[3] * 1e-3,
+                rmse: c.g_rmse,
+                std: c.g_std,
+                deterministic: lattice,
+            })
+        })
+        .collect()
+}
+
 /// The claims of 4.2, one sentence each.
 fn claims(got: &Measured, quick: bool, md: &mut String) -> Result<()> {
     let get = |table: &str, method: &str| -> Option<MethodOut> {
@@ -927,28 +999,49 @@ fn claims(got: &Measured, quick: bool, md: &mut String) -> Result<()> {
     writeln!(md, "\n## The thesis's claims, checked\n")?;
     let mut claim = |text: String| -> Result<()> { Ok(writeln!(md, "- {text}")?) };
     let held = |b: bool| if b { "held" } else { "not held" };
+    let spread_of = |table: &str| {
+        got.spreads
+            .iter()
+            .find(|(n, _)| n == table)
+            .map_or(Spread::Std, |(_, s)| *s)
+    };
     for table in ["table4_5", "table4_6_5000"] {
         if let (Some(r), Some(h), Some(l)) = (
             get(table, "random"),
             get(table, "hier-random"),
             get(table, "hier-lattice"),
         ) {
-            let ok = h.g_mean < r.g_mean
-                && h.g_std < r.g_std
+            let sp = spread_of(table);
+            let v = |o: &MethodOut| sp.pick(o.g_rmse, o.g_std);
+            let other = |o: &MethodOut| {
+                let alt = if sp == Spread::Std {
+                    Spread::Rmse
+                } else {
+                    Spread::Std
+                };
+                alt.pick(o.g_rmse, o.g_std)
+            };
+            let ok = h.g_mean < r.g_mean && v(&h) < v(&r) && l.g_mean < r.g_mean && v(&l) < v(&r);
+            let ok_other = h.g_mean < r.g_mean
+                && other(&h) < other(&r)
                 && l.g_mean < r.g_mean
-                && l.g_std < r.g_std;
+                && other(&l) < other(&r);
             claim(format!(
-                "Hierarchical beats random in Gmean and Grmse when n is large ({table}): **{}** — random Gmean {:.4e} / Gstd {:.3e}, hierarchical random {:.4e} / {:.3e}, hierarchical lattice {:.4e} / {:.3e}.",
-                held(ok), r.g_mean, r.g_std, h.g_mean, h.g_std, l.g_mean, l.g_std
+                "Hierarchical beats random in Gmean and Grmse when n is large ({table}; \"Grmse\" = {sp}, decided under the table): **{}** — random Gmean {:.4e} / {:.3e}, hierarchical random {:.4e} / {:.3e}, hierarchical lattice {:.4e} / {:.3e} (with the other spread: {}).",
+                held(ok), r.g_mean, v(&r), h.g_mean, v(&h), l.g_mean, v(&l), held(ok_other)
             ))?;
         }
     }
     for (name, rec) in &got.levels {
+        let sp = spread_of(name);
         let gm: Vec<f64> = rec.iter().filter_map(|r| r.2.map(|c| c.g_mean)).collect();
-        let gs: Vec<f64> = rec.iter().filter_map(|r| r.2.map(|c| c.g_std)).collect();
+        let gs: Vec<f64> = rec
+            .iter()
+            .filter_map(|r| r.2.map(|c| sp.pick(c.g_rmse, c.g_std)))
+            .collect();
         let dec = |v: &[f64]| v.windows(2).all(|w| w[1] < w[0]);
         claim(format!(
-            "The tessellation becomes more regular over the subdivisions (Table 4.2, {name}): **{}** — Gmean by level {}; Gstd {}.",
+            "The tessellation becomes more regular over the subdivisions (Table 4.2, {name}): **{}** — Gmean by level {}; {sp} {}.",
             held(dec(&gm) && dec(&gs)),
             gm.iter().map(|g| format!("{g:.4e}")).collect::<Vec<_>>().join(", "),
             gs.iter().map(|g| format!("{g:.3e}")).collect::<Vec<_>>().join(", ")

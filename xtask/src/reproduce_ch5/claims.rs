@@ -43,19 +43,19 @@ pub(super) fn claims(md: &mut String, d: &Dataset) -> Result<()> {
                 let v = b[0] >= a[0] && b[1] <= a[1] && b[2] >= a[2] && b[3] >= a[3];
                 let s = sb[0] >= sa[0] && sb[1] <= sa[1] && sb[2] >= sa[2] && sb[3] >= sa[3];
                 let dual_s = d.duals.last().map_or(0.0, |v| v.seconds);
-                writeln!(md, "- The CVT's dual tetrahedra and boundary triangles beat CGAL's (VQ, SQ; {shape}): **{}** — VQ1-4 {:.2}/{:.2}/{:.3}/{:.3} against CGAL's {:.2}/{:.2}/{:.3}/{:.3}; SQ1-4 {:.2}/{:.2}/{:.3}/{:.3} against {:.2}/{:.2}/{:.3}/{:.3} (the dual: 10 iterations of Yan et al.'s optimisation after the 10 Lloyd iterations, {dual_s:.2} s).",
+                writeln!(md, "- The CVT's dual tetrahedra and boundary triangles beat CGAL's (VQ, SQ; {shape}; equal work): **{}** — VQ1-4 {:.2}/{:.2}/{:.3}/{:.3} against CGAL's {:.2}/{:.2}/{:.3}/{:.3}; SQ1-4 {:.2}/{:.2}/{:.3}/{:.3} against {:.2}/{:.2}/{:.3}/{:.3} (the dual: boundary sites projected onto S, then 10 iterations of Yan et al.'s constrained optimisation moving the surface sites only, {dual_s:.2} s: the interior sites keep CVT1's 10 Lloyd iterations, as CGAL's vertices have its 10).",
                     held(v && s), b[0], b[1], b[2], b[3], a[0], a[1], a[2], a[3], sb[0], sb[1], sb[2], sb[3], sa[0], sa[1], sa[2], sa[3])?;
-                // the control: only the surface sites move in the dual's optimisation
-                if let Some(ctl) = d
+                // beside it: every site moving, 20 steps in all for the interior sites
+                if let Some(all) = d
                     .duals
                     .iter()
-                    .find(|x| !x.label.contains("all sites") && x.label.starts_with("10 it."))
+                    .find(|x| x.label == super::methods::ALL_SITES)
                 {
-                    let (cv, cs) = (ctl.vq, ctl.sq);
+                    let (cv, cs) = (all.vq, all.sq);
                     let v2 = cv[0] >= a[0] && cv[1] <= a[1] && cv[2] >= a[2] && cv[3] >= a[3];
                     let s2 = cs[0] >= sa[0] && cs[1] <= sa[1] && cs[2] >= sa[2] && cs[3] >= sa[3];
-                    writeln!(md, "  - Control, only the surface sites moving in the dual's optimisation ({shape}): SQ **{}**, VQ **{}** against CGAL (VQ1-4 {:.2}/{:.2}/{:.3}/{:.3}) — the VQ gain of the full optimisation comes from the interior sites' 10 further Lloyd steps (20 in all against CGAL's 10), the SQ gain from the constrained surface step.",
-                        if s2 { "beats" } else { "does not beat" }, if v2 { "beats" } else { "does not beat" }, cv[0], cv[1], cv[2], cv[3])?;
+                    writeln!(md, "  - Beside it, every site moving in the dual's optimisation (Yan et al.; the interior sites 20 steps in all against CGAL's 10; {shape}): VQ {}, SQ {} — VQ1-4 {:.2}/{:.2}/{:.3}/{:.3}, SQ1-4 {:.2}/{:.2}/{:.3}/{:.3}.",
+                        if v2 { "beats CGAL" } else { "does not beat CGAL" }, if s2 { "beats CGAL" } else { "does not beat CGAL" }, cv[0], cv[1], cv[2], cv[3], cs[0], cs[1], cs[2], cs[3])?;
                 }
             }
             writeln!(md, "- CVT is faster than CGAL ({shape}): **{}** — CVT1 (10 it.) {:.2} s, CGAL (10 it.) {:.2} s.", held(c1.seconds < cg.seconds), c1.seconds, cg.seconds)?;

@@ -338,9 +338,18 @@ pub(super) fn run_dataset(
 }
 
 /// The dual tetrahedralisation of 5.3.4 of the CVT1 (10 it.) `sites` (their clip `c`): boundary
-/// sites projected onto S, then Yan et al.'s constrained optimisation (10 iterations); on the
-/// analytic forms also the plain projection and the surface-only control (decision 0010). Each
-/// variant goes to `surf.duals`; returns the (VQ, SQ) of the last.
+/// sites projected onto S, then 10 iterations of Yan et al.'s constrained optimisation, once
+/// with every site moving (Yan et al.: 20 steps in all for the interior sites, against CGAL's 10
+/// Lloyd iterations) and once with only the surface sites moving (equal work, and the thesis's
+/// wording: "projecting the sites of the boundary Voronoi cells on the surface and then
+/// optimizing their position"; issue 21, item 3); on the analytic forms also the plain
+/// projection (decision 0010). Each variant goes to `surf.duals`; returns the (VQ, SQ) of the
+/// last, the equal-work one, which the tables and the verdicts use.
+/// The dual variant with every site moving in the optimisation.
+pub(super) const ALL_SITES: &str = "10 it., all sites (Yan et al.; 20 steps in all)";
+/// The dual variant the verdicts use: only the surface sites move.
+pub(super) const EQUAL_WORK: &str = "10 it., surface sites only (equal work)";
+
 fn dual_variants(
     d: &Prepared,
     sites: &[DVec3],
@@ -353,11 +362,11 @@ fn dual_variants(
     let variants: &[(&str, usize, bool)] = if d.describe == "analytic" {
         &[
             ("projected, not optimised", 0, true),
-            ("10 it., surface sites only", 10, false),
-            ("10 it., all sites (Yan et al.)", 10, true),
+            (ALL_SITES, 10, true),
+            (EQUAL_WORK, 10, false),
         ]
     } else {
-        &[("10 it., all sites (Yan et al.)", 10, true)]
+        &[(ALL_SITES, 10, true), (EQUAL_WORK, 10, false)]
     };
     let mut last = None;
     for &(label, iterations, move_interior) in variants {

@@ -208,7 +208,7 @@ pub(super) fn main_sections(
             dual_table(md, d)?;
         }
     }
-    writeln!(md, "\nDmean, Drmse ×1e-2 (units of the shape; data sets scaled to a largest box side of 2), Nmean, Nrmse in degrees ({samples} evaluation points a surface, both directions); Gmax, Gmean ×1e-2 of the cells (MC: inner cubes and clipped boundary cubes, pieces below 1e-9 h^3 left out); VQ1-4 means of the tetrahedra (CGAL's; the CVT's dual tetrahedralisation, 5.3.4: boundary sites projected onto S, then 10 iterations of Yan et al.'s constrained optimisation, `implicit_clip::dual`); SQ1-4 means of the boundary triangles (CVT1 (10 it.): of the dual's boundary; the other CVT rows: of the clipped cells' surface); manifold = every edge in two triangles, oppositely oriented (Euler characteristic); seconds on {}.", crate::reproduce_ch4::machine())?;
+    writeln!(md, "\nDmean, Drmse ×1e-2 (units of the shape; data sets scaled to a largest box side of 2), Nmean, Nrmse in degrees ({samples} evaluation points a surface, both directions); Gmax, Gmean ×1e-2 of the cells (MC: inner cubes and clipped boundary cubes, pieces below 1e-9 h^3 left out); VQ1-4 means of the tetrahedra (CGAL's; the CVT's dual tetrahedralisation, 5.3.4: boundary sites projected onto S, then 10 iterations of Yan et al.'s constrained optimisation of the surface sites, `implicit_clip::dual`: equal work, the interior sites keep CVT1's 10 Lloyd iterations as CGAL's vertices have its 10; the variant with every site moving is in each data set's dual table); SQ1-4 means of the boundary triangles (CVT1 (10 it.): of the dual's boundary; the other CVT rows: of the clipped cells' surface); manifold = every edge in two triangles, oppositely oriented (Euler characteristic); seconds on {}.", crate::reproduce_ch4::machine())?;
     if !pictures.is_empty() {
         writeln!(md, "\n### Figures 5.5 and 5.6\n\nFigure 5.5: the distance of each surface triangle (its centroid) to the implicit form, one blue-to-red scale for both pictures (up to the larger 99th percentile). Figure 5.6: cell regularity, as cuts (the cells whose centroid lies behind the middle plane, coloured by G, as the other chapters' cuts) and on the surface (the G of the cell each surface triangle bounds: MC its clipped cube, CVT its clipped Voronoi cell), on the G colour scale of the other chapters' pictures.\n")?;
         for p in pictures {
@@ -220,7 +220,7 @@ pub(super) fn main_sections(
 
 /// The dual tetrahedralisations of a data set's CVT1 (10 it.) sites.
 fn dual_table(md: &mut String, d: &Dataset) -> Result<()> {
-    writeln!(md, "\nThe dual tetrahedralisation of the CVT1 (10 it.) sites (5.3.4; the last line is the one in the table above; CGAL's 10 Lloyd iterations move all its vertices too):\n")?;
+    writeln!(md, "\nThe dual tetrahedralisation of the CVT1 (10 it.) sites (5.3.4; the last line, equal work, is the one in the table above and in the verdicts; CGAL's 10 Lloyd iterations move all its vertices):\n")?;
     writeln!(md, "| dual | tets | VQ1 | VQ2 | VQ3 | VQ4 | SQ1 | SQ2 | SQ3 | SQ4 | closed manifold | seconds |")?;
     writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
     for v in &d.duals {
