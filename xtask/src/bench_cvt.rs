@@ -301,6 +301,7 @@ fn run_row(spec: &Spec, n: usize, runs: usize, quiet: &QuietWait) -> Result<RowO
                         seed: SEED,
                         coarse: stop,
                         last: stop,
+                        top_up: hier_cvt::TopUp::Largest,
                     },
                     |_, p| watch(p),
                 )?;

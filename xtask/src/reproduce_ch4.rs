@@ -24,7 +24,7 @@ use std::time::Instant;
 
 use cvt_opt::{initial_sites, lbfgs, monte_carlo, Domain, GradStop, Init, MonteCarlo, Stop};
 use cvt_render::curves::{CurvePlot, Series};
-use hier_cvt::{hierarchical, HierOptions, Start};
+use hier_cvt::{hierarchical, HierOptions, Start, TopUp};
 use regularity::Criteria;
 use serde::{Deserialize, Serialize};
 
@@ -264,6 +264,7 @@ fn run_method(
                     seed,
                     coarse: STOP,
                     last: STOP,
+                    top_up: TopUp::Largest,
                 },
                 |level, p| {
                     if level != last {
@@ -524,6 +525,7 @@ fn levels_section(
             seed: l.seed,
             coarse: STOP,
             last: STOP,
+            top_up: TopUp::Largest,
         },
         |_, _| true,
     )?;

@@ -7,7 +7,8 @@
 //! 2. an initial CVT of `k_0` sites (4.1.4): random sites or a hexagonal / BCC lattice, then
 //!    L-BFGS;
 //! 3. `s` times: subdivide by adding the midpoint of every Delaunay edge ([`delaunay_edges`]),
-//!    top up to `b_i` with random sites in distinct boundary cells, update with L-BFGS.
+//!    top up to `b_i` with random sites in distinct boundary cells ([`TopUp`]: by default the
+//!    `b_i - k_i` largest ones), update with L-BFGS.
 //!
 //! Midpoints outside the shape are not added: their cells would be empty or mostly outside,
 //! and the top-up in boundary cells restores the count. When a subdivision gives more than
@@ -30,6 +31,27 @@ pub enum Start {
     Lattice,
 }
 
+/// Which boundary cells get the `b_i - k_i` top-up sites (thesis 4.1.2: "we randomly sample
+/// `b_i - k_i` new sites inside the boundary Voronoi cells. When a new site is inserted into a
+/// boundary cell, this cell is then removed from the list of candidate boundary cells"; which
+/// cells is not said). Either way each chosen cell gets one uniform random point of itself.
+///
+/// Measured (issue 21, item 5; `cvt-integration`'s example `hier_lattice_rows`, lattice start,
+/// one subdivision, to `||g||/||X|| < 1e-10`): square, 1033 sites, 29 top-up sites, Gmean over 8
+/// to 12 seeds: [`TopUp::Random`] median 8.0825e-2 (8.0800-8.0891), [`TopUp::Largest`] median
+/// 8.0767e-2 (8.0737-8.0780), the thesis's Table 4.4 (e) 8.077e-2; five-branch star, 10025 sites,
+/// ~225 top-up sites: 8.0553e-2 (8.0548-8.0566) against 8.0519e-2 (8.0506-8.0538), the thesis's
+/// Table 4.5 (g) 8.054e-2. A random cell is, like a random point, more often a large one, but
+/// small cells still get sites that a large neighbour then lacks.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum TopUp {
+    /// The `b_i - k_i` boundary cells of largest volume (area), one site each (the default).
+    Largest,
+    /// Distinct boundary cells in the order random points of the shape fall into them (cells
+    /// chosen with probability growing with their volume).
+    Random,
+}
+
 /// Options of [`hierarchical`].
 #[derive(Copy, Clone, Debug, PartialEq)]
 pub struct HierOptions {
@@ -43,6 +65,8 @@ pub struct HierOptions {
     pub coarse: Stop,
     /// Stop rule of the last level.
     pub last: Stop,
+    /// Which boundary cells get the top-up sites.
+    pub top_up: TopUp,
 }
 
 impl Default for HierOptions {
@@ -53,6 +77,7 @@ impl Default for HierOptions {
             seed: 0,
             coarse: Stop::default(),
             last: Stop::default(),
+            top_up: TopUp::Largest,
         }
     }
 }
@@ -206,15 +231,16 @@ fn nearest(sites: &[f64], m: usize, adj: &[Vec<u32>], start: usize, p: &[f64]) -
 }
 
 /// Adds `count` sites at uniform random points of distinct boundary cells of `x` (thesis
-/// 4.1.2): random points of the shape are drawn in batches, each is assigned to its nearest
-/// site, and the first point to fall in a boundary cell that has not had one yet is kept.
-/// When every boundary cell has had one, the remaining points go to random cells. Returns the
-/// clips used (one, for the boundary flags).
+/// 4.1.2), the cells chosen by `how`: random points of the shape are drawn in batches, each is
+/// assigned to its nearest site, and the first point to fall in a candidate cell that has not
+/// had one yet is kept. When every candidate has had one, the remaining points go to random
+/// cells. Returns the clips used (one, for the boundary flags).
 fn top_up(
     domain: &dyn Domain,
     x: &mut Vec<f64>,
     count: usize,
     seed: u64,
+    how: TopUp,
 ) -> Result<usize, CvtError> {
     if count == 0 {
         return Ok(0);
@@ -223,6 +249,9 @@ fn top_up(
     let k = x.len() / m;
     let cells = domain.cells(x)?;
     let mut candidate: Vec<bool> = cells.iter().map(|c| c.boundary && c.mass > 0.0).collect();
+    if how == TopUp::Largest {
+        keep_largest(&mut candidate, &cells, count);
+    }
     let mut left = candidate.iter().filter(|&&c| c).count();
     let edges = delaunay_edges(x, m)?;
     let mut adj = vec![Vec::new(); k];
@@ -265,6 +294,15 @@ fn top_up(
         }
     }
     Ok(1)
+}
+
+/// Keeps as candidates only the `count` candidate cells of largest mass (ties by index).
+fn keep_largest(candidate: &mut [bool], cells: &[cvt_opt::CellMoments], count: usize) {
+    let mut idx: Vec<usize> = (0..cells.len()).filter(|&i| candidate[i]).collect();
+    idx.sort_by(|&a, &b| cells[b].mass.total_cmp(&cells[a].mass).then(a.cmp(&b)));
+    for &i in idx.iter().skip(count) {
+        candidate[i] = false;
+    }
 }
 
 /// The hierarchical CVT of `n` sites in `domain` (thesis chapter 4). `callback` sees every
@@ -344,7 +382,13 @@ pub fn hierarchical(
         }
         let k_i = x.len() / m;
         let added = target.saturating_sub(k_i);
-        let mut level_clips = top_up(domain, &mut x, added, opts.seed.wrapping_add(i as u64))?;
+        let mut level_clips = top_up(
+            domain,
+            &mut x,
+            added,
+            opts.seed.wrapping_add(i as u64),
+            opts.top_up,
+        )?;
         let stop = if i == s as usize {
             opts.last
         } else {
@@ -397,5 +441,37 @@ fn level_record(
         criteria: Criteria::of(&gs, domain.dim()),
         seconds,
         sites: out.sites.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(mass: f64, boundary: bool) -> cvt_opt::CellMoments {
+        cvt_opt::CellMoments {
+            mass,
+            centroid: DVec3::ZERO,
+            polar: 0.0,
+            g: f64::NAN,
+            boundary,
+        }
+    }
+
+    #[test]
+    fn keep_largest_keeps_the_largest_candidates_ties_by_index() {
+        let cells = [
+            cell(1.0, true),
+            cell(5.0, false), // interior: never a candidate
+            cell(3.0, true),
+            cell(3.0, true),
+            cell(0.5, true),
+        ];
+        let mut cand: Vec<bool> = cells.iter().map(|c| c.boundary).collect();
+        keep_largest(&mut cand, &cells, 2);
+        assert_eq!(cand, [false, false, true, true, false]);
+        let mut cand: Vec<bool> = cells.iter().map(|c| c.boundary).collect();
+        keep_largest(&mut cand, &cells, 10);
+        assert_eq!(cand, [true, false, true, true, true]);
     }
 }

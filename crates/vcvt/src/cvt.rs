@@ -338,6 +338,7 @@ fn hierarchical(
             rel_error: None,
         },
         last: stop,
+        top_up: hier_cvt::TopUp::Largest,
     };
     Some(
         hier_cvt::hierarchical(domain, args.sites, opts, report)
