@@ -9,6 +9,7 @@ mod bench_clip;
 mod bench_cvt;
 mod bench_cvt_geogram;
 mod bench_implicit;
+mod bench_poisson;
 // the Box shape, `surface_accuracy` and `check_mesh` are used by the tests only
 #[allow(dead_code)]
 mod cgal_mesh3;
@@ -84,6 +85,9 @@ enum BenchWhat {
     /// Shape animation (issue 18): each Fox frame's CVT (target 0.6 s a frame, thesis 6.27 s),
     /// the template's, and the tracking (target 1 s a frame, thesis 45 s).
     Animate(bench_animate::AnimateArgs),
+    /// Screened Poisson reconstruction of the gargoyle: ours against Kazhdan's (geogram's
+    /// PoissonReconstruction) at the same depth, times, distances and watertightness.
+    Poisson(bench_poisson::PoissonArgs),
 }
 
 fn exit(r: harness::Result<()>) -> ExitCode {
@@ -114,6 +118,9 @@ fn main() -> ExitCode {
         Cmd::Bench {
             what: BenchWhat::Animate(args),
         } => exit(bench_animate::animate(&args)),
+        Cmd::Bench {
+            what: BenchWhat::Poisson(args),
+        } => exit(bench_poisson::poisson(&args)),
         Cmd::Reproduce {
             chapter,
             quick,

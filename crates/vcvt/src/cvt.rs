@@ -503,6 +503,9 @@ struct CvtSummary {
     seed: u64,
     domain_volume: f64,
     threads: usize,
+    /// Seconds of the point cloud's reconstruction (`--points`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reconstruct_seconds: Option<f64>,
 }
 
 /// The built-in default shape of `vcvt cvt` without one: the unit ball as the closed
@@ -532,7 +535,7 @@ pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
                 shape.exact_volume(),
             )
             .map_err(|e| Failure::Input(format!("{}: {e}", shape.name)))?;
-            return run(
+            let summary = run(
                 args,
                 domain,
                 &args.png,
@@ -556,6 +559,10 @@ pub fn cvt(args: &CvtArgs, log: &Log) -> Result<(), Failure> {
                     .map(|_| ())
                 },
             );
+            return summary.map(|mut s| {
+                s.reconstruct_seconds = shape.reconstruct_seconds;
+                s
+            });
         }
         match (&args.mesh, &args.polygon) {
             (Some(path), None) => {
@@ -805,6 +812,7 @@ fn run<T: Tessellator + Send>(
         seed: args.seed,
         domain_volume: domain.volume(),
         threads: rayon::current_num_threads(),
+        reconstruct_seconds: None,
     };
     info(format!(
         "{} iterations, {} clips in {seconds:.3} s, stop: {}; E {energy:.9e} ({:+.3e} from E_m), \

@@ -6,8 +6,12 @@
 //!   `intersection(A,B)`, `difference(A,B)`), all centred at the origin;
 //! - `--sdf-mesh FILE`: the signed distance to a closed triangle mesh (sign by fast generalised
 //!   winding numbers, so small holes and flipped triangles are tolerated);
-//! - `--points FILE`: the implicit surface (IMLS) of an oriented point cloud (`.ply` with
-//!   normals, or `.xyz` lines `x y z nx ny nz`).
+//! - `--points FILE`: the implicit surface of an oriented point cloud (`.ply` with normals, or
+//!   `.xyz` lines `x y z nx ny nz`), reconstructed by `--reconstruct poisson` (the default:
+//!   screened Poisson, crate `poisson`, at `--poisson-depth`, default 8; watertight, as in the
+//!   thesis) or `--reconstruct imls` (implicit moving least squares,
+//!   `implicit_clip::points::ImlsSurface`); its time goes to the JSON line as
+//!   `reconstruct_seconds`.
 //!
 //! Clipping options: `--clip-method cvt1|cvt2` (thesis 5.2.2 b / c), `--root` (the root finder
 //! on the cell edges), `--tolerance t` (absolute, in the shape's units; default 1e-6 of the
@@ -40,10 +44,17 @@ pub struct ImplicitArgs {
     /// .glb, .off, .ply).
     #[arg(long = "sdf-mesh", value_name = "FILE")]
     pub sdf_mesh: Option<PathBuf>,
-    /// The implicit surface (IMLS) reconstructed from this oriented point cloud (.ply with
-    /// normals, or .xyz with `x y z nx ny nz` lines).
+    /// The implicit surface reconstructed from this oriented point cloud (.ply with normals,
+    /// or .xyz with `x y z nx ny nz` lines), by --reconstruct.
     #[arg(long, value_name = "FILE")]
     pub points: Option<PathBuf>,
+    /// How --points becomes a surface: poisson (screened Poisson, Kazhdan and Hoppe 2013; the
+    /// default, watertight) or imls (implicit moving least squares).
+    #[arg(long, value_enum, requires = "points")]
+    pub reconstruct: Option<Reconstruct>,
+    /// Octree depth of --reconstruct poisson (1 to 10; default 8, Kazhdan's).
+    #[arg(long = "poisson-depth", value_name = "D", requires = "points")]
+    pub poisson_depth: Option<u32>,
     /// Implicit clipping: cvt1 (hull of the inside vertices and the edge crossings; the
     /// default) or cvt2 (plus the points where rays along the boundary facets' normals meet
     /// the surface). Implicit shapes only.
@@ -60,6 +71,15 @@ pub struct ImplicitArgs {
     /// cells that contain them (thesis 5.2.2.3). With --implicit only.
     #[arg(long)]
     pub features: bool,
+}
+
+/// `--reconstruct`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Reconstruct {
+    /// Screened Poisson (Kazhdan and Hoppe 2013; crate `poisson`): watertight.
+    Poisson,
+    /// Implicit moving least squares (Kolluri 2008): local, no linear solve.
+    Imls,
 }
 
 /// `--clip-method`.
@@ -92,6 +112,8 @@ pub struct ImplicitShape {
     pub analytic: Option<Arc<dyn AnalyticShape>>,
     /// What it is, for messages (`sphere(1)`, the file name).
     pub name: String,
+    /// Seconds of a point cloud's reconstruction (`--points`), for the JSON line.
+    pub reconstruct_seconds: Option<f64>,
 }
 
 impl ImplicitShape {
@@ -183,6 +205,7 @@ pub fn load(
             shape: as_implicit,
             analytic: Some(shape),
             name: spec.clone(),
+            reconstruct_seconds: None,
         }));
     }
     if args.features
@@ -211,30 +234,66 @@ pub fn load(
             shape: Arc::new(sdf),
             analytic: None,
             name: path.display().to_string(),
+            reconstruct_seconds: None,
         }));
     }
     if let Some(path) = &args.points {
-        progress.phase(format!("reading {}", path.display()));
-        let t0 = Instant::now();
-        let cloud =
-            implicit_clip::points::read_points(path).map_err(|e| Failure::Input(e.to_string()))?;
-        let imls = implicit_clip::points::ImlsSurface::new(&cloud)
-            .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-        progress.suspend(|| {
-            log.info(&format!(
-                "read {}: {} oriented points, implicit surface built in {:.3} s",
-                path.display(),
-                cloud.points.len(),
-                t0.elapsed().as_secs_f64()
-            ))
-        });
-        return Ok(Some(ImplicitShape {
-            shape: Arc::new(imls),
-            analytic: None,
-            name: path.display().to_string(),
-        }));
+        return point_cloud(args, path, progress, log).map(Some);
     }
     Ok(None)
+}
+
+/// `--points FILE` reconstructed by `--reconstruct` (see the module docs).
+fn point_cloud(
+    args: &ImplicitArgs,
+    path: &Path,
+    progress: &Progress,
+    log: &Log,
+) -> Result<ImplicitShape, Failure> {
+    progress.phase(format!("reading {}", path.display()));
+    let cloud =
+        implicit_clip::points::read_points(path).map_err(|e| Failure::Input(e.to_string()))?;
+    let how = args.reconstruct.unwrap_or(Reconstruct::Poisson);
+    if how == Reconstruct::Imls && args.poisson_depth.is_some() {
+        return Err(Failure::Input(
+            "--poisson-depth applies to --reconstruct poisson, not to --reconstruct imls".into(),
+        ));
+    }
+    progress.phase(format!("reconstructing the surface of {}", path.display()));
+    let t0 = Instant::now();
+    let bad = |e: &dyn std::fmt::Display| Failure::Input(format!("{}: {e}", path.display()));
+    let (shape, what): (Arc<dyn Implicit>, String) = match how {
+        Reconstruct::Imls => (
+            Arc::new(implicit_clip::points::ImlsSurface::new(&cloud).map_err(|e| bad(&e))?),
+            "IMLS".into(),
+        ),
+        Reconstruct::Poisson => {
+            let params = poisson::PoissonParams {
+                depth: args.poisson_depth.unwrap_or(8),
+                ..poisson::PoissonParams::default()
+            };
+            let s = poisson::PoissonSurface::new(&cloud.points, &cloud.normals, &params)
+                .map_err(|e| bad(&e))?;
+            (
+                Arc::new(s),
+                format!("screened Poisson, depth {}", params.depth),
+            )
+        }
+    };
+    let seconds = t0.elapsed().as_secs_f64();
+    progress.suspend(|| {
+        log.info(&format!(
+            "read {}: {} oriented points, {what} surface built in {seconds:.3} s",
+            path.display(),
+            cloud.points.len(),
+        ))
+    });
+    Ok(ImplicitShape {
+        shape,
+        analytic: None,
+        name: path.display().to_string(),
+        reconstruct_seconds: Some(seconds),
+    })
 }
 
 /// An analytic shape seen as a plain [`Implicit`] (a trait object cannot be upcast on the
@@ -306,6 +365,7 @@ pub fn clip_write(
     let mut summary = ClipSummary::of(cells.iter().map(CellRow::from), 3);
     summary.domain_volume = domain_volume(shape, &clipped);
     summary.seconds = seconds;
+    summary.reconstruct_seconds = shape.reconstruct_seconds;
     info(format!(
         "{} cells ({} on the boundary, {} empty) in {seconds:.3} s",
         summary.cells, summary.boundary_cells, summary.empty_cells

@@ -2050,6 +2050,58 @@ fn sdf_mesh_and_points_shapes() {
     let cloud = d.file("cloud.xyz", &text);
     let o = vcvt(&["sample", "--points", cloud.to_str().unwrap(), "-n", "500"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // issue 21: both reconstructions clip the cloud's ball (volume 4.19 for r = 1); the JSON
+    // line carries the reconstruction's seconds; Poisson (the default) at depth 6
+    let sites = d.0.join("sites.xyz");
+    let o = vcvt(&[
+        "sample",
+        "--implicit",
+        "sphere(0.9)",
+        "-n",
+        "300",
+        "-o",
+        sites.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for how in [
+        &["--poisson-depth", "6"][..],
+        &["--reconstruct", "imls"][..],
+    ] {
+        let mut a = vec!["clip", "--points", cloud.to_str().unwrap()];
+        a.extend_from_slice(how);
+        a.extend_from_slice(&["--sites", sites.to_str().unwrap()]);
+        let o = vcvt(&a);
+        assert!(o.status.success(), "{how:?}: {}", stderr(&o));
+        let v = json(&o);
+        let vol = v["volume"].as_f64().unwrap();
+        // CVT1's hull of the inside vertices and crossings loses some volume at 300 cells
+        assert!(vol > 3.9 && vol < 4.25, "{how:?}: volume {vol}");
+        assert!(
+            v["reconstruct_seconds"].as_f64().unwrap() > 0.0,
+            "{how:?}: {v}"
+        );
+    }
+    // bad Poisson options: the depth's range, a depth for IMLS
+    for (bad, needle) in [
+        (&["--poisson-depth", "11"][..], "depth 11"),
+        (
+            &["--reconstruct", "imls", "--poisson-depth", "6"][..],
+            "--poisson-depth",
+        ),
+    ] {
+        let mut a = vec!["sample", "--points", cloud.to_str().unwrap(), "-n", "5"];
+        a.extend_from_slice(bad);
+        let o = vcvt(&a);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+        let e = stderr(&o);
+        assert!(e.contains(needle), "{bad:?}: {e}");
+    }
+    // a zero normal is refused by Poisson with the file and the point
+    let zero = d.file("zero.xyz", &(text.clone() + "0 0 1 0 0 0\n"));
+    let o = vcvt(&["sample", "--points", zero.to_str().unwrap(), "-n", "5"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("zero.xyz") && e.contains("normal 2000"), "{e}");
     // a malformed cloud names the file and the line
     let bad = d.file("bad.xyz", "0 0 0 0 0 1\n1 2 x 0 0 1\n");
     let o = vcvt(&["sample", "--points", bad.to_str().unwrap(), "-n", "5"]);

@@ -25,6 +25,9 @@ pub(crate) struct ClipSummary {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(crate) exact_tests: Option<usize>,
     pub(crate) threads: usize,
+    /// Seconds of the point cloud's reconstruction (`--points`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) reconstruct_seconds: Option<f64>,
 }
 
 impl ClipSummary {
@@ -61,6 +64,7 @@ impl ClipSummary {
             g_max: (g_count > 0).then_some(g_max),
             exact_tests: None,
             threads: rayon::current_num_threads(),
+            reconstruct_seconds: None,
         }
     }
 }
