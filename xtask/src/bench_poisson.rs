@@ -135,7 +135,7 @@ fn triangle_distances(a: &TriSurface, b: &TriSurface) -> Vec<f64> {
 }
 
 /// Both surfaces side by side, each coloured by its distance to the other.
-fn picture(root: &Path, ours: &TriSurface, his: &TriSurface, diag: f64) -> Result<PathBuf> {
+fn picture(path: &Path, ours: &TriSurface, his: &TriSurface, diag: f64) -> Result<()> {
     use cvt_render::surface::{render_surface, SurfacePlot, View};
     let range = (0.0, 2.0 * GOAL * diag);
     let view = View {
@@ -160,13 +160,25 @@ fn picture(root: &Path, ours: &TriSurface, his: &TriSurface, diag: f64) -> Resul
         frames.push(render_surface(&plot)?);
     }
     let (rgb, w, h) = cvt_render::sheet::contact_sheet(&frames, 2, 1)?;
-    let path = root.join("bench-out/poisson.png");
-    cvt_render::save_png(&path, &rgb, w, h)?;
-    Ok(path)
+    cvt_render::save_png(path, &rgb, w, h)?;
+    Ok(())
 }
 
-/// The benchmark.
+/// The benchmark: the comparison's page to stdout and `bench-out/poisson.md`, its picture in
+/// `bench-out/poisson.png`.
 pub fn poisson(args: &PoissonArgs) -> Result<()> {
+    let root = workspace_root();
+    let pic = root.join("bench-out/poisson.png");
+    let md = compare(args, &pic, "poisson.png")?;
+    print!("{md}");
+    std::fs::write(root.join("bench-out/poisson.md"), &md)?;
+    Ok(())
+}
+
+/// Ours and Kazhdan's on the gargoyle side by side (the module docs): the markdown of the
+/// comparison, its picture written to `pic` and linked as `link`. Used by `bench poisson` and
+/// by `reproduce ch5`.
+pub fn compare(args: &PoissonArgs, pic: &Path, link: &str) -> Result<String> {
     let root = workspace_root();
     let cloud_path = root.join("../shared/pointclouds/gargoyle.ply");
     if !cloud_path.exists() {
@@ -258,16 +270,9 @@ pub fn poisson(args: &PoissonArgs) -> Result<()> {
     writeln!(md, "\nGoal: Dmean within {:.1} % of the diagonal: **{}**; at most Kazhdan's time (reconstruction): **{}**.", 100.0 * GOAL, if within { "met" } else { "not met" }, if faster { "met" } else { "not met" })?;
     let tm = surface.timings();
     writeln!(md, "\nOur phases (last run): tree {:.3} s, divergence {:.3} s, solve {:.3} s, iso-value {:.3} s; {} nodes {:?}; iso-value {:.5}; finest depth reached {}.", tm.tree.as_secs_f64(), tm.divergence.as_secs_f64(), tm.solve.as_secs_f64(), tm.iso.as_secs_f64(), surface.node_count(), surface.nodes_per_depth(), surface.iso_value(), surface.finest_depth())?;
-    match picture(&root, &ours_tri, &his_tri, diag) {
-        Ok(p) => writeln!(
-            md,
-            "\n![both surfaces]({})",
-            p.file_name()
-                .map_or(String::new(), |f| f.to_string_lossy().into_owned())
-        )?,
+    match picture(pic, &ours_tri, &his_tri, diag) {
+        Ok(()) => writeln!(md, "\n![both surfaces, coloured by the distance to the other one (left Kazhdan's, right ours)]({link})")?,
         Err(e) => writeln!(md, "\n(no picture: {e})")?,
     }
-    print!("{md}");
-    std::fs::write(root.join("bench-out/poisson.md"), &md)?;
-    Ok(())
+    Ok(md)
 }

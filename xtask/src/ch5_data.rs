@@ -8,9 +8,10 @@
 //!   thesis used Poisson reconstructions of these meshes; with the signed distance the
 //!   reference surface of the accuracy measures is the mesh itself.
 //! - **Point clouds** (`../shared/pointclouds/gargoyle.ply`, the thesis's GARGOYLE): the
-//!   implicit form is the IMLS reconstruction ([`implicit_clip::points::ImlsSurface`]) of the
-//!   cloud, centred and scaled to a largest side of 2. IMLS has spurious small components
-//!   away from the data, so its table is kept as one solid
+//!   implicit form is the cloud's reconstruction ([`Reconstruction`]: screened Poisson, crate
+//!   `poisson`, as the thesis; or IMLS, [`implicit_clip::points::ImlsSurface`]), the cloud
+//!   centred and scaled to a largest side of 2. IMLS has spurious small components away from
+//!   the data (Poisson is watertight), so the table is kept as one solid
 //!   ([`GridField::keep_largest_solid`]: the largest inside component, cavities filled); the
 //!   reference surface is the zero set of that cleaned table's interpolant, the function all
 //!   three methods see.
@@ -36,7 +37,7 @@ use crate::cgal_mesh3::{self, CgalShape};
 
 /// One sentence for the report: how each method sees a data set (the module docs).
 pub const SUMMARY: &str = "analytic forms are evaluated exactly by CGAL and the CVT and sampled on MC's grid; \
-a mesh is its signed distance (winding-number sign) and a point cloud its IMLS reconstruction, each \
+a mesh is its signed distance (winding-number sign) and a point cloud its reconstruction (screened Poisson, or IMLS), each \
 tabulated once on a grid twice as fine as MC's, whose trilinear interpolant CGAL and the CVT both \
 evaluate and whose even nodes MC takes (a point cloud's table kept as one solid: its largest inside \
 component, cavities filled); accuracy is measured against the mesh itself, or the zero set of the \
@@ -252,21 +253,90 @@ pub fn mesh(path: &Path, n: usize) -> Result<Prepared> {
     })
 }
 
-/// An oriented point cloud (PLY / xyz) as its IMLS reconstruction (see the module docs).
-pub fn points(path: &Path, name: &str, n: usize) -> Result<Prepared> {
+/// How a point cloud becomes an implicit form.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Reconstruction {
+    /// Screened Poisson (crate `poisson`, Kazhdan's defaults: depth 8), the thesis's.
+    Poisson,
+    /// Implicit moving least squares ([`implicit_clip::points::ImlsSurface`]).
+    Imls,
+}
+
+impl Reconstruction {
+    /// `"poisson"` or `"imls"` (any case).
+    pub fn named(word: &str) -> Result<Reconstruction> {
+        match word.to_ascii_lowercase().as_str() {
+            "poisson" => Ok(Reconstruction::Poisson),
+            "imls" => Ok(Reconstruction::Imls),
+            o => Err(format!("ch5.ron: unknown reconstruction {o:?} (poisson or imls)").into()),
+        }
+    }
+
+    /// Its name in the tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            Reconstruction::Poisson => "Poisson",
+            Reconstruction::Imls => "IMLS",
+        }
+    }
+}
+
+/// The implicit form of `cloud` by `how`, the box its surface lies in, and a description.
+fn reconstruct(
+    cloud: &implicit_clip::points::OrientedPoints,
+    how: Reconstruction,
+    path: &Path,
+) -> Result<(Arc<dyn Implicit>, DVec3, DVec3, String)> {
+    let (lo, hi) = bbox(&cloud.points);
+    let t0 = Instant::now();
+    let bad = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let (f, grow, what): (Arc<dyn Implicit>, f64, String) = match how {
+        Reconstruction::Imls => {
+            let imls = implicit_clip::points::ImlsSurface::new(cloud).map_err(|e| bad(&e))?;
+            // the surface lies within the cloud's box grown by the kernel's reach
+            let (grow, h) = (3.0 * imls.h(), imls.h());
+            (
+                Arc::new(imls),
+                grow,
+                format!("IMLS reconstruction (h = {h:.4})"),
+            )
+        }
+        Reconstruction::Poisson => {
+            let params = poisson::PoissonParams::default();
+            let p = poisson::PoissonSurface::new(&cloud.points, &cloud.normals, &params)
+                .map_err(|e| bad(&e))?;
+            let what = format!(
+                "screened Poisson reconstruction (depth {}, {} octree nodes, iso-value {:.4})",
+                params.depth,
+                p.node_count(),
+                p.iso_value()
+            );
+            // Kazhdan's cube: 1.1 times the largest side, so 5 % of it on every side
+            let grow = 0.05 * (hi - lo).max_element();
+            (Arc::new(p), grow, what)
+        }
+    };
+    let secs = t0.elapsed().as_secs_f64();
+    let (blo, bhi) = f.bbox();
+    let (slo, shi) = (
+        (lo - DVec3::splat(grow)).max(blo),
+        (hi + DVec3::splat(grow)).min(bhi),
+    );
+    Ok((
+        f,
+        slo,
+        shi,
+        format!("{what} of {} points in {secs:.2} s", cloud.len()),
+    ))
+}
+
+/// An oriented point cloud (PLY / xyz) through its reconstruction `how` (see the module
+/// docs); `name` names its grid file.
+pub fn points(path: &Path, name: &str, n: usize, how: Reconstruction) -> Result<Prepared> {
     let t0 = Instant::now();
     let mut cloud = implicit_clip::points::read_points(path)?;
     crate::figures::normalise_points(&mut cloud.points);
-    let (lo, hi) = bbox(&cloud.points);
-    let imls = Arc::new(
-        implicit_clip::points::ImlsSurface::new(&cloud)
-            .map_err(|e| format!("{}: {e}", path.display()))?,
-    );
-    let (blo, bhi) = imls.bbox();
-    // the surface lies within the cloud's box grown by the kernel's reach
-    let grow = DVec3::splat(3.0 * imls.h());
-    let (slo, shi) = (lo - grow, hi + grow);
-    let (slo, shi) = (slo.max(blo), shi.min(bhi));
+    let (f, slo, shi, what) = reconstruct(&cloud, how, path)?;
     let Tabulated {
         fine,
         cgal,
@@ -275,7 +345,7 @@ pub fn points(path: &Path, name: &str, n: usize) -> Result<Prepared> {
         origin,
         h,
         cleaning,
-    } = tabulate(name, imls.as_ref(), slo, shi, n, true)?;
+    } = tabulate(name, f.as_ref(), slo, shi, n, true)?;
     // the reference is the field every method sees: the cleaned table's interpolant
     let (fv, fg) = (fine.clone(), fine.clone());
     let reference = ImplicitSurface::new(
@@ -296,9 +366,7 @@ pub fn points(path: &Path, name: &str, n: usize) -> Result<Prepared> {
         volume: None,
         prepare_s: t0.elapsed().as_secs_f64(),
         describe: format!(
-            "IMLS reconstruction of {} points (h = {:.4}), fine grid, kept as one solid ({})",
-            cloud.len(),
-            imls.h(),
+            "{what}, fine grid, kept as one solid ({})",
             cleaning.map_or("-".to_string(), |r| format!(
                 "{} inside components, {} nodes of the smaller ones set outside, {} cavities \
                  ({} nodes) filled",

@@ -29,6 +29,10 @@ pub(super) struct CloudCfg {
     pub(super) quick_grid: usize,
     pub(super) cgal_timeout_s: u64,
     pub(super) figures: bool,
+    /// The reconstructions to run, each a data set of its own: "poisson" (screened Poisson,
+    /// crate `poisson`, the thesis's) and / or "imls" (`implicit_clip::points::ImlsSurface`).
+    /// Figures are drawn for the first.
+    pub(super) reconstructions: Vec<String>,
 }
 
 #[derive(Deserialize)]

@@ -8,7 +8,8 @@
 //! CGAL with circumradius sqrt(3)/2 h, the CVT with as many sites as MC has inner cubes.
 //!
 //! Data sets (`xtask/configs/ch5.ron`, built by [`crate::ch5_data`]): the analytic sphere and
-//! torus; the gargoyle point cloud (the thesis's GARGOYLE) through its IMLS reconstruction;
+//! torus; the gargoyle point cloud (the thesis's GARGOYLE) through its screened Poisson
+//! reconstruction (as the thesis) and, beside it, its IMLS reconstruction;
 //! the Princeton benchmark meshes through their signed distances (Figure 5.7's accuracy
 //! ranking). Also our MC's speed beside scikit-image's. Pictures: Figure 5.5 (distance to the
 //! implicit form on the MC and CVT2 surfaces), Figure 5.6 (the G of the cell under each
@@ -89,6 +90,7 @@ pub fn ch5(quick: bool, only: &[String]) -> Result<()> {
     analytic_sets(&run, &mut out)?;
     cloud_sets(&run, &mut out)?;
     tables::main_sections(&mut out.md, &out.main_sets, &out.pictures, samples)?;
+    kazhdan_section(&run, &mut out)?;
     psb_sets(&run, &mut out)?;
     if !out.psb_sets.is_empty() {
         let grid = if quick {
@@ -134,7 +136,8 @@ fn analytic_sets(run: &Run<'_>, out: &mut Collected) -> Result<()> {
     Ok(())
 }
 
-/// The point clouds through their IMLS reconstructions, with Figures 5.5 and 5.6.
+/// The point clouds through their reconstructions (each its own data set), with Figures 5.5
+/// and 5.6 of the first.
 fn cloud_sets(run: &Run<'_>, out: &mut Collected) -> Result<()> {
     for c in &run.cfg.clouds {
         if !wanted(run.only, &c.name) {
@@ -146,24 +149,29 @@ fn cloud_sets(run: &Run<'_>, out: &mut Collected) -> Result<()> {
                 .push(format!("{}: {} not found, skipped", c.name, path.display()));
             continue;
         }
-        let t0 = Instant::now();
         let n = if run.quick { c.quick_grid } else { c.grid };
-        let d = ch5_data::points(&path, &c.name, n)?;
-        let (set, surf) = run_dataset(
-            &d,
-            "point cloud",
-            run.samples,
-            Some(Duration::from_secs(c.cgal_timeout_s)),
-            c.figures,
-        )?;
-        out.notes.push(format!("{}: {}", c.name, d.describe));
-        if c.figures {
-            out.pictures
-                .extend(figures_of(&c.name, surf, &run.fig_dir)?);
+        for (k, how) in c.reconstructions.iter().enumerate() {
+            let t0 = Instant::now();
+            let recon = ch5_data::Reconstruction::named(how)?;
+            let key = format!("{}-{}", c.name, how.to_lowercase());
+            let d = ch5_data::points(&path, &key, n, recon)?;
+            let name = format!("{} ({})", c.name, recon.label());
+            let figures = c.figures && k == 0;
+            let (mut set, surf) = run_dataset(
+                &d,
+                "point cloud",
+                run.samples,
+                Some(Duration::from_secs(c.cgal_timeout_s)),
+                figures,
+            )?;
+            set.name = name.clone();
+            out.notes.push(format!("{name}: {}", d.describe));
+            if figures {
+                out.pictures.extend(figures_of(&key, surf, &run.fig_dir)?);
+            }
+            out.timing.push((name, t0.elapsed().as_secs_f64()));
+            out.main_sets.push(set);
         }
-        out.timing
-            .push((c.name.clone(), t0.elapsed().as_secs_f64()));
-        out.main_sets.push(set);
     }
     Ok(())
 }
@@ -222,6 +230,46 @@ fn mc_speed_section(run: &Run<'_>, out: &mut Collected) -> Result<()> {
     Ok(())
 }
 
+/// Our screened Poisson against Kazhdan's own on the gargoyle (issue 21, item 1), through
+/// `cargo xtask bench poisson`'s comparison; not in `--quick` (geogram is built on first use,
+/// 6-15 minutes).
+fn kazhdan_section(run: &Run<'_>, out: &mut Collected) -> Result<()> {
+    if !wanted(run.only, "kazhdan") {
+        return Ok(());
+    }
+    if run.quick {
+        out.notes.push(
+            "Kazhdan's Poisson reconstruction: not compared in --quick (`cargo xtask bench poisson`)"
+                .into(),
+        );
+        return Ok(());
+    }
+    if !run.root.join("../shared/pointclouds/gargoyle.ply").exists() {
+        out.notes
+            .push("Kazhdan's Poisson reconstruction: the gargoyle is absent, not compared".into());
+        return Ok(());
+    }
+    let t0 = Instant::now();
+    let args = crate::bench_poisson::PoissonArgs {
+        depth: 8,
+        runs: 3,
+        samples: 200_000,
+    };
+    let pic = run.fig_dir.join("poisson-vs-kazhdan.png");
+    let md = crate::bench_poisson::compare(&args, &pic, "ch5/poisson-vs-kazhdan.png")?;
+    let md = md.replacen(
+        "# Screened Poisson reconstruction: ours against Kazhdan's (geogram)",
+        "## Screened Poisson reconstruction of the gargoyle: ours against Kazhdan's (geogram)",
+        1,
+    );
+    writeln!(out.md, "\n{md}")?;
+    out.timing.push((
+        "Poisson against Kazhdan's".into(),
+        t0.elapsed().as_secs_f64(),
+    ));
+    Ok(())
+}
+
 /// The thesis's tables beside ours, and its claims checked on our data sets.
 fn thesis_section(run: &Run<'_>, out: &mut Collected) -> Result<()> {
     let ours: Vec<&Dataset> = out.main_sets.iter().collect();
@@ -229,7 +277,7 @@ fn thesis_section(run: &Run<'_>, out: &mut Collected) -> Result<()> {
         return Ok(());
     }
     let md = &mut out.md;
-    writeln!(md, "\n## The thesis's Tables 5.1-5.4 beside ours\n\nThe thesis's DANCER, AQUARIUS, KNEELING LADY and SKULL reconstructions are not available to us; its GARGOYLE is our gargoyle point cloud (our reconstruction differs: IMLS, not Berger et al.'s).")?;
+    writeln!(md, "\n## The thesis's Tables 5.1-5.4 beside ours\n\nThe thesis's DANCER, AQUARIUS, KNEELING LADY and SKULL reconstructions are not available to us; its GARGOYLE is our gargoyle point cloud, reconstructed by our screened Poisson (crate `poisson`, Kazhdan's defaults; measured against Kazhdan's own in the section above) and, beside it, by IMLS.")?;
     tables::thesis_tables(md, &ours, &run.cfg.thesis)?;
     writeln!(md, "\n## The thesis's claims, checked\n")?;
     for d in &ours {
