@@ -6,8 +6,10 @@
 //!
 //! The thesis's rows are Poisson reconstructions of scans (DANCER LOW 2365 sites, DANCER
 //! 14474, AQUARIUS 64588, SKULL 225034); of these data we have only the gargoyle's point cloud
-//! (`../shared/pointclouds/gargoyle.ply`, the thesis's GARGOYLE), so every row uses its IMLS
-//! reconstruction (`implicit_clip::points::ImlsSurface`) at the row's site count, or the unit
+//! (`../shared/pointclouds/gargoyle.ply`, the thesis's GARGOYLE), so every row uses its screened
+//! Poisson reconstruction (`poisson::PoissonSurface`, Kazhdan's defaults, as the thesis's rows
+//! were Poisson reconstructions; its time is not in the rows, as the thesis's is not) at the
+//! row's site count, or the unit
 //! sphere when `../shared` is absent (said in the output). Sites: uniform random inside the
 //! shape, seed 0.
 
@@ -59,8 +61,17 @@ fn shape(notes: &mut Vec<String>) -> Result<(Arc<dyn Implicit>, String)> {
     let p = workspace_root().join("../shared/pointclouds/gargoyle.ply");
     if p.exists() {
         let cloud = implicit_clip::points::read_points(&p)?;
-        let imls = implicit_clip::points::ImlsSurface::new(&cloud)?;
-        Ok((Arc::new(imls), "gargoyle IMLS".into()))
+        let t0 = Instant::now();
+        let p = poisson::PoissonSurface::new(
+            &cloud.points,
+            &cloud.normals,
+            &poisson::PoissonParams::default(),
+        )?;
+        notes.push(format!(
+            "the gargoyle's screened Poisson reconstruction (depth 8): {:.2} s, not in the rows",
+            t0.elapsed().as_secs_f64()
+        ));
+        Ok((Arc::new(p), "gargoyle Poisson".into()))
     } else {
         notes.push(format!(
             "{} is absent: the rows use the unit sphere",
