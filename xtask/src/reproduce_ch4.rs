@@ -1130,6 +1130,21 @@ fn claims(got: &Measured, quick: bool, md: &mut String) -> Result<()> {
     Ok(())
 }
 
+/// The set-up of this run where it differs from the thesis's (issue 21, item 4), from the
+/// configuration: said on the page, not only in `ch4.ron`.
+fn differences(cfg: &Config, runs: usize, md: &mut String) -> Result<()> {
+    writeln!(md, "\n## Differences from the thesis's set-up\n")?;
+    writeln!(md, "- Seeds: every random method (random, Hammersley's rotation, Monte Carlo, both hierarchies' top-up, the lattice's shift) is the run of median Gmean of {runs} seed(s); the thesis took 10.")?;
+    for m in cfg.models.iter().filter(|m| m.name.starts_with("fig4_9")) {
+        writeln!(md, "- {}: {} sites (the thesis: 50,000 to 100,000), to keep the chapter's run within hours on 2 cores.", m.title, m.sites)?;
+    }
+    writeln!(md, "- The hierarchies' top-up sites go to the `b_i - k_i` largest boundary cells (`hier_cvt::TopUp::Largest`); the thesis samples them at random in distinct boundary cells without saying which (decision 0021).")?;
+    writeln!(md, "- Models from `../shared/models` are centred and scaled to a largest box side of 2 (the stop rule `||g||/||X||` has units); the thesis does not give its scales.")?;
+    writeln!(md, "- Energies are ratios to a table's first method (the thesis's absolute energies are in its own scale); seconds are this machine's with 2 threads (the thesis: one 3.3 GHz core).")?;
+    writeln!(md, "- The thesis's \"Grmse\" is decided per table (printed formula or Gstd, the sentence under each table); both are printed.")?;
+    Ok(())
+}
+
 /// Runs chapter 4; `only` selects experiments by name.
 pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
     let (cfg_path, cfg): (PathBuf, Config) = crate::reproduce::load_config("ch4.ron")?;
@@ -1218,6 +1233,7 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
     for n in &ctx.notes {
         writeln!(head, "\nNote: {n}")?;
     }
+    differences(&cfg, runs, &mut head)?;
     let text = head + &md;
     std::fs::create_dir_all(&md_dir)?;
     // a run of some experiments (--only) does not overwrite the full chapter's results
