@@ -20,8 +20,7 @@ use poisson::{PoissonParams, PoissonSurface};
 use rayon::prelude::*;
 use regularity::surface::{accuracy, TriSurface};
 
-use crate::geogram::{ensure_library, GEOGRAM_SRC, INSTALL_HINT};
-use crate::harness::{median, newer, workspace_root, Result};
+use crate::harness::{median, workspace_root, Result};
 
 /// Options of `cargo xtask bench poisson`.
 #[derive(Debug, Clone, clap::Args)]
@@ -44,35 +43,9 @@ const GOAL: f64 = 1e-3;
 const SOURCE: &str = "xtask/cpp/geogram_poisson.cpp";
 
 /// `bench-out/geogram_poisson`, compiled against the geogram library when missing or older
-/// than its source (the flags of `geogram::ensure_driver`).
+/// than its source (`geogram::ensure_program`).
 fn ensure_poisson_driver(root: &Path) -> Result<PathBuf> {
-    let build = ensure_library(root)?;
-    let src = root.join(SOURCE);
-    let bin = root.join("bench-out/geogram_poisson");
-    if bin.exists() && !newer(&src, &bin) {
-        return Ok(bin);
-    }
-    let include = root.join(GEOGRAM_SRC).join("src/lib");
-    let tmp = bin.with_extension(format!("tmp{}", std::process::id()));
-    eprintln!("building {} ...", bin.display());
-    let mut cc = Command::new("g++");
-    cc.args([
-        "-O3",
-        "-DNDEBUG",
-        "-std=c++17",
-        "-fopenmp",
-        "-frounding-math",
-    ])
-    .arg(format!("-I{}", include.display()))
-    .arg(format!("-I{}", build.join("src/lib").display()))
-    .arg(&src)
-    .arg(format!("-L{}", build.join("lib").display()))
-    .args(["-lgeogram", "-lpthread"])
-    .arg(format!("-Wl,-rpath,{}", build.join("lib").display()))
-    .arg("-o")
-    .arg(&tmp);
-    crate::harness::compile_peer(&mut cc, &src, &tmp, &bin, INSTALL_HINT)?;
-    Ok(bin)
+    crate::geogram::ensure_program(root, SOURCE, "geogram_poisson")
 }
 
 /// One run of the driver: its seconds (reconstruction only) and the surface it wrote.

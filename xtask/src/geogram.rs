@@ -99,9 +99,16 @@ pub fn ensure_library(root: &Path) -> Result<PathBuf> {
 /// The driver `bench-out/geogram_cvt`, compiled from [`SOURCE`] against the library when it is
 /// missing or older than the source (the library built first, see [`ensure_library`]).
 pub fn ensure_driver(root: &Path) -> Result<PathBuf> {
+    ensure_program(root, SOURCE, "geogram_cvt")
+}
+
+/// The program `bench-out/NAME`, compiled from `source` (relative to the workspace root)
+/// against the geogram library when it is missing or older than its source: every driver of
+/// geogram (the CVT's, the Poisson reconstruction's) shares these flags.
+pub fn ensure_program(root: &Path, source: &str, name: &str) -> Result<PathBuf> {
     let build = ensure_library(root)?;
-    let src = root.join(SOURCE);
-    let bin = root.join("bench-out/geogram_cvt");
+    let src = root.join(source);
+    let bin = root.join("bench-out").join(name);
     if bin.exists() && !newer(&src, &bin) {
         return Ok(bin);
     }

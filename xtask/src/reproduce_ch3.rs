@@ -129,16 +129,13 @@ fn table_3_2(
             c.g_std * 1000.0,
             th(3),
         )?;
-        if let (Some(&mean), Some(&spread)) = (e.thesis.get(1), e.thesis.get(3)) {
-            fits.push(spread::Fit {
-                label: e.label.clone(),
-                thesis_mean: mean * 1e-2,
-                thesis_spread: spread * 1e-3,
-                rmse: c.g_rmse,
-                std: c.g_std,
-                deterministic: false,
-            });
-        }
+        fits.extend(spread::Fit::of_row(
+            e.label.clone(),
+            &e.thesis,
+            1e-3,
+            (c.g_rmse, c.g_std),
+            false,
+        ));
         pics.push(format!("![{title}]({})", figures::link(md_dir, &png)));
     }
     let d = spread::decide(&fits, Dim::Two.g_optimal(), 1e-5, 1e-6);

@@ -483,13 +483,9 @@ fn method_table(
     let fits: Vec<spread::Fit> = outs
         .iter()
         .zip(&t.thesis)
-        .map(|(o, th)| spread::Fit {
-            label: o.label.clone(),
-            thesis_mean: th[1] * 1e-2,
-            thesis_spread: th[3] * 1e-3,
-            rmse: o.g_rmse,
-            std: o.g_std,
-            deterministic: matches!(o.method.as_str(), "lattice" | "hier-lattice"),
+        .filter_map(|(o, th)| {
+            let det = matches!(o.method.as_str(), "lattice" | "hier-lattice");
+            spread::Fit::of_row(o.label.clone(), th, 1e-3, (o.g_rmse, o.g_std), det)
         })
         .collect();
     decided(&t.name, &fits, shape.dim().g_optimal(), 1e-6, md, got)?;
@@ -662,15 +658,9 @@ fn subdivisions_section(
                 .map_or("–".into(), |v| format!("{v:.3}")),
             r.seconds
         )?;
-        if let Some(t) = th.filter(|t| t.len() > 3) {
-            fits.push(spread::Fit {
-                label: format!("s = {s}"),
-                thesis_mean: t[1] * 1e-2,
-                thesis_spread: t[3] * 1e-4,
-                rmse: c.g_rmse,
-                std: c.g_std,
-                deterministic: false,
-            });
+        if let Some(t) = th {
+            let (label, pair) = (format!("s = {s}"), (c.g_rmse, c.g_std));
+            fits.extend(spread::Fit::of_row(label, t, 1e-4, pair, false));
         }
         got.subdivisions.push((s, c));
     }
@@ -977,15 +967,9 @@ fn decided(
 fn level_fits(rec: &[LevelRow], thesis: &[Vec<f64>], lattice: bool) -> Vec<spread::Fit> {
     rec.iter()
         .filter_map(|&(level, _, c)| {
-            let (c, t) = (c?, thesis.get(level).filter(|t| t.len() > 3)?);
-            Some(spread::Fit {
-                label: format!("level {level}"),
-                thesis_mean: t[1] * 1e-2,
-                thesis_spread: t[3] * 1e-3,
-                rmse: c.g_rmse,
-                std: c.g_std,
-                deterministic: lattice,
-            })
+            let (c, t) = (c?, thesis.get(level)?);
+            let label = format!("level {level}");
+            spread::Fit::of_row(label, t, 1e-3, (c.g_rmse, c.g_std), lattice)
         })
         .collect()
 }

@@ -67,6 +67,28 @@ pub struct Fit {
     pub deterministic: bool,
 }
 
+impl Fit {
+    /// The row `label` from a thesis row `[Gmax, Gmean, Gmedian, "Grmse", ...]` (Gmean printed
+    /// ×1e-2, "Grmse" ×`spread_scale`) and our `rmse` / `std`; `None` when the row has no "Grmse".
+    pub fn of_row(
+        label: String,
+        thesis: &[f64],
+        spread_scale: f64,
+        (rmse, std): (f64, f64),
+        deterministic: bool,
+    ) -> Option<Fit> {
+        let (&mean, &spread) = (thesis.get(1)?, thesis.get(3)?);
+        Some(Fit {
+            label,
+            thesis_mean: mean * 1e-2,
+            thesis_spread: spread * spread_scale,
+            rmse,
+            std,
+            deterministic,
+        })
+    }
+}
+
 /// The decision for one table, with its evidence.
 #[derive(Clone, Debug)]
 pub struct Decision {
