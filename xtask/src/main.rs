@@ -23,10 +23,12 @@ mod points;
 mod reproduce;
 mod reproduce_ch3;
 mod reproduce_ch4;
+mod reproduce_ch4_run;
 mod reproduce_ch5;
 mod reproduce_ch6;
 mod reproduce_ch6_clip;
 mod reproduce_ch6_sim;
+mod run_cache;
 mod spread;
 mod tidy;
 
@@ -60,6 +62,10 @@ enum Cmd {
         /// Only this experiment (repeatable), e.g. table4_4.
         #[arg(long)]
         only: Vec<String>,
+        /// Recompute every run instead of reading the run cache of earlier invocations of the
+        /// same code (ch4 caches its seeded runs in target/reproduce-cache/).
+        #[arg(long)]
+        fresh: bool,
     },
     /// Fuzz the readers and the clip (`fuzz/`): `cargo xtask fuzz [TARGET] --iters N`.
     Fuzz(fuzz::FuzzArgs),
@@ -125,7 +131,8 @@ fn main() -> ExitCode {
             chapter,
             quick,
             only,
-        } => exit(reproduce::reproduce(&chapter, quick, &only)),
+            fresh,
+        } => exit(reproduce::reproduce(&chapter, quick, fresh, &only)),
         Cmd::Fuzz(args) => exit(fuzz::fuzz(&args)),
         Cmd::Tidy(args) => exit(tidy::tidy(&args)),
     }

@@ -47,10 +47,13 @@ struct Row {
 }
 
 /// Runs the experiments of `chapter`.
-pub fn reproduce(chapter: &str, quick: bool, only: &[String]) -> Result<()> {
+pub fn reproduce(chapter: &str, quick: bool, fresh: bool, only: &[String]) -> Result<()> {
+    if fresh && chapter != "ch4" {
+        eprintln!("note: --fresh only matters for ch4 (the only chapter with a run cache)");
+    }
     match chapter {
         "ch3" => ch3(quick),
-        "ch4" => super::reproduce_ch4::ch4(quick, only),
+        "ch4" => super::reproduce_ch4::ch4(quick, fresh, only),
         "ch5" => super::reproduce_ch5::ch5(quick, only),
         "ch6" => super::reproduce_ch6::ch6(quick, only),
         c if PLANNED.contains(&c) => Err(format!(
@@ -321,6 +324,6 @@ mod tests {
         }
         // the thesis prints G for the cube only, not for the square (issue 21, item 6)
         assert!(!cfg.thesis.contains_key("square (2D)"));
-        assert!(reproduce("ch9", false, &[]).is_err());
+        assert!(reproduce("ch9", false, false, &[]).is_err());
     }
 }

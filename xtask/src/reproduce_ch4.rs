@@ -22,11 +22,14 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use cvt_opt::{initial_sites, lbfgs, monte_carlo, Domain, GradStop, Init, MonteCarlo, Stop};
+use cvt_opt::Domain;
 use cvt_render::curves::{CurvePlot, Series};
 use hier_cvt::{hierarchical, HierOptions, Start, TopUp};
 use regularity::Criteria;
 use serde::{Deserialize, Serialize};
+
+use crate::reproduce_ch4_run::{run_method, Params, RunOut, STOP};
+use crate::run_cache::RunCache;
 
 use crate::figures::{self, Shape};
 use crate::harness::{workspace_root, Result};
@@ -167,154 +170,52 @@ struct MethodOut {
     runs: usize,
 }
 
-const STOP: Stop = Stop {
-    max_iters: 100_000,
-    grad: GradStop::Thesis(cvt_opt::THESIS_TOL),
-    rel_error: None,
-};
-
-/// One run's result.
-#[derive(Debug, Clone)]
-struct RunOut {
-    criteria: Criteria,
-    energy: f64,
-    rel_error: f64,
-    clips: usize,
-    /// Sites obtained (the lattice and Hammersley counts may differ from n).
-    n: usize,
-    /// The final sites, flat.
-    sites: Vec<f64>,
-    /// (iteration, Gmean, energy) of the final L-BFGS run (the last level of a hierarchy).
-    trace: Vec<(f64, f64, f64)>,
-    /// The levels of a hierarchy (empty otherwise).
-    levels: Vec<hier_cvt::Level>,
-    seconds: f64,
-}
-
-/// One run of `method` with `seed`; `subdivisions` overrides the hierarchy's depth.
-fn run_method(
+/// One run of `method` on `shape` with `seed`, from the run cache when this code ran it before.
+fn cached_run(
+    ctx: &mut Ctx<'_>,
+    shape: &str,
     d: &dyn Domain,
     method: &str,
     n: usize,
     seed: u64,
-    cfg: &Config,
-    quick: bool,
     subdivisions: Option<u32>,
 ) -> Result<RunOut> {
-    let t0 = Instant::now();
-    let init = |how: Init| -> Result<Vec<f64>> { Ok(initial_sites(d, n, how, seed)?.sites) };
-    let mut trace = Vec::new();
-    let mut record = |p: &cvt_opt::Progress| {
-        trace.push((p.iter as f64, p.g_mean, p.energy));
-        true
+    let p = Params {
+        perturbations: if ctx.quick {
+            ctx.cfg.quick_perturbations
+        } else {
+            ctx.cfg.perturbations
+        },
+        lattice_levels: ctx.cfg.lattice_levels,
     };
-    let m = d.dim().m() as usize;
-    let mut levels = Vec::new();
-    let out = match method {
-        "random" => lbfgs(d, &init(Init::Random)?, STOP, &mut record)?,
-        "hammersley" => lbfgs(d, &init(Init::Hammersley)?, STOP, &mut record)?,
-        // the hexagonal / BCC lattice with n sites, then L-BFGS (the thesis's (f) / (i): its
-        // Gmax shows optimised boundary cells, not the raw clipped lattice)
-        "lattice" => lbfgs(d, &init(Init::Lattice)?, STOP, &mut record)?,
-        "montecarlo" => {
-            let x = init(Init::Random)?;
-            let mc = monte_carlo(
-                d,
-                &x,
-                MonteCarlo {
-                    perturbations: if quick {
-                        cfg.quick_perturbations
-                    } else {
-                        cfg.perturbations
-                    },
-                    seed,
-                    local: STOP,
-                    ..MonteCarlo::default()
-                },
-                |_| true,
-            )?;
-            let e_m = regularity::optimal_energy(d.dim(), mc.sites.len() / m, d.volume());
-            let gs: Vec<f64> = mc.eval.cells.iter().map(|c| c.g).collect();
-            let e = mc.eval.energy;
-            return Ok(RunOut {
-                criteria: Criteria::of(&gs, d.dim()).ok_or("no cell")?,
-                energy: e,
-                rel_error: regularity::relative_error(e, e_m),
-                clips: mc.evals,
-                n: mc.sites.len() / m,
-                sites: mc.sites,
-                trace: Vec::new(),
-                levels: Vec::new(),
-                seconds: t0.elapsed().as_secs_f64(),
-            });
-        }
-        "hier-random" | "hier-lattice" => {
-            let (start, s) = if method == "hier-random" {
-                (Start::Random, u32::MAX)
-            } else {
-                (Start::Lattice, cfg.lattice_levels)
-            };
-            let mut last = usize::MAX;
-            let h = hierarchical(
-                d,
-                n,
-                HierOptions {
-                    subdivisions: subdivisions.unwrap_or(s),
-                    start,
-                    seed,
-                    coarse: STOP,
-                    last: STOP,
-                    top_up: TopUp::Largest,
-                },
-                |level, p| {
-                    if level != last {
-                        trace.clear();
-                        last = level;
-                    }
-                    trace.push((p.iter as f64, p.g_mean, p.energy));
-                    true
-                },
-            )?;
-            levels = h.levels;
-            let mut o = h.outcome;
-            o.progress.evals = h.clips;
-            o
-        }
-        other => return Err(format!("ch4.ron: unknown method {other:?}").into()),
-    };
-    let gs: Vec<f64> = out.eval.cells.iter().map(|c| c.g).collect();
-    Ok(RunOut {
-        criteria: Criteria::of(&gs, d.dim()).ok_or("no cell")?,
-        energy: out.eval.energy,
-        rel_error: out.progress.rel_error,
-        clips: out.progress.evals,
-        n: out.sites.len() / m,
-        sites: out.sites,
-        trace,
-        levels,
-        seconds: t0.elapsed().as_secs_f64(),
-    })
+    let sub = subdivisions.map_or("default".to_string(), |s| s.to_string());
+    let key = format!(
+        "{shape}-{method}-n{n}-seed{seed}-sub{sub}-mc{}-lat{}",
+        p.perturbations, p.lattice_levels
+    );
+    ctx.cache
+        .get_or_run(&key, || run_method(d, method, n, seed, p, subdivisions))
 }
 
 /// `runs` seeded runs of `method`; the run of median Gmean, with the median time of all runs.
 fn median_run(
+    ctx: &mut Ctx<'_>,
+    shape: &str,
     d: &dyn Domain,
     method: &str,
     n: usize,
     runs: usize,
-    cfg: &Config,
-    quick: bool,
     subdivisions: Option<u32>,
 ) -> Result<RunOut> {
     let mut rs = Vec::new();
     for r in 0..runs.max(1) {
-        rs.push(run_method(
+        rs.push(cached_run(
+            ctx,
+            shape,
             d,
             method,
             n,
             r as u64,
-            cfg,
-            quick,
             subdivisions,
         )?);
     }
@@ -359,6 +260,8 @@ struct Ctx<'a> {
     /// The figures' folder.
     fig_dir: PathBuf,
     notes: Vec<String>,
+    /// Seeded runs already computed by this code (disabled by `--quick` and `--fresh`).
+    cache: RunCache,
 }
 
 impl Ctx<'_> {
@@ -417,7 +320,8 @@ fn method_table(
     let mut outs = Vec::new();
     let mut pics = Vec::new();
     for (k, method) in t.methods.iter().enumerate() {
-        let r = median_run(d.as_ref(), method, n, ctx.runs, ctx.cfg, ctx.quick, None)?;
+        let runs = ctx.runs;
+        let r = median_run(ctx, &t.shape, d.as_ref(), method, n, runs, None)?;
         let c = r.criteria;
         let o = MethodOut {
             method: method.clone(),
@@ -629,15 +533,8 @@ fn subdivisions_section(
     writeln!(md, "|---|---|---|---|---|---|---|---|---|")?;
     let mut fits = Vec::new();
     for (k, &s) in t.s.iter().enumerate() {
-        let r = median_run(
-            d.as_ref(),
-            "hier-random",
-            n,
-            ctx.runs,
-            ctx.cfg,
-            ctx.quick,
-            Some(s),
-        )?;
+        let runs = ctx.runs;
+        let r = median_run(ctx, &t.shape, d.as_ref(), "hier-random", n, runs, Some(s))?;
         let c = r.criteria;
         let k0 = r.levels.first().map_or(0, |l| l.subdivided);
         let th = t.thesis.get(k);
@@ -701,16 +598,9 @@ fn times_section(
             row.runs.unwrap_or(ctx.runs)
         };
         eprintln!("{}: {} {n} sites, {runs} run(s)", t.title, row.shape);
-        let std = median_run(d.as_ref(), "random", n, runs, ctx.cfg, ctx.quick, None)?;
-        let hier = median_run(
-            d.as_ref(),
-            "hier-random",
-            n,
-            runs,
-            ctx.cfg,
-            ctx.quick,
-            Some(t.subdivisions),
-        )?;
+        let std = median_run(ctx, &row.shape, d.as_ref(), "random", n, runs, None)?;
+        let sub = Some(t.subdivisions);
+        let hier = median_run(ctx, &row.shape, d.as_ref(), "hier-random", n, runs, sub)?;
         eprintln!(
             "  standard {:.2} s, hierarchical {:.2} s",
             std.seconds, hier.seconds
@@ -767,7 +657,7 @@ fn convergence_section(
     eprintln!("{}: {n} sites", c.title);
     let mut traces = Vec::new();
     for method in &c.methods {
-        let r = run_method(d.as_ref(), method, n, 0, ctx.cfg, ctx.quick, None)?;
+        let r = cached_run(ctx, &c.shape, d.as_ref(), method, n, 0, None)?;
         traces.push((method.clone(), r));
     }
     let dim = shape.dim();
@@ -900,15 +790,7 @@ fn model_section(ctx: &mut Ctx<'_>, mc: &ModelCfg, md: &mut String) -> Result<()
     let mut pics = Vec::new();
     let mut levels_drawn = false;
     for method in &mc.methods {
-        let r = run_method(
-            d.as_ref(),
-            method,
-            n,
-            0,
-            ctx.cfg,
-            ctx.quick,
-            mc.subdivisions,
-        )?;
+        let r = cached_run(ctx, &mc.model, d.as_ref(), method, n, 0, mc.subdivisions)?;
         let c = r.criteria;
         eprintln!("  {method}: Gmean {:.4e}, {:.2} s", c.g_mean, r.seconds);
         writeln!(
@@ -1118,10 +1000,19 @@ fn claims(got: &Measured, quick: bool, md: &mut String) -> Result<()> {
 /// configuration: said on the page, not only in `ch4.ron`.
 fn differences(cfg: &Config, runs: usize, md: &mut String) -> Result<()> {
     writeln!(md, "\n## Differences from the thesis's set-up\n")?;
-    writeln!(md, "- Seeds: every random method (random, Hammersley's rotation, Monte Carlo, both hierarchies' top-up, the lattice's shift) is the run of median Gmean of {runs} seed(s); the thesis took 10.")?;
-    for m in cfg.models.iter().filter(|m| m.name.starts_with("fig4_9")) {
-        writeln!(md, "- {}: {} sites (the thesis: 50,000 to 100,000), to keep the chapter's run within hours on 2 cores.", m.title, m.sites)?;
-    }
+    let vs = if runs < 10 {
+        "fewer than the thesis's 10"
+    } else {
+        "the thesis also took 10"
+    };
+    writeln!(md, "- Seeds: every random method (random, Hammersley's rotation, Monte Carlo, both hierarchies' top-up, the lattice's shift) is the run of median Gmean of {runs} seed(s) ({vs}).")?;
+    let fig49: Vec<String> = cfg
+        .models
+        .iter()
+        .filter(|m| m.name.starts_with("fig4_9"))
+        .map(|m| format!("{} {} sites", m.model, m.sites))
+        .collect();
+    writeln!(md, "- Figure 4.9: {} (the thesis's Table 6.1 names its models and sizes: Bunny 50k, Kitten 80k, Armadillo 100k); one seed each, as the figure shows one tessellation a method.", fig49.join(", "))?;
     writeln!(md, "- The hierarchies' top-up sites go to the `b_i - k_i` largest boundary cells (`hier_cvt::TopUp::Largest`); the thesis samples them at random in distinct boundary cells without saying which (decision 0021).")?;
     writeln!(md, "- Models from `../shared/models` are centred and scaled to a largest box side of 2 (the stop rule `||g||/||X||` has units); the thesis does not give its scales.")?;
     writeln!(md, "- Energies are ratios to a table's first method (the thesis's absolute energies are in its own scale); seconds are this machine's with 2 threads (the thesis: one 3.3 GHz core).")?;
@@ -1129,8 +1020,27 @@ fn differences(cfg: &Config, runs: usize, md: &mut String) -> Result<()> {
     Ok(())
 }
 
-/// Runs chapter 4; `only` selects experiments by name.
-pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
+/// The run cache's version: bump it when what a cached run depends on changes outside the
+/// hashed sources (see [`open_cache`]).
+const CACHE_VERSION: &str = "ch4-runs-1";
+
+/// The run cache of this chapter: keyed by the library crates the runs use, the run code
+/// (`reproduce_ch4_run.rs`) and the shapes (`figures.rs`). Disabled by `--quick` (CI's check
+/// of the harness always runs) and `--fresh`.
+fn open_cache(quick: bool, fresh: bool) -> Result<RunCache> {
+    if quick || fresh {
+        return Ok(RunCache::disabled());
+    }
+    RunCache::open(
+        "ch4",
+        &["cvt-opt", "hier-cvt", "regularity", "voronoi-clip"],
+        &["xtask/src/reproduce_ch4_run.rs", "xtask/src/figures.rs"],
+        CACHE_VERSION,
+    )
+}
+
+/// Runs chapter 4; `only` selects experiments by name; `fresh` ignores the run cache.
+pub fn ch4(quick: bool, fresh: bool, only: &[String]) -> Result<()> {
     let (cfg_path, cfg): (PathBuf, Config) = crate::reproduce::load_config("ch4.ron")?;
     let t_all = Instant::now();
     let runs = if quick { cfg.quick_runs } else { cfg.runs }.max(1);
@@ -1146,6 +1056,7 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
         fig_dir: figures::figure_dir("ch4", quick),
         md_dir: md_dir.clone(),
         notes: Vec::new(),
+        cache: open_cache(quick, fresh)?,
     };
     let mut md = String::new();
     let mut got = Measured::default();
@@ -1216,6 +1127,16 @@ pub fn ch4(quick: bool, only: &[String]) -> Result<()> {
     )?;
     for n in &ctx.notes {
         writeln!(head, "\nNote: {n}")?;
+    }
+    if let Some(dir) = ctx.cache.dir() {
+        let rel = dir.strip_prefix(workspace_root()).unwrap_or(dir);
+        writeln!(
+            head,
+            "\nSeeded runs: {} computed by this invocation, {} read from the run cache `{}` (runs of the same code by an earlier, interrupted invocation; their seconds are as measured then). The page's total seconds above count this invocation only.",
+            ctx.cache.misses,
+            ctx.cache.hits,
+            rel.display()
+        )?;
     }
     differences(&cfg, runs, &mut head)?;
     let text = head + &md;

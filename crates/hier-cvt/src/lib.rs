@@ -108,6 +108,7 @@ pub fn schedule(n: usize, s: u32, dim: Dim) -> (u32, usize, Vec<usize>) {
 
 /// One level of the hierarchy (thesis Table 4.1, plus the update's cost and result).
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Level {
     /// 0 for the coarse CVT, `i` after the `i`-th subdivision.
     pub level: usize,

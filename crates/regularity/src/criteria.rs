@@ -62,6 +62,7 @@ impl Dim {
 
 /// The regularity criteria of thesis 3.3 over a set of cells.
 #[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Criteria {
     /// Cells with a finite G (the ones the statistics are over).
     pub cells: usize,
