@@ -164,6 +164,30 @@ pub enum ClipError {
     Delaunay(BuildError),
     /// The thread pool could not be built.
     ThreadPool(String),
+    /// The cells cover less than [`MIN_COVERAGE`] of the shape's volume ([`check_coverage`]):
+    /// not a tessellation of the shape.
+    LostVolume {
+        /// The cells' total volume.
+        covered: f64,
+        /// The shape's volume (exact, or the reference of an `ImplicitDomain`).
+        reference: f64,
+    },
+}
+
+/// The least fraction of the shape's volume the cells of a clip must cover. CVT1 (thesis 5.2)
+/// underestimates a convex shape by `O(h^2)` (about 0.3 % for a sphere at 20k sites, 15 % at 50
+/// sites): below half, the cells no longer represent the shape (a few large cells whose
+/// Voronoi vertices all lie outside, or sites an optimiser pushed out of the shape, where the
+/// energy of the empty cells is 0).
+pub const MIN_COVERAGE: f64 = 0.5;
+
+/// `Err(LostVolume)` when cells of total volume `covered` cover less than [`MIN_COVERAGE`] of
+/// `reference` (also for a non-finite `covered`).
+pub fn check_coverage(covered: f64, reference: f64) -> Result<(), ClipError> {
+    if covered >= MIN_COVERAGE * reference {
+        return Ok(());
+    }
+    Err(ClipError::LostVolume { covered, reference })
 }
 
 impl fmt::Display for ClipError {
@@ -184,6 +208,16 @@ impl fmt::Display for ClipError {
             ClipError::BadBox { lo, hi } => write!(f, "shape bounding box {lo} .. {hi} is invalid"),
             ClipError::Delaunay(e) => write!(f, "Delaunay triangulation of the sites: {e}"),
             ClipError::ThreadPool(m) => write!(f, "thread pool: {m}"),
+            ClipError::LostVolume { covered, reference } => write!(
+                f,
+                "the clipped cells cover {:.1} % of the shape's volume {reference:.6} (at least \
+                 {:.0} % needed): CVT1 cells (the hull of a cell's inside Voronoi vertices and \
+                 edge crossings, thesis 5.2) miss the surface between crossings when cells are \
+                 large against the shape or sites lie outside it; use more sites, or the CVT2 \
+                 clip",
+                100.0 * covered / reference,
+                100.0 * MIN_COVERAGE
+            ),
         }
     }
 }

@@ -142,6 +142,9 @@ impl Tessellator for ImplicitDomain {
         self.state = Tessellation::default();
         let pts = sites3(sites);
         let c = clip_implicit(self.shape.as_ref(), &pts, &self.options)?;
+        // an optimiser must not be handed cells that no longer tile the shape (their energy
+        // is smaller, so it would move on towards empty cells)
+        crate::check_coverage(c.volume(), self.volume)?;
         let moments = c.cells.iter().map(crate::Cell::moments).collect();
         self.state = Tessellation {
             moments,
@@ -198,5 +201,34 @@ mod tests {
             d.update(&[0.0; 3]).is_err(),
             "one site has no triangulation"
         );
+    }
+
+    /// Cells that no longer tile the shape are an error, not an update: 4 sites in the unit
+    /// ball have every Voronoi vertex outside (CVT1 keeps nothing), and sites outside the
+    /// ball keep nothing either; 1000 sites inside cover it.
+    #[test]
+    fn lost_volume_is_an_error() {
+        let s = Sphere {
+            center: DVec3::ZERO,
+            r: 1.0,
+        };
+        let exact = s.exact_volume();
+        let mut d = ImplicitDomain::new(Arc::new(s), ClipOptions::default(), exact).unwrap();
+        let x = d.sample(1000, 1);
+        let covered: f64 = d
+            .update(&x)
+            .expect("1000 sites")
+            .moments
+            .iter()
+            .map(|m| m.mass)
+            .sum();
+        assert!(covered > 0.95 * exact.unwrap(), "{covered}");
+        let four = d.sample(4, 1);
+        let e = d.update(&four).expect_err("4 sites");
+        assert!(matches!(e, ClipError::LostVolume { .. }), "{e}");
+        assert!(e.to_string().contains("% of the shape's volume"), "{e}");
+        // the 1000 sites pushed out of the ball, 3 radii away
+        let out: Vec<f64> = x.iter().map(|c| c * 3.0 + 3.0).collect();
+        assert!(matches!(d.update(&out), Err(ClipError::LostVolume { .. })));
     }
 }

@@ -31,8 +31,8 @@ pub mod shapes;
 pub mod spec;
 
 pub use clip::{
-    boundary_surface, clip_implicit, Cell, ClipError, ClipOptions, ClipStats, Cvt2Rays,
-    ImplicitClip, Method, RootFinder, Support, VertexKey,
+    boundary_surface, check_coverage, clip_implicit, Cell, ClipError, ClipOptions, ClipStats,
+    Cvt2Rays, ImplicitClip, Method, RootFinder, Support, VertexKey, MIN_COVERAGE,
 };
 pub use domain::{DomainError, ImplicitDomain, REFERENCE_SITES};
 pub use geometry::hull::{self, convex_hull, Hull, HullError};

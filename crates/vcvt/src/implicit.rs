@@ -360,6 +360,12 @@ pub fn clip_write(
         e => Failure::Input(format!("{}: {e}", shape.name)),
     })?;
     let seconds = t0.elapsed().as_secs_f64();
+    // cells that cover too little of an analytic shape are not its tessellation: an error,
+    // never a file of empty cells with exit 0
+    if let Some(exact) = shape.exact_volume() {
+        implicit_clip::check_coverage(clipped.volume(), exact)
+            .map_err(|e| Failure::Other(format!("{}: {e}", shape.name)))?;
+    }
     let cells = &clipped.cells;
     let meshes = &clipped.meshes;
     let mut summary = ClipSummary::of(cells.iter().map(CellRow::from), 3);

@@ -1980,6 +1980,45 @@ fn implicit_sample_clip_and_cvt() {
     assert!(std::fs::metadata(&png).unwrap().len() > 10_000);
 }
 
+/// Cells that cover too little of the shape are a failure, not a file of empty cells with
+/// exit 0: 4 sites in the unit ball (every Voronoi vertex outside: CVT1 keeps nothing), and
+/// an L-BFGS run that pushes its 200 sites out of the ball (their empty cells have energy 0).
+#[test]
+fn implicit_lost_volume_fails() {
+    let d = TempDir::new("implicit-lost");
+    let xyz = d.0.join("s.xyz");
+    std::fs::write(&xyz, "0.1 0 0\n-0.1 0.05 0\n0 -0.1 0.05\n0 0 -0.1\n").unwrap();
+    let o = vcvt(&[
+        "clip",
+        "--implicit",
+        "sphere(1)",
+        "--sites",
+        xyz.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("sphere(1)") && e.contains("% of the shape's volume"),
+        "{e}"
+    );
+    let o = vcvt(&[
+        "cvt",
+        "--implicit",
+        "sphere(1)",
+        "--sites",
+        "200",
+        "--seed",
+        "1",
+    ]);
+    if !o.status.success() {
+        let e = stderr(&o);
+        assert!(e.contains("% of the shape's volume"), "{e}");
+    } else {
+        let v = json(&o);
+        assert_eq!(v["empty_cells"].as_u64(), Some(0), "{v}");
+    }
+}
+
 #[test]
 fn implicit_bad_specs_are_bad_input() {
     for (spec, needle) in [
