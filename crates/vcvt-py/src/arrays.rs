@@ -67,17 +67,24 @@ pub(crate) fn points2<'a>(
     ))
 }
 
-/// Flat sites (`m` coordinates each) of an `(n, m)` array: what the optimisers take.
-pub(crate) fn flat_sites(
-    a: &PyReadonlyArray2<'_, f64>,
+/// Flat sites (`m` coordinates each) of an `(n, m)` array, read in place when C-contiguous.
+pub(crate) fn flat_sites<'a>(
+    a: &'a PyReadonlyArray2<'_, f64>,
     m: usize,
     what: &str,
-) -> PyResult<Vec<f64>> {
+) -> PyResult<Cow<'a, [f64]>> {
     check_columns(a, m, what)?;
     Ok(match a.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => a.as_array().iter().copied().collect(),
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().iter().copied().collect()),
     })
+}
+
+/// Flat coordinates, three a point, as points (no copy; a trailing partial point is ignored).
+pub(crate) fn as_points3(flat: &[f64]) -> &[DVec3] {
+    // SAFETY: `DVec3` is three f64s, repr(C), with the alignment of f64 (checked above); the
+    // slice covers `len / 3` whole points of `flat`, borrowed for as long as `flat`.
+    unsafe { std::slice::from_raw_parts(flat.as_ptr().cast::<DVec3>(), flat.len() / 3) }
 }
 
 /// A mesh as numpy arrays: vertices `(n, 3)` float64, triangles `(k, 3)` int64.

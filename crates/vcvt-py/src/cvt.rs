@@ -238,12 +238,12 @@ pub(crate) fn cvt<'py>(
     if tess.cells.len() * m != o.sites.len() {
         return Err(runtime_error("the final clip lost cells"));
     }
-    let sites = o.sites.clone();
+    let sites = array2(py, done.outcome.sites, m);
     Ok((
-        array2(py, sites.clone(), m),
+        sites.clone(),
         Tessellation {
             inner: tess,
-            sites,
+            sites: sites.unbind(),
             m,
         },
         info,

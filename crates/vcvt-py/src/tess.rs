@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 use tessellation::{Cells, Tessellation as Cells3Or2, Tessellator};
 use voronoi_clip::{ClipOptions, PolygonDomain};
 
-use crate::arrays::{array2, flat_sites};
+use crate::arrays::{array2, as_points3, flat_sites};
 use crate::shape::{Kind, Shape};
 use crate::value_error;
 
@@ -36,13 +36,13 @@ pub(crate) fn clip_shape(shape: &Shape, sites: &[f64], meshes: bool) -> Result<C
     let named = |e: &dyn std::fmt::Display| format!("{}: {e}", shape.name);
     match &shape.kind {
         Kind::Mesh { mesh, .. } => {
-            let pts = tessellation::sites3(sites);
+            let pts = as_points3(sites);
             let opts = ClipOptions {
                 threads: 0,
                 meshes,
                 winding: false,
             };
-            let c = voronoi_clip::clip(mesh, &pts, &opts).map_err(|e| named(&e))?;
+            let c = voronoi_clip::clip(mesh, pts, &opts).map_err(|e| named(&e))?;
             Ok(Cells3Or2 {
                 moments: c.cells.iter().map(tessellation::Cell::moments).collect(),
                 cells: Cells::Three(c.cells),
@@ -55,10 +55,10 @@ pub(crate) fn clip_shape(shape: &Shape, sites: &[f64], meshes: bool) -> Result<C
             d.update(sites).cloned().map_err(|e| named(&e))
         }
         Kind::Implicit { f, analytic } => {
-            let pts = tessellation::sites3(sites);
+            let pts = as_points3(sites);
             let c = implicit_clip::clip_implicit(
                 f.as_ref(),
-                &pts,
+                pts,
                 &implicit_options(f.as_ref(), meshes),
             )
             .map_err(|e| named(&e))?;
@@ -99,8 +99,8 @@ type Csr<'py> = (Bound<'py, PyArray1<i64>>, Bound<'py, PyArray1<i32>>);
 #[pyclass(module = "vcvt._vcvt", frozen)]
 pub struct Tessellation {
     pub(crate) inner: Cells3Or2,
-    /// The sites, flat.
-    pub(crate) sites: Vec<f64>,
+    /// The sites: the array `clip` was given (not copied), or the CVT's result.
+    pub(crate) sites: Py<PyArray2<f64>>,
     pub(crate) m: usize,
 }
 
@@ -130,10 +130,10 @@ impl Tessellation {
         self.inner.cells.len()
     }
 
-    /// The sites, `(n, dim)`.
+    /// The sites, `(n, dim)`: the array given to `clip` (the same object), or the CVT's.
     #[getter]
     fn sites<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        array2(py, self.sites.clone(), self.m)
+        self.sites.bind(py).clone()
     }
 
     /// Each cell's volume (area in 2D); 0 for an empty cell.
@@ -285,7 +285,7 @@ pub(crate) fn clip(
         .map_err(value_error)?;
     Ok(Tessellation {
         inner,
-        sites: flat,
+        sites: (*sites).clone().unbind(),
         m: shape.m(),
     })
 }

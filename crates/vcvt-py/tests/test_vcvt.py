@@ -77,7 +77,8 @@ def test_tessellation_arrays_are_consistent():
     sites = vcvt.sample((v, t), 300, seed=1)
     tess = vcvt.clip(v, t, sites, cells=True)
     assert tess.dim == 3 and len(tess) == 300
-    np.testing.assert_array_equal(tess.sites, sites)
+    # float64 C-contiguous input is not copied: the tessellation keeps the caller's array
+    assert tess.sites is sites
     assert tess.centroid.shape == (300, 3) and tess.second_moment.shape == (300, 3, 3)
     np.testing.assert_allclose(tess.second_moment, np.transpose(tess.second_moment, (0, 2, 1)))
     # G of eq. 3.4 from the moments: tr(second) / (3 V^(5/3))
