@@ -63,7 +63,8 @@ enum Cmd {
         #[arg(long)]
         only: Vec<String>,
         /// Recompute every run instead of reading the run cache of earlier invocations of the
-        /// same code (ch4 caches its seeded runs in target/reproduce-cache/).
+        /// same code (ch4 caches its seeded runs in target/reproduce-cache/ and, compact, in
+        /// docs/results/ch4-runs/).
         #[arg(long)]
         fresh: bool,
     },

@@ -180,21 +180,11 @@ fn cached_run(
     seed: u64,
     subdivisions: Option<u32>,
 ) -> Result<RunOut> {
-    let p = Params {
-        perturbations: if ctx.quick {
-            ctx.cfg.quick_perturbations
-        } else {
-            ctx.cfg.perturbations
-        },
-        lattice_levels: ctx.cfg.lattice_levels,
-    };
-    let sub = subdivisions.map_or("default".to_string(), |s| s.to_string());
-    let key = format!(
-        "{shape}-{method}-n{n}-seed{seed}-sub{sub}-mc{}-lat{}",
-        p.perturbations, p.lattice_levels
-    );
-    ctx.cache
-        .get_or_run(&key, || run_method(d, method, n, seed, p, subdivisions))
+    let p = ctx.params();
+    let key = ctx.run_key(shape, method, n, seed, subdivisions);
+    ctx.cache.get_or_run(&key, RunOut::compact, || {
+        run_method(d, method, n, seed, p, subdivisions)
+    })
 }
 
 /// `runs` seeded runs of `method`; the run of median Gmean, with the median time of all runs.
@@ -262,31 +252,169 @@ struct Ctx<'a> {
     notes: Vec<String>,
     /// Seeded runs already computed by this code (disabled by `--quick` and `--fresh`).
     cache: RunCache,
+    /// The last run recomputed for its pictures (its key and whole result).
+    whole: Option<(String, RunOut)>,
+}
+
+/// Where a picture's sites come from.
+enum Sites<'a> {
+    /// Sites at hand (a run that is not cached).
+    Here(&'a [f64]),
+    /// A cached run's (its final sites or one level's).
+    Run(RunRef<'a>),
+}
+
+/// A cached run, with what it takes to recompute it.
+struct RunRef<'a> {
+    r: &'a RunOut,
+    key: String,
+    /// The hierarchy level whose sites are drawn (`None`: the final sites).
+    level: Option<usize>,
+    d: &'a dyn Domain,
+    method: &'a str,
+    n: usize,
+    subdivisions: Option<u32>,
 }
 
 impl Ctx<'_> {
-    /// Draws `sites` in `shape` to `<fig_dir>/<file>.png` (and the G histogram to
-    /// `<file>-hist.png` when `hist`), returning the markdown image links.
+    /// The configuration every run depends on beyond method, size and seed.
+    fn params(&self) -> Params {
+        Params {
+            perturbations: if self.quick {
+                self.cfg.quick_perturbations
+            } else {
+                self.cfg.perturbations
+            },
+            lattice_levels: self.cfg.lattice_levels,
+        }
+    }
+
+    /// The run cache's key of one run.
+    fn run_key(&self, shape: &str, method: &str, n: usize, seed: u64, sub: Option<u32>) -> String {
+        let p = self.params();
+        let sub = sub.map_or("default".to_string(), |s| s.to_string());
+        format!(
+            "{shape}-{method}-n{n}-seed{seed}-sub{sub}-mc{}-lat{}",
+            p.perturbations, p.lattice_levels
+        )
+    }
+
+    /// The sites `src` names: a cached run's own when the cache kept them, else recomputed
+    /// (same code, same seed) and checked against the cached result.
+    fn sites_of(&mut self, src: &Sites<'_>) -> Result<Vec<f64>> {
+        let run = match src {
+            Sites::Here(s) => return Ok(s.to_vec()),
+            Sites::Run(run) => run,
+        };
+        let whole = if run.r.has_sites() {
+            run.r.clone()
+        } else {
+            self.rerun(run)?
+        };
+        Ok(match run.level {
+            Some(i) => whole
+                .levels
+                .get(i)
+                .map(|l| l.sites.clone())
+                .unwrap_or_default(),
+            None => whole.sites,
+        })
+    }
+
+    /// `run` recomputed for its pictures (the cache kept it without its sites); a result that
+    /// differs from the cached one is said on the page.
+    fn rerun(&mut self, run: &RunRef<'_>) -> Result<RunOut> {
+        if let Some((k, w)) = &self.whole {
+            if *k == run.key {
+                return Ok(w.clone());
+            }
+        }
+        eprintln!(
+            "  re-running {} for its picture (cached without its sites)",
+            run.key
+        );
+        let p = self.params();
+        let w = run_method(run.d, run.method, run.n, run.r.seed, p, run.subdivisions)?;
+        let (a, b) = (w.criteria.g_mean, run.r.criteria.g_mean);
+        if a.to_bits() != b.to_bits() {
+            self.notes.push(format!(
+                "the picture of run {} is drawn from a re-run that did not repeat the cached result bit for bit (Gmean {a:.9e} against {b:.9e})",
+                run.key
+            ));
+        }
+        self.whole = Some((run.key.clone(), w.clone()));
+        Ok(w)
+    }
+
+    /// Draws `src`'s sites in `shape` to `<fig_dir>/<file>.png` (and the G histogram to
+    /// `<file>-hist.png` when `hist`), returning the markdown image links. With the run cache,
+    /// the pictures are drawn into the kept layer's `pictures/` (copied to `fig_dir` when the
+    /// chapter is complete) beside the key of the run they show, and a cached run's picture
+    /// that is there already is not drawn again.
     fn picture(
-        &self,
+        &mut self,
         shape: &Shape,
-        sites: &[f64],
+        src: Sites<'_>,
         title: &str,
         file: &str,
         hist: bool,
     ) -> Result<String> {
-        let png = self.fig_dir.join(format!("{file}.png"));
-        let (gs, bd) = figures::tessellation_png(shape, sites, title, &png)?;
-        let mut md = format!("![{title}]({})", figures::link(&self.md_dir, &png));
+        let png_name = format!("{file}.png");
+        let hist_name = format!("{file}-hist.png");
+        let mut md = format!(
+            "![{title}]({})",
+            figures::link(&self.md_dir, &self.fig_dir.join(&png_name))
+        );
         if hist {
-            let h = self.fig_dir.join(format!("{file}-hist.png"));
-            figures::histogram_png(&gs, &bd, shape.dim(), &h)?;
             md += &format!(
                 " ![G histogram of {title}]({})",
-                figures::link(&self.md_dir, &h)
+                figures::link(&self.md_dir, &self.fig_dir.join(&hist_name))
             );
         }
+        let into = self
+            .cache
+            .kept_dir()
+            .map_or(self.fig_dir.clone(), |k| k.join("pictures"));
+        let (png, h) = (into.join(&png_name), into.join(&hist_name));
+        let stamp_file = into.join(format!("{file}.key"));
+        let stamp = match &src {
+            Sites::Run(r) => format!("{} level {:?} {title} hist {hist}", r.key, r.level),
+            Sites::Here(_) => String::new(),
+        };
+        let drawn = !stamp.is_empty()
+            && std::fs::read_to_string(&stamp_file).is_ok_and(|s| s == stamp)
+            && png.exists()
+            && (!hist || h.exists());
+        if drawn {
+            return Ok(md);
+        }
+        let sites = self.sites_of(&src)?;
+        std::fs::create_dir_all(&into)?;
+        let (gs, bd) = figures::tessellation_png(shape, &sites, title, &png)?;
+        if hist {
+            figures::histogram_png(&gs, &bd, shape.dim(), &h)?;
+        }
+        if self.cache.kept_dir().is_some() {
+            std::fs::write(&stamp_file, &stamp)?;
+        }
         Ok(md)
+    }
+
+    /// Copies the pictures drawn into the run cache's kept layer to the figures' folder.
+    fn publish_pictures(&self) -> Result<()> {
+        let Some(k) = self.cache.kept_dir() else {
+            return Ok(());
+        };
+        let from = k.join("pictures");
+        std::fs::create_dir_all(&self.fig_dir)?;
+        for e in std::fs::read_dir(&from).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.extension().is_some_and(|x| x == "png") {
+                std::fs::copy(&p, self.fig_dir.join(e.file_name()))
+                    .map_err(|err| format!("{}: {err}", p.display()))?;
+            }
+        }
+        Ok(())
     }
 }
 
@@ -344,7 +472,17 @@ fn method_table(
         );
         let title = format!("{} {method}, {} sites", o.label, r.n);
         let file = format!("{}-{}", t.name, method);
-        pics.push(ctx.picture(&shape, &r.sites, &title, &file, shape.dim().m() == 2)?);
+        let key = ctx.run_key(&t.shape, method, n, r.seed, None);
+        let src = Sites::Run(RunRef {
+            r: &r,
+            key,
+            level: None,
+            d: d.as_ref(),
+            method,
+            n,
+            subdivisions: None,
+        });
+        pics.push(ctx.picture(&shape, src, &title, &file, shape.dim().m() == 2)?);
         outs.push(o);
     }
     writeln!(
@@ -489,7 +627,7 @@ fn levels_section(
         if l.pictures {
             let title = format!("level {}: {sites} sites", lv.level);
             let file = format!("{}-level{}", l.name, lv.level);
-            pics.push(ctx.picture(&shape, &lv.sites, &title, &file, false)?);
+            pics.push(ctx.picture(&shape, Sites::Here(&lv.sites), &title, &file, false)?);
         }
     }
     if !pics.is_empty() {
@@ -804,18 +942,30 @@ fn model_section(ctx: &mut Ctx<'_>, mc: &ModelCfg, md: &mut String) -> Result<()
             r.rel_error,
             r.seconds
         )?;
+        let key = ctx.run_key(&mc.model, method, n, 0, mc.subdivisions);
+        let run = |level| {
+            Sites::Run(RunRef {
+                r: &r,
+                key: key.clone(),
+                level,
+                d: d.as_ref(),
+                method,
+                n,
+                subdivisions: mc.subdivisions,
+            })
+        };
         if mc.level_pictures && !levels_drawn && !r.levels.is_empty() {
             levels_drawn = true;
-            for lv in &r.levels {
-                let k = lv.sites.len() / 3;
+            for (i, lv) in r.levels.iter().enumerate() {
+                let k = r.level_counts.get(i).copied().unwrap_or_default();
                 let title = format!("{} {method}, level {}: {k} sites", mc.model, lv.level);
                 let file = format!("{}-{method}-level{}", mc.name, lv.level);
-                pics.push(ctx.picture(&shape, &lv.sites, &title, &file, false)?);
+                pics.push(ctx.picture(&shape, run(Some(i)), &title, &file, false)?);
             }
         } else {
             let title = format!("{} {method}, {} sites", mc.model, r.n);
             let file = format!("{}-{method}", mc.name);
-            pics.push(ctx.picture(&shape, &r.sites, &title, &file, false)?);
+            pics.push(ctx.picture(&shape, run(None), &title, &file, false)?);
         }
     }
     writeln!(md, "\nOur pictures (cuts, G colour-coded):\n")?;
@@ -1022,7 +1172,7 @@ fn differences(cfg: &Config, runs: usize, md: &mut String) -> Result<()> {
 
 /// The run cache's version: bump it when what a cached run depends on changes outside the
 /// hashed sources (see [`open_cache`]).
-const CACHE_VERSION: &str = "ch4-runs-1";
+const CACHE_VERSION: &str = "ch4-runs-2";
 
 /// The run cache of this chapter: keyed by the library crates the runs use, the run code
 /// (`reproduce_ch4_run.rs`) and the shapes (`figures.rs`). Disabled by `--quick` (CI's check
@@ -1057,6 +1207,7 @@ pub fn ch4(quick: bool, fresh: bool, only: &[String]) -> Result<()> {
         md_dir: md_dir.clone(),
         notes: Vec::new(),
         cache: open_cache(quick, fresh)?,
+        whole: None,
     };
     let mut md = String::new();
     let mut got = Measured::default();
@@ -1128,11 +1279,14 @@ pub fn ch4(quick: bool, fresh: bool, only: &[String]) -> Result<()> {
     for n in &ctx.notes {
         writeln!(head, "\nNote: {n}")?;
     }
-    if let Some(dir) = ctx.cache.dir() {
+    if only.is_empty() {
+        ctx.publish_pictures()?;
+    }
+    if let Some(dir) = ctx.cache.kept_dir() {
         let rel = dir.strip_prefix(workspace_root()).unwrap_or(dir);
         writeln!(
             head,
-            "\nSeeded runs: {} computed by this invocation, {} read from the run cache `{}` (runs of the same code by an earlier, interrupted invocation; their seconds are as measured then). The page's total seconds above count this invocation only.",
+            "\nSeeded runs: {} computed by this invocation, {} read from the run cache (runs of the same code by earlier invocations, perhaps in other checkouts: their compact results are kept in `{}`; their seconds are as measured then). The page's total seconds above count this invocation only.",
             ctx.cache.misses,
             ctx.cache.hits,
             rel.display()

@@ -33,7 +33,34 @@ pub(crate) struct RunOut {
     pub(crate) trace: Vec<(f64, f64, f64)>,
     /// The levels of a hierarchy (empty otherwise).
     pub(crate) levels: Vec<hier_cvt::Level>,
+    /// The sites of each level (their count: `levels[i].sites` is empty in a compact result).
+    pub(crate) level_counts: Vec<usize>,
     pub(crate) seconds: f64,
+    /// The seed of the run.
+    pub(crate) seed: u64,
+}
+
+impl RunOut {
+    /// This result without its sites (the final ones and each level's), as the run cache keeps
+    /// it across checkouts ([`crate::run_cache`]): a few kB instead of up to megabytes. The
+    /// trace is kept whole for seed 0 (Figure 4.10 draws seed 0's), else its last point (the
+    /// iteration count).
+    pub(crate) fn compact(&self) -> RunOut {
+        let mut c = self.clone();
+        c.sites = Vec::new();
+        for l in &mut c.levels {
+            l.sites = Vec::new();
+        }
+        if c.seed != 0 {
+            c.trace = c.trace.last().copied().into_iter().collect();
+        }
+        c
+    }
+
+    /// Whether the sites are here (a whole result, not a compact one).
+    pub(crate) fn has_sites(&self) -> bool {
+        !self.sites.is_empty()
+    }
 }
 
 /// The configuration a run depends on beyond its method, size and seed.
@@ -94,7 +121,9 @@ pub(crate) fn run_method(
                 sites: mc.sites,
                 trace: Vec::new(),
                 levels: Vec::new(),
+                level_counts: Vec::new(),
                 seconds: t0.elapsed().as_secs_f64(),
+                seed,
             });
         }
         "hier-random" | "hier-lattice" => {
@@ -140,7 +169,9 @@ pub(crate) fn run_method(
         n: out.sites.len() / m,
         sites: out.sites,
         trace,
+        level_counts: levels.iter().map(|l| l.sites.len() / m).collect(),
         levels,
         seconds: t0.elapsed().as_secs_f64(),
+        seed,
     })
 }

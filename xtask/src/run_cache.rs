@@ -1,16 +1,26 @@
-//! A run cache for long reproductions: each seeded run's result is written to
-//! `target/reproduce-cache/<chapter>/<code key>/<run key>.ron` when it finishes, and read back
-//! instead of recomputed by a later invocation of the same code. A chapter that takes longer
-//! than one sitting (`reproduce ch4` at the thesis's sizes and seeds: hours on 2 cores) then
-//! resumes where it stopped, and an interrupted run loses at most the run in progress.
+//! A run cache for long reproductions: each seeded run's result is written when it finishes and
+//! read back instead of recomputed by a later invocation of the same code. A chapter that takes
+//! longer than one sitting (`reproduce ch4` at the thesis's sizes and seeds: hours on 2 cores)
+//! then resumes where it stopped, and an interrupted run loses at most the run in progress.
+//!
+//! Two layers (decision 0024):
+//!
+//! - the *local* layer, `target/reproduce-cache/<chapter>/<code key>/<run key>.ron`: the whole
+//!   result (sites included), on this machine only;
+//! - the *kept* layer, `docs/results/<chapter>-runs/<code key>/<run key>.ron`: the result made
+//!   compact by the caller (without its sites: a few kB a run), committed with the work so that a
+//!   fresh checkout (a new session, another machine) resumes the chapter too. Its `pictures/`
+//!   folder holds the figures drawn from those runs and, per figure, the run key it was drawn
+//!   from, so that a run whose sites were not kept need not be recomputed for its picture.
 //!
 //! The code key is a hash of every source the runs depend on: `src/` and `Cargo.toml` of the
 //! given crates and all the workspace crates they depend on, the resolved name, version and
 //! source of every registry package among their dependencies (from `cargo metadata`; not dev
 //! dependencies), the extra files named by the caller (the chapter's run code and shapes) and
-//! a version string the caller bumps when something else its runs depend on changes. A change to any of them
-//! starts an empty cache; nothing is reused across code versions. The run key names the
-//! experiment (shape, method, sites, seed, options) and is chosen by the caller.
+//! a version string the caller bumps when something else its runs depend on changes. A change to
+//! any of them starts an empty cache (the other code keys' folders are removed); nothing is
+//! reused across code versions. The run key names the experiment (shape, method, sites, seed,
+//! options) and is chosen by the caller.
 //!
 //! Cached results keep the seconds measured when they ran; the chapter's page says how many
 //! runs came from the cache.
@@ -24,7 +34,10 @@ use crate::harness::{workspace_root, Result};
 
 /// An open cache (or a disabled one: every lookup misses, nothing is written).
 pub(crate) struct RunCache {
+    /// The local layer (whole results).
     dir: Option<PathBuf>,
+    /// The kept layer (compact results and pictures).
+    kept: Option<PathBuf>,
     /// Runs read from the cache.
     pub hits: usize,
     /// Runs computed (and written).
@@ -36,6 +49,7 @@ impl RunCache {
     pub fn disabled() -> RunCache {
         RunCache {
             dir: None,
+            kept: None,
             hits: 0,
             misses: 0,
         }
@@ -43,55 +57,85 @@ impl RunCache {
 
     /// The cache of `chapter` for the current sources of `crates` (package names, with their
     /// workspace dependencies), `extra` files (relative to the workspace root) and `version`.
+    /// The folders of other code keys are removed from both layers.
     pub fn open(chapter: &str, crates: &[&str], extra: &[&str], version: &str) -> Result<RunCache> {
         let root = workspace_root();
-        let key = code_key(&root, crates, extra, version)?;
-        let dir = root
-            .join("target/reproduce-cache")
-            .join(chapter)
-            .join(format!("{key:016x}"));
-        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let key = format!("{:016x}", code_key(&root, crates, extra, version)?);
+        let dir = open_layer(&root.join("target/reproduce-cache").join(chapter), &key)?;
+        let kept = open_layer(&root.join(format!("docs/results/{chapter}-runs")), &key)?;
         Ok(RunCache {
             dir: Some(dir),
+            kept: Some(kept),
             hits: 0,
             misses: 0,
         })
     }
 
-    /// The cache's folder, when enabled.
-    pub fn dir(&self) -> Option<&Path> {
-        self.dir.as_deref()
+    /// The kept layer's folder, when enabled.
+    pub fn kept_dir(&self) -> Option<&Path> {
+        self.kept.as_deref()
     }
 
-    /// The cached value of `key`, or `run()`'s, written to the cache when it succeeds. A cache
-    /// file that does not parse (a run killed while writing) is recomputed.
+    /// The cached value of `key`, or `run()`'s, written to the cache when it succeeds: whole to
+    /// the local layer, as `compact` makes it to the kept one. A value from the kept layer
+    /// alone is the compact one. A cache file that does not parse (a run killed while writing)
+    /// is recomputed.
     pub fn get_or_run<T: Serialize + DeserializeOwned>(
         &mut self,
         key: &str,
+        compact: impl FnOnce(&T) -> T,
         run: impl FnOnce() -> Result<T>,
     ) -> Result<T> {
-        let Some(dir) = &self.dir else {
+        let (Some(dir), Some(kept)) = (&self.dir, &self.kept) else {
             self.misses += 1;
             return run();
         };
-        let file = dir.join(format!("{}.ron", file_name(key)));
-        if let Some(v) = std::fs::read_to_string(&file)
-            .ok()
-            .and_then(|s| ron::from_str::<T>(&s).ok())
-        {
-            self.hits += 1;
-            eprintln!("  (from the run cache: {key})");
-            return Ok(v);
+        let name = format!("{}.ron", file_name(key));
+        for (layer, file) in [("local", dir.join(&name)), ("kept", kept.join(&name))] {
+            if let Some(v) = std::fs::read_to_string(&file)
+                .ok()
+                .and_then(|s| ron::from_str::<T>(&s).ok())
+            {
+                self.hits += 1;
+                eprintln!("  (from the run cache, {layer}: {key})");
+                return Ok(v);
+            }
         }
         let v = run()?;
         self.misses += 1;
-        let text = ron::to_string(&v).map_err(|e| format!("run cache {key}: {e}"))?;
-        // write then rename: a file in the cache is always complete
-        let tmp = file.with_extension("ron.tmp");
-        std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, &file).map_err(|e| format!("{}: {e}", file.display()))?;
+        write_atomic(&dir.join(&name), &v, key)?;
+        write_atomic(&kept.join(&name), &compact(&v), key)?;
         Ok(v)
     }
+}
+
+/// `<root>/<key>`, created, with the other folders under `root` (other code keys) removed.
+fn open_layer(root: &Path, key: &str) -> Result<PathBuf> {
+    if let Ok(rd) = std::fs::read_dir(root) {
+        for e in rd.flatten() {
+            if e.path().is_dir() && e.file_name() != key {
+                eprintln!(
+                    "run cache: removing {} (another code key)",
+                    e.path().display()
+                );
+                std::fs::remove_dir_all(e.path())
+                    .map_err(|err| format!("{}: {err}", e.path().display()))?;
+            }
+        }
+    }
+    let dir = root.join(key);
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    Ok(dir)
+}
+
+/// Writes `v` as RON to `file` through a temporary file and a rename: a file in the cache is
+/// always complete.
+fn write_atomic<T: Serialize>(file: &Path, v: &T, key: &str) -> Result<()> {
+    let text = ron::to_string(v).map_err(|e| format!("run cache {key}: {e}"))?;
+    let tmp = file.with_extension("ron.tmp");
+    std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, file).map_err(|e| format!("{}: {e}", file.display()))?;
+    Ok(())
 }
 
 /// `key` as a file name: ASCII letters, digits, `-`, `_`, `.` kept, everything else `_`.
@@ -144,12 +188,24 @@ enum Dep {
 fn closure(root: &Path, crates: &[&str]) -> Result<BTreeSet<Dep>> {
     // this platform's packages only: the others need not be downloaded
     let host = host_triple()?;
-    let out = std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
-        .args(["metadata", "--format-version", "1", "--offline"])
-        .args(["--filter-platform", &host])
-        .current_dir(root)
-        .output()
-        .map_err(|e| format!("run cache: cargo metadata: {e}"))?;
+    let metadata = |offline: bool| {
+        let mut c =
+            std::process::Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+        c.args(["metadata", "--format-version", "1"])
+            .args(["--filter-platform", &host])
+            .current_dir(root);
+        if offline {
+            c.arg("--offline");
+        }
+        c.output()
+            .map_err(|e| format!("run cache: cargo metadata: {e}"))
+    };
+    // offline first; a fresh checkout may lack some packages' sources (dev-dependencies not
+    // built yet), which cargo then downloads
+    let mut out = metadata(true)?;
+    if !out.status.success() {
+        out = metadata(false)?;
+    }
     if !out.status.success() {
         return Err(format!(
             "run cache: cargo metadata failed: {}",
@@ -327,31 +383,45 @@ mod tests {
 
     #[test]
     fn get_or_run_reads_back_what_it_wrote() {
-        let dir = std::env::temp_dir().join(format!("vcvt-run-cache-{}", std::process::id()));
+        let base = std::env::temp_dir().join(format!("vcvt-run-cache-{}", std::process::id()));
+        let dir = open_layer(&base.join("local"), "k1").unwrap();
+        let kept = open_layer(&base.join("kept"), "k1").unwrap();
         let mut c = RunCache {
             dir: Some(dir.clone()),
+            kept: Some(kept.clone()),
             hits: 0,
             misses: 0,
         };
-        std::fs::create_dir_all(&dir).unwrap();
+        let first = |v: &Vec<f64>| v[..1].to_vec();
         let v: Vec<f64> = c
-            .get_or_run("a/b c", || Ok(vec![0.1, f64::NAN, 1e-300]))
+            .get_or_run("a/b c", first, || Ok(vec![0.1, f64::NAN, 1e-300]))
             .unwrap();
         let w: Vec<f64> = c
-            .get_or_run("a/b c", || Err("must not run".into()))
+            .get_or_run("a/b c", first, || Err("must not run".into()))
             .unwrap();
         assert_eq!((c.hits, c.misses), (1, 1));
         assert_eq!(v[0].to_bits(), w[0].to_bits());
         assert!(w[1].is_nan());
         assert_eq!(v[2].to_bits(), w[2].to_bits());
+        // without the local layer (a fresh checkout), the kept layer gives the compact value
+        std::fs::remove_dir_all(&dir).unwrap();
+        std::fs::create_dir_all(&dir).unwrap();
+        let k: Vec<f64> = c
+            .get_or_run("a/b c", first, || Err("must not run".into()))
+            .unwrap();
+        assert_eq!(k.len(), 1);
+        assert_eq!(k[0].to_bits(), v[0].to_bits());
         // a torn file is recomputed
         std::fs::write(dir.join("torn.ron"), "[0.1, ").unwrap();
-        let t: Vec<f64> = c.get_or_run("torn", || Ok(vec![2.0])).unwrap();
+        let t: Vec<f64> = c.get_or_run("torn", first, || Ok(vec![2.0])).unwrap();
         assert_eq!(t, [2.0]);
+        // another code key's folders go
+        let other = open_layer(&base.join("kept"), "k2").unwrap();
+        assert!(other.is_dir() && !kept.exists());
         let mut off = RunCache::disabled();
-        let _: u32 = off.get_or_run("x", || Ok(1)).unwrap();
-        let _: u32 = off.get_or_run("x", || Ok(1)).unwrap();
+        let _: u32 = off.get_or_run("x", |v| *v, || Ok(1)).unwrap();
+        let _: u32 = off.get_or_run("x", |v| *v, || Ok(1)).unwrap();
         assert_eq!((off.hits, off.misses), (0, 2));
-        std::fs::remove_dir_all(&dir).ok();
+        std::fs::remove_dir_all(&base).ok();
     }
 }
