@@ -37,7 +37,7 @@ def main() -> None:
 
     t0 = time.perf_counter()
     sites, tess, info = vcvt.cvt(mesh, n, seed=1, callback=progress, cells=True)
-    print(f"CVT of {n} sites: {info['iterations']} L-BFGS iterations ({info['reason']}) in {time.perf_counter() - t0:.1f} s")
+    print(f"CVT of {n} sites: {info['iterations']} L-BFGS iterations ({info['reason']}) in {time.perf_counter() - t0:.1f} s, {info['empty_cells']} empty cell(s)")
     print(f"cell volumes sum to {tess.volume.sum():.6g} (trimesh: {mesh.volume:.6g})")
     crit = vcvt.regularity(tess.g)
     print({k: round(v, 6) if isinstance(v, float) else v for k, v in crit.items()})

@@ -234,6 +234,14 @@ pub(crate) fn cvt<'py>(
     info.set_item("reason", reason(o.reason))?;
     info.set_item("levels", done.levels)?;
     info.set_item("seconds", t0.elapsed().as_secs_f64())?;
+    // a site the optimiser moved where its cell is empty still counts in `n` (its energy term
+    // is 0): said, not hidden
+    let empty = tess
+        .moments
+        .iter()
+        .filter(|c| c.mass.is_nan() || c.mass <= 0.0)
+        .count();
+    info.set_item("empty_cells", empty)?;
     let m = shape.m();
     if tess.cells.len() * m != o.sites.len() {
         return Err(runtime_error("the final clip lost cells"));

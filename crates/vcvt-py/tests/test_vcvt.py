@@ -152,6 +152,7 @@ def test_cvt_of_every_kind_of_shape(tmp_path):
     assert tess.volume.sum() == pytest.approx(1.0, rel=1e-12)
     crit = vcvt.regularity(tess.g, dim=2)
     assert crit["g_mean"] < 0.0820 and info["reason"] == "gradient"
+    assert info["empty_cells"] == int((tess.volume <= 0).sum()) == 200 - crit["cells"]
     # a mesh file, hierarchical
     cube = vcvt.Shape.load(FIXTURES / "cube.obj")
     sites, tess, info = vcvt.cvt(cube, 500, hierarchical=True, seed=2)

@@ -137,7 +137,10 @@ def cvt(
     ``energy``, ``g_mean``, ``grad_scaled``, ``rel_error``, ``seconds`` and ``level``; returning
     ``False`` stops the run (``info["reason"] == "callback"``). ``cells=True`` keeps the cells'
     closed boundaries; ``threads``: the run's own pool of that many threads (0: every core), so
-    that CVTs in several Python threads compute at once.
+    that CVTs in several Python threads compute at once. ``info`` holds ``iterations``,
+    ``evaluations``, ``energy``, ``g_mean``, ``rel_error``, ``reason``, ``levels``, ``seconds``
+    and ``empty_cells``: sites whose cell the optimiser emptied (moved outside the shape, their
+    energy term 0; ``regularity`` skips them).
     """
     return _vcvt.cvt(
         as_shape(shape), int(n), init, method, hierarchical, int(iters), float(tol), int(seed),
