@@ -90,6 +90,17 @@ pub(crate) fn as_points3(flat: &[f64]) -> &[DVec3] {
 /// A mesh as numpy arrays: vertices `(n, 3)` float64, triangles `(k, 3)` int64.
 pub(crate) type MeshArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>);
 
+/// `vertices` and `triangles` (indices into them) as numpy arrays.
+pub(crate) fn mesh_arrays<'py>(
+    py: Python<'py>,
+    vertices: &[DVec3],
+    triangles: &[[u32; 3]],
+) -> MeshArrays<'py> {
+    let v: Vec<f64> = vertices.iter().flat_map(DVec3::to_array).collect();
+    let t: Vec<i64> = triangles.iter().flat_map(|t| t.map(i64::from)).collect();
+    (array2(py, v, 3), array2(py, t, 3))
+}
+
 /// `rows x cols` values as a new numpy array.
 pub(crate) fn array2<'py, T: numpy::Element>(
     py: Python<'py>,

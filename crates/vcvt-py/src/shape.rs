@@ -6,7 +6,6 @@ use std::sync::Arc;
 
 use geometry::mesh::{validate, TriMesh};
 use geometry::Implicit;
-use glam::DVec3;
 use implicit_clip::AnalyticShape;
 use numpy::{PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
@@ -210,13 +209,11 @@ impl Shape {
         let Kind::Mesh { mesh, .. } = &self.kind else {
             return Err(value_error(format!("{}: not a mesh shape", self.name)));
         };
-        let v: Vec<f64> = mesh.vertices.iter().flat_map(DVec3::to_array).collect();
-        let t: Vec<i64> = mesh
-            .triangles
-            .iter()
-            .flat_map(|t| t.map(i64::from))
-            .collect();
-        Ok((array2(py, v, 3), array2(py, t, 3)))
+        Ok(crate::arrays::mesh_arrays(
+            py,
+            &mesh.vertices,
+            &mesh.triangles,
+        ))
     }
 
     fn __repr__(&self) -> String {

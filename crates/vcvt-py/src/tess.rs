@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use ::regularity::{Criteria, Dim};
-use glam::DVec3;
 use numpy::ndarray::Array3;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyOSError;
@@ -223,15 +222,11 @@ impl Tessellation {
                 "the cells' boundaries were not kept: clip with cells=True",
             ));
         };
-        let v: Vec<f64> = mesh.vertices.iter().flat_map(DVec3::to_array).collect();
-        let t: Vec<i64> = mesh
-            .triangles
-            .iter()
-            .flat_map(|t| t.map(i64::from))
-            .collect();
-        Ok((array2(py, v, 3), array2(py, t, 3))
-            .into_pyobject(py)?
-            .into_any())
+        Ok(
+            crate::arrays::mesh_arrays(py, &mesh.vertices, &mesh.triangles)
+                .into_pyobject(py)?
+                .into_any(),
+        )
     }
 
     /// Writes the cells as a VTK unstructured grid (`.vtu`, readable by meshio, pyvista,
