@@ -1186,6 +1186,7 @@ fn open_cache(quick: bool, fresh: bool) -> Result<RunCache> {
         &["cvt-opt", "hier-cvt", "regularity", "voronoi-clip"],
         &["xtask/src/reproduce_ch4_run.rs", "xtask/src/figures.rs"],
         CACHE_VERSION,
+        machine(),
     )
 }
 
@@ -1290,6 +1291,17 @@ pub fn ch4(quick: bool, fresh: bool, only: &[String]) -> Result<()> {
             ctx.cache.misses,
             ctx.cache.hits,
             rel.display()
+        )?;
+        let machines: Vec<String> = ctx
+            .cache
+            .machines_used()
+            .into_iter()
+            .map(|(m, k)| format!("{} ({k})", m.as_deref().unwrap_or("not recorded")))
+            .collect();
+        writeln!(
+            head,
+            "\nThe seeded runs were computed on: {} (the seconds in the tables are those machines').",
+            machines.join("; ")
         )?;
     }
     differences(&cfg, runs, &mut head)?;

@@ -12,6 +12,8 @@
 //!   fresh checkout (a new session, another machine) resumes the chapter too. Its `pictures/`
 //!   folder holds the figures drawn from those runs and, per figure, the run key it was drawn
 //!   from, so that a run whose sites were not kept need not be recomputed for its picture.
+//!   Its `machines.tsv` names the machine each run was computed on (`run key<TAB>machine`):
+//!   the runs' seconds are that machine's.
 //!
 //! The code key is a hash of every source the runs depend on: `src/` and `Cargo.toml` of the
 //! given crates and all the workspace crates they depend on, the resolved name, version and
@@ -38,6 +40,12 @@ pub(crate) struct RunCache {
     dir: Option<PathBuf>,
     /// The kept layer (compact results and pictures).
     kept: Option<PathBuf>,
+    /// This machine, as recorded beside the runs it computes.
+    machine: String,
+    /// The machine of each kept run (from `machines.tsv`).
+    machines: HashMap<String, String>,
+    /// The keys looked up, in order (each once).
+    used: Vec<String>,
     /// Runs read from the cache.
     pub hits: usize,
     /// Runs computed (and written).
@@ -50,6 +58,9 @@ impl RunCache {
         RunCache {
             dir: None,
             kept: None,
+            machine: String::new(),
+            machines: HashMap::new(),
+            used: Vec::new(),
             hits: 0,
             misses: 0,
         }
@@ -57,18 +68,56 @@ impl RunCache {
 
     /// The cache of `chapter` for the current sources of `crates` (package names, with their
     /// workspace dependencies), `extra` files (relative to the workspace root) and `version`.
-    /// The folders of other code keys are removed from both layers.
-    pub fn open(chapter: &str, crates: &[&str], extra: &[&str], version: &str) -> Result<RunCache> {
+    /// The folders of other code keys are removed from both layers. `machine` names this
+    /// machine in the record of the runs it computes.
+    pub fn open(
+        chapter: &str,
+        crates: &[&str],
+        extra: &[&str],
+        version: &str,
+        machine: String,
+    ) -> Result<RunCache> {
         let root = workspace_root();
         let key = format!("{:016x}", code_key(&root, crates, extra, version)?);
         let dir = open_layer(&root.join("target/reproduce-cache").join(chapter), &key)?;
         let kept = open_layer(&root.join(format!("docs/results/{chapter}-runs")), &key)?;
+        let machines = read_machines(&kept.join(MACHINES));
         Ok(RunCache {
             dir: Some(dir),
             kept: Some(kept),
+            machine,
+            machines,
+            used: Vec::new(),
             hits: 0,
             misses: 0,
         })
+    }
+
+    /// How many of the runs looked up so far each machine computed (`None`: not recorded).
+    pub fn machines_used(&self) -> Vec<(Option<String>, usize)> {
+        let mut count: Vec<(Option<String>, usize)> = Vec::new();
+        for k in &self.used {
+            let m = self.machines.get(k).cloned();
+            match count.iter_mut().find(|(n, _)| *n == m) {
+                Some((_, c)) => *c += 1,
+                None => count.push((m, 1)),
+            }
+        }
+        count
+    }
+
+    /// Records that this machine computed run `key`.
+    fn record_machine(&mut self, kept: &Path, key: &str) -> Result<()> {
+        use std::io::Write as _;
+        let file = kept.join(MACHINES);
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&file)
+            .map_err(|e| format!("{}: {e}", file.display()))?;
+        writeln!(f, "{key}\t{}", self.machine).map_err(|e| format!("{}: {e}", file.display()))?;
+        self.machines.insert(key.to_string(), self.machine.clone());
+        Ok(())
     }
 
     /// The kept layer's folder, when enabled.
@@ -86,10 +135,13 @@ impl RunCache {
         compact: impl FnOnce(&T) -> T,
         run: impl FnOnce() -> Result<T>,
     ) -> Result<T> {
-        let (Some(dir), Some(kept)) = (&self.dir, &self.kept) else {
+        let (Some(dir), Some(kept)) = (self.dir.clone(), self.kept.clone()) else {
             self.misses += 1;
             return run();
         };
+        if !self.used.iter().any(|k| k == key) {
+            self.used.push(key.to_string());
+        }
         let name = format!("{}.ron", file_name(key));
         for (layer, file) in [("local", dir.join(&name)), ("kept", kept.join(&name))] {
             if let Some(v) = std::fs::read_to_string(&file)
@@ -105,8 +157,22 @@ impl RunCache {
         self.misses += 1;
         write_atomic(&dir.join(&name), &v, key)?;
         write_atomic(&kept.join(&name), &compact(&v), key)?;
+        self.record_machine(&kept, key)?;
         Ok(v)
     }
+}
+
+/// The kept layer's record of the machine each run was computed on.
+const MACHINES: &str = "machines.tsv";
+
+/// `run key -> machine` from a `machines.tsv` (empty when absent; the last line of a key wins).
+fn read_machines(file: &Path) -> HashMap<String, String> {
+    std::fs::read_to_string(file)
+        .unwrap_or_default()
+        .lines()
+        .filter_map(|l| l.split_once('\t'))
+        .map(|(k, m)| (k.to_string(), m.to_string()))
+        .collect()
 }
 
 /// `<root>/<key>`, created, with the other folders under `root` (other code keys) removed.
@@ -389,6 +455,9 @@ mod tests {
         let mut c = RunCache {
             dir: Some(dir.clone()),
             kept: Some(kept.clone()),
+            machine: "here".into(),
+            machines: HashMap::new(),
+            used: Vec::new(),
             hits: 0,
             misses: 0,
         };
@@ -411,6 +480,9 @@ mod tests {
             .unwrap();
         assert_eq!(k.len(), 1);
         assert_eq!(k[0].to_bits(), v[0].to_bits());
+        // the machine that computed it is recorded, and read back by a new cache
+        assert_eq!(c.machines_used(), [(Some("here".to_string()), 1)]);
+        assert_eq!(read_machines(&kept.join(MACHINES))["a/b c"], "here");
         // a torn file is recomputed
         std::fs::write(dir.join("torn.ron"), "[0.1, ").unwrap();
         let t: Vec<f64> = c.get_or_run("torn", first, || Ok(vec![2.0])).unwrap();
