@@ -491,7 +491,7 @@ fn method_table(
         t.title,
         if ctx.quick { ", --quick" } else { "" }
     )?;
-    writeln!(md, "Ours / thesis. Gmax, Gmean, Gmedian ×1e-2; our printed-formula Grmse and our Gstd ×1e-3 beside the thesis's \"Grmse\" (which of the two the thesis printed: below the table); energy as the ratio to method {} (the thesis's absolute energies are in its own scale); seconds on this machine (2 threads), median of {} run(s).\n", outs[0].label, ctx.runs)?;
+    writeln!(md, "Ours / thesis. Gmax, Gmean, Gmedian ×1e-2; our printed-formula Grmse and our Gstd ×1e-3 beside the thesis's \"Grmse\" (which of the two the thesis printed: below the table); energy as the ratio to method {} (the thesis's absolute energies are in its own scale); seconds as measured on the machine that ran each seed (the page header names them), median of {} run(s).\n", outs[0].label, ctx.runs)?;
     writeln!(md, "| | method | sites | Gmax | Gmean | Gmedian | Grmse (ours, printed formula) | Gstd (ours) | thesis \"Grmse\" | E / E(first) | rel. error to E_m | seconds |")?;
     writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|")?;
     let (e0, th0) = (outs[0].energy, t.thesis[0][4]);
@@ -716,7 +716,7 @@ fn times_section(
         t.title,
         if ctx.quick { " (--quick)" } else { "" }
     )?;
-    writeln!(md, "Standard = random + L-BFGS; hierarchical = random start, s = {} subdivisions (capped at floor(log_a n)); both to `||g||/||X|| < 1e-10`. Seconds on this machine (2 threads; the thesis: one 3.3 GHz core), median of the runs. Speed-up = thesis seconds / ours (issue targets: 20x in 2D, 200x in 3D).\n", t.subdivisions)?;
+    writeln!(md, "Standard = random + L-BFGS; hierarchical = random start, s = {} subdivisions (capped at floor(log_a n)); both to `||g||/||X|| < 1e-10`. Seconds on the machines named in the page header (the thesis: one 3.3 GHz core), median of the runs. Speed-up = thesis seconds / ours (issue targets: 20x in 2D, 200x in 3D).\n", t.subdivisions)?;
     writeln!(md, "The stop rule is the thesis's, `||g|| / ||X||` with `g_i = 2 m_i (x_i - c_i)`: it has units of length^m (m_i is a volume), so the same 1e-10 is a tighter rule on a large shape than on a small one. Models from `../shared/models` are therefore centred and scaled to a largest box side of 2, the ball's (homer.obj as stored is 0.47 x 0.84 x 0.27: its runs would stop after a few iterations). Iterations: standard; hierarchical all levels / the last one.\n")?;
     writeln!(md, "| shape | sites | runs | standard (ours / thesis) | speed-up | iterations | hierarchical (ours / thesis) | speed-up | iterations (all / last level) | hierarchical / standard (ours / thesis) |")?;
     writeln!(md, "|---|---|---|---|---|---|---|---|---|---|")?;
@@ -1165,7 +1165,7 @@ fn differences(cfg: &Config, runs: usize, md: &mut String) -> Result<()> {
     writeln!(md, "- Figure 4.9: {} (the thesis's Table 6.1 names its models and sizes: Bunny 50k, Kitten 80k, Armadillo 100k); one seed each, as the figure shows one tessellation a method.", fig49.join(", "))?;
     writeln!(md, "- The hierarchies' top-up sites go to the `b_i - k_i` largest boundary cells (`hier_cvt::TopUp::Largest`); the thesis samples them at random in distinct boundary cells without saying which (decision 0021).")?;
     writeln!(md, "- Models from `../shared/models` are centred and scaled to a largest box side of 2 (the stop rule `||g||/||X||` has units); the thesis does not give its scales.")?;
-    writeln!(md, "- Energies are ratios to a table's first method (the thesis's absolute energies are in its own scale); seconds are this machine's with 2 threads (the thesis: one 3.3 GHz core).")?;
+    writeln!(md, "- Energies are ratios to a table's first method (the thesis's absolute energies are in its own scale); seconds are those of the machines named above, each run with all its threads (the thesis: one 3.3 GHz core).")?;
     writeln!(md, "- The thesis's \"Grmse\" is decided per table (printed formula or Gstd, the sentence under each table); both are printed.")?;
     Ok(())
 }
