@@ -18,6 +18,7 @@
 //! to the table's first method, since the thesis's absolute energies depend on its (unstated)
 //! scale.
 
+use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -299,26 +300,18 @@ impl Ctx<'_> {
         )
     }
 
-    /// The sites `src` names: a cached run's own when the cache kept them, else recomputed
-    /// (same code, same seed) and checked against the cached result.
-    fn sites_of(&mut self, src: &Sites<'_>) -> Result<Vec<f64>> {
+    /// The sites `src` names: a cached run's own when the cache kept them (borrowed), else
+    /// recomputed (same code, same seed) and checked against the cached result.
+    fn sites_of<'a>(&mut self, src: &Sites<'a>) -> Result<Cow<'a, [f64]>> {
         let run = match src {
-            Sites::Here(s) => return Ok(s.to_vec()),
+            Sites::Here(s) => return Ok(Cow::Borrowed(s)),
             Sites::Run(run) => run,
         };
-        let whole = if run.r.has_sites() {
-            run.r.clone()
-        } else {
-            self.rerun(run)?
-        };
-        Ok(match run.level {
-            Some(i) => whole
-                .levels
-                .get(i)
-                .map(|l| l.sites.clone())
-                .unwrap_or_default(),
-            None => whole.sites,
-        })
+        if run.r.has_sites() {
+            return Ok(Cow::Borrowed(sites_in(run.r, run.level)));
+        }
+        let whole = self.rerun(run)?;
+        Ok(Cow::Owned(sites_in(&whole, run.level).to_vec()))
     }
 
     /// `run` recomputed for its pictures (the cache kept it without its sites); a result that
@@ -415,6 +408,15 @@ impl Ctx<'_> {
             }
         }
         Ok(())
+    }
+}
+
+/// The final sites of `r`, or those of its hierarchy level `level` (none when it has no such
+/// level).
+fn sites_in(r: &RunOut, level: Option<usize>) -> &[f64] {
+    match level {
+        Some(i) => r.levels.get(i).map_or(&[], |l| l.sites.as_slice()),
+        None => &r.sites,
     }
 }
 
